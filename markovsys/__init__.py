@@ -1,0 +1,27 @@
+"""markovsys: reliability-first behavioural-Markov modelling [Agte2010]_.
+
+The flow is a chain of verbs, each callable on its own:
+``load_spec -> build_chain -> solve -> (evaluate) -> metrics -> report``.
+
+References
+----------
+.. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, "A Simulation-based Design
+   Model for Analysis and Optimization of Multi-State Aircraft Performance",
+   AIAA 2010-2997.
+"""
+
+from .chain import Chain, State, build_chain
+from .errors import (BehaviorError, ChainError, EvaluationError, MarkovsysError, MetricsError,
+                     SolverError, SpecError)
+from .solver import Solution, interval_averages, solve, steady_state
+from .spec import Spec, load_spec, loads_spec, spec_from_mapping
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Chain", "State", "build_chain",
+    "MarkovsysError", "SpecError", "ChainError", "SolverError", "MetricsError",
+    "BehaviorError", "EvaluationError",
+    "Solution", "solve", "interval_averages", "steady_state",
+    "Spec", "load_spec", "loads_spec", "spec_from_mapping",
+]

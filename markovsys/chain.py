@@ -1,0 +1,226 @@
+"""The continuous-time Markov chain of a spec: states, generator and graph.
+
+:func:`build_chain` enumerates the state space (:mod:`markovsys.statespace`)
+and assembles the generator ``Q`` (rows sum to zero, ``dp/dt = p Q``) as a
+``scipy.sparse`` CSR matrix [Agte2010]_. The networkx graph is built on first
+use only, so large chains never pay for it.
+
+References
+----------
+.. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Mapping
+
+import networkx as nx
+import numpy as np
+import scipy.sparse as sp
+
+from .spec import Spec
+from .statespace import (TRUNCATED, StateSpace, aggregated_label, enumerate_states,
+                         sequence_label)
+
+__all__ = ["State", "Chain", "build_chain"]
+
+
+@dataclass(frozen=True)
+class State:
+    """One state of a chain.
+
+    Attributes
+    ----------
+    index : int
+        Row of the state in the generator.
+    label : str
+        Stable label (``nominal``, ``a.x+b.y*2``, ``a.x>b.y`` or ``truncated``).
+    failed : Mapping[str, int]
+        Failed units per mode key (only modes with at least one failed unit).
+    sequence : tuple of str or None
+        Failed modes in order of occurrence (``sequence`` order only).
+    events : int
+        Fewest failure events that lead to the state (-1 for ``truncated``).
+    """
+
+    index: int
+    label: str
+    failed: Mapping[str, int]
+    sequence: tuple[str, ...] | None
+    events: int
+
+    @property
+    def is_truncated(self) -> bool:
+        """Whether this is the absorbing ``truncated`` state."""
+        return self.label == TRUNCATED
+
+    @property
+    def failed_modes(self) -> frozenset[str]:
+        """The set of failed mode keys."""
+        return frozenset(self.failed)
+
+
+@dataclass(frozen=True, eq=False)
+class Chain:
+    """A CTMC generated from a spec.
+
+    Attributes
+    ----------
+    spec : Spec
+    space : StateSpace
+        Raw enumeration (counts per mode, transitions).
+    generator : scipy.sparse.csr_matrix
+        ``Q``, shape (n, n); off-diagonal ``Q[i, j]`` is the rate i -> j.
+    initial : ndarray
+        Initial distribution (all mass on ``nominal``).
+    """
+
+    spec: Spec
+    space: StateSpace
+    generator: sp.csr_matrix
+    initial: np.ndarray
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def n_states(self) -> int:
+        """Number of states, ``truncated`` included."""
+        return self.generator.shape[0]
+
+    @cached_property
+    def n_transitions(self) -> int:
+        """Number of non-zero off-diagonal generator entries."""
+        return int(self.generator.nnz - np.count_nonzero(self.generator.diagonal()))
+
+    @property
+    def mode_keys(self) -> tuple[str, ...]:
+        """Mode keys in spec order (the columns of ``space.counts``)."""
+        return tuple(m.key for m in self.spec.modes)
+
+    @property
+    def truncated(self) -> int | None:
+        """Index of the ``truncated`` state, or ``None``."""
+        return self.space.truncated
+
+    @cached_property
+    def labels(self) -> tuple[str, ...]:
+        """Label of every state, by index."""
+        keys = self.mode_keys
+        out = []
+        for i in range(self.n_states):
+            if i == self.space.truncated:
+                out.append(TRUNCATED)
+            elif self.space.sequences is not None:
+                out.append(sequence_label(self.space.sequences[i], keys))
+            else:
+                out.append(aggregated_label(self.space.counts[i], keys))
+        return tuple(out)
+
+    @cached_property
+    def _index(self) -> dict[str, int]:
+        return {lab: i for i, lab in enumerate(self.labels)}
+
+    def index(self, label: str) -> int:
+        """Index of the state called ``label``.
+
+        Raises
+        ------
+        KeyError
+            With the nearest labels, if there is no such state.
+        """
+        try:
+            return self._index[label]
+        except KeyError:
+            import difflib
+
+            near = difflib.get_close_matches(label, self.labels, n=3)
+            hint = f"; did you mean {', '.join(near)}?" if near else ""
+            raise KeyError(f"no state labelled {label!r}{hint}") from None
+
+    def state(self, i: int) -> State:
+        """The :class:`State` at index ``i``."""
+        keys = self.mode_keys
+        if i == self.space.truncated:
+            return State(i, TRUNCATED, {}, None, -1)
+        row = self.space.counts[i]
+        failed = {keys[m]: int(n) for m, n in enumerate(row) if n > 0}
+        seq = None
+        if self.space.sequences is not None:
+            seq = tuple(keys[m] for m in self.space.sequences[i])
+        return State(i, self.labels[i], failed, seq, int(self.space.events[i]))
+
+    @property
+    def states(self) -> list[State]:
+        """Every state, by index (built on each call; use :meth:`state` for one)."""
+        return [self.state(i) for i in range(self.n_states)]
+
+    @cached_property
+    def graph(self) -> nx.DiGraph:
+        """The transition graph.
+
+        Nodes are labels with attributes ``index``, ``failed`` and ``events``;
+        edges carry ``rate`` (per time unit) and ``kind`` (``failure`` or
+        ``repair``).
+        """
+        g = nx.DiGraph(name=self.spec.name, time_unit=self.spec.time_unit)
+        for st in self.states:
+            g.add_node(st.label, index=st.index, failed=dict(st.failed), events=st.events)
+        q = self.generator.tocoo()
+        labels = self.labels
+        kinds = self._edge_kinds()
+        for i, j, r in zip(q.row, q.col, q.data):
+            if i != j and r != 0:
+                g.add_edge(labels[i], labels[j], rate=float(r), kind=kinds.get((i, j), "failure"))
+        return g
+
+    def _edge_kinds(self):
+        s = self.space
+        return {(int(i), int(j)): ("repair" if k else "failure")
+                for i, j, k in zip(s.rows, s.cols, s.kinds)}
+
+
+def build_chain(spec: Spec) -> Chain:
+    """Generate the CTMC of a spec.
+
+    Parameters
+    ----------
+    spec : Spec
+        A spec from :func:`markovsys.load_spec`.
+
+    Returns
+    -------
+    Chain
+
+    Raises
+    ------
+    ChainError
+        If the state space is larger than ``state_space.max_states``.
+
+    Examples
+    --------
+    >>> import markovsys as ms
+    >>> spec = ms.loads_spec('''
+    ... markovsys: 1
+    ... name: two
+    ... components:
+    ...   - {name: a, modes: [{name: failed, rate: 1.0e-3}]}
+    ...   - {name: b, modes: [{name: failed, rate: 2.0e-3}]}
+    ... ''')
+    >>> chain = ms.build_chain(spec)
+    >>> chain.labels
+    ('nominal', 'a.failed', 'b.failed', 'a.failed+b.failed')
+    >>> float(abs(chain.generator.sum(axis=1)).max())
+    0.0
+    """
+    space = enumerate_states(spec)
+    n = space.counts.shape[0]
+    off = sp.coo_matrix((space.rates, (space.rows, space.cols)), shape=(n, n)).tocsr()
+    off.sum_duplicates()
+    diag = np.asarray(off.sum(axis=1)).ravel()
+    q = (off - sp.diags(diag, format="csr")).tocsr()
+    q.sort_indices()
+    p0 = np.zeros(n)
+    p0[0] = 1.0
+    return Chain(spec, space, q, p0)
+

@@ -1,0 +1,597 @@
+"""Loading and validating system specs (YAML, format version 1).
+
+A spec describes components, their failure modes and rates, cascades, repair,
+how far to enumerate the state space, and the mission [Agte2010]_. It is parsed
+with ``yaml.safe_load``, checked against the JSON Schema shipped in
+``markovsys/schema/spec-v1.json`` and then against the rules a schema cannot
+express (unique names, references in cascades, exactly one of ``rate`` and
+``mtbf``). Every error names the file, the line and column and the key path.
+
+The result is a tree of frozen dataclasses; rates are converted to rates per
+``time_unit`` (``mtbf`` becomes ``1 / mtbf``).
+
+References
+----------
+.. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, "A Simulation-based Design
+   Model for Analysis and Optimization of Multi-State Aircraft Performance",
+   AIAA 2010-2997.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+from dataclasses import dataclass, field
+from importlib import resources
+from typing import Any, Mapping
+
+import jsonschema
+import yaml
+
+from .errors import SpecError
+
+__all__ = [
+    "Mode",
+    "Component",
+    "Cascade",
+    "CascadeTarget",
+    "StateSpaceOptions",
+    "Interval",
+    "Mission",
+    "BehaviorSpec",
+    "ClassSpec",
+    "Spec",
+    "load_spec",
+    "loads_spec",
+    "spec_from_mapping",
+    "spec_schema",
+]
+
+_FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One failure mode of a component.
+
+    Attributes
+    ----------
+    component : str
+        Name of the component the mode belongs to.
+    name : str
+        Name of the mode (``failed``, ``stuck``, ...).
+    rate_per_time_unit : float
+        Failure rate of one unit in this mode, per ``Spec.time_unit``.
+    repair_rate_per_time_unit : float or None
+        Repair rate of one failed unit, per ``Spec.time_unit``; ``None`` if the
+        mode is not repaired.
+    """
+
+    component: str
+    name: str
+    rate_per_time_unit: float
+    repair_rate_per_time_unit: float | None = None
+
+    @property
+    def key(self) -> str:
+        """The mode's reference, ``component.mode``."""
+        return f"{self.component}.{self.name}"
+
+
+@dataclass(frozen=True)
+class Component:
+    """A component: ``count`` identical units sharing the same failure modes."""
+
+    name: str
+    modes: tuple[Mode, ...]
+    count: int = 1
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class CascadeTarget:
+    """A mode caused by a cascade, and how many units it fails.
+
+    ``units`` is a positive number of units, or ``None`` for all working units.
+    """
+
+    mode: str
+    units: int | None = 1
+
+
+@dataclass(frozen=True)
+class Cascade:
+    """An event that immediately causes others.
+
+    When a unit fails in mode ``on``, then with ``probability`` the modes in
+    ``then`` occur at the same instant (each on units still working). Caused
+    failures may trigger further cascades.
+    """
+
+    on: str
+    then: tuple[CascadeTarget, ...]
+    probability: float = 1.0
+
+
+@dataclass(frozen=True)
+class StateSpaceOptions:
+    """How far the state space is enumerated.
+
+    Attributes
+    ----------
+    max_events : int or None
+        States that need more than this many failure events (a cascade is part
+        of the event that triggers it) are not enumerated; transitions into
+        them go to the absorbing ``truncated`` state. ``None`` enumerates all.
+    order : {"aggregated", "sequence"}
+        Whether states are sets of failed modes or sequences of events.
+    max_states : int
+        Safety limit on the number of enumerated states.
+    """
+
+    max_events: int | None = None
+    order: str = "aggregated"
+    max_states: int = 2_000_000
+
+
+@dataclass(frozen=True)
+class Interval:
+    """One interval of the mission for expected availability (eq. 1 of [Agte2010]_).
+
+    The system is available in the interval when ``metric >= at_least``.
+    """
+
+    duration: float
+    metric: str
+    at_least: float
+    name: str = ""
+
+
+@dataclass(frozen=True)
+class Mission:
+    """Report times and availability intervals, in ``Spec.time_unit``."""
+
+    times: tuple[float, ...] = ()
+    intervals: tuple[Interval, ...] = ()
+
+
+@dataclass(frozen=True)
+class BehaviorSpec:
+    """Which behavioural model evaluates the states, with its options and design."""
+
+    model: str
+    options: Mapping[str, Any] = field(default_factory=dict)
+    design: Mapping[str, Any] = field(default_factory=dict)
+    timeout_s: float | None = None
+
+
+@dataclass(frozen=True)
+class ClassSpec:
+    """A performance class; ``when`` is the rule (``None`` for the default class)."""
+
+    name: str
+    when: Mapping[str, Any] | None = None
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class Spec:
+    """A validated system spec.
+
+    Attributes
+    ----------
+    name : str
+    time_unit : str
+        Unit of every time and the inverse unit of every rate.
+    components : tuple of Component
+    cascades : tuple of Cascade
+    state_space : StateSpaceOptions
+    mission : Mission
+    behavior : BehaviorSpec or None
+    classes : tuple of ClassSpec
+    study : mapping or None
+        The raw ``study:`` section (interpreted by :mod:`markovsys.study`).
+    source : str
+        Path of the file (or ``<string>``).
+    """
+
+    name: str
+    time_unit: str
+    components: tuple[Component, ...]
+    cascades: tuple[Cascade, ...] = ()
+    state_space: StateSpaceOptions = StateSpaceOptions()
+    mission: Mission = Mission()
+    behavior: BehaviorSpec | None = None
+    classes: tuple[ClassSpec, ...] = ()
+    study: Mapping[str, Any] | None = None
+    description: str = ""
+    source: str = "<string>"
+    _marks: Mapping[str, tuple[int, int]] = field(
+        default_factory=dict, compare=False, hash=False, repr=False
+    )
+
+    @property
+    def modes(self) -> tuple[Mode, ...]:
+        """Every mode of every component, in spec order."""
+        return tuple(m for c in self.components for m in c.modes)
+
+    def mode(self, key: str) -> Mode:
+        """The mode named ``component.mode``."""
+        for m in self.modes:
+            if m.key == key:
+                return m
+        raise KeyError(key)
+
+    def component(self, name: str) -> Component:
+        """The component called ``name``."""
+        for c in self.components:
+            if c.name == name:
+                return c
+        raise KeyError(name)
+
+    def locate(self, key_path: str) -> tuple[int | None, int | None]:
+        """Line and column (1-based) of ``key_path`` in the source, if known.
+
+        Falls back to the nearest enclosing key that has a position.
+        """
+        path = key_path
+        while path:
+            if path in self._marks:
+                return self._marks[path]
+            path = _parent_path(path)
+        return self._marks.get("", (None, None))
+
+    def error(self, key_path: str, message: str) -> SpecError:
+        """A :class:`SpecError` at ``key_path`` of this spec (for later checks)."""
+        line, column = self.locate(key_path)
+        return SpecError(message, file=self.source, line=line, column=column, key_path=key_path)
+
+    def with_rates(self, rates: Mapping[str, float]) -> "Spec":
+        """A copy with the failure rates of the named modes replaced.
+
+        Parameters
+        ----------
+        rates : mapping of str to float
+            ``{"component.mode": rate_per_time_unit}``.
+        """
+        unknown = set(rates) - {m.key for m in self.modes}
+        if unknown:
+            raise KeyError(f"unknown modes: {sorted(unknown)}")
+        from dataclasses import replace
+
+        comps = tuple(
+            replace(
+                c,
+                modes=tuple(
+                    replace(m, rate_per_time_unit=float(rates[m.key])) if m.key in rates else m
+                    for m in c.modes
+                ),
+            )
+            for c in self.components
+        )
+        return replace(self, components=comps)
+
+
+def spec_schema() -> dict:
+    """The JSON Schema of spec format version 1 (a fresh copy)."""
+    text = resources.files("markovsys").joinpath("schema/spec-v1.json").read_text("utf-8")
+    return json.loads(text)
+
+
+_VALIDATOR = None
+
+
+def _validator():
+    global _VALIDATOR
+    if _VALIDATOR is None:
+        _VALIDATOR = jsonschema.Draft202012Validator(spec_schema())
+    return _VALIDATOR
+
+
+def load_spec(path: str | os.PathLike) -> Spec:
+    """Load and validate a spec file.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A YAML file.
+
+    Returns
+    -------
+    Spec
+
+    Raises
+    ------
+    SpecError
+        If the file cannot be read, is not YAML, or breaks a rule of the
+        format; the message names file, line, column and key path.
+
+    Examples
+    --------
+    >>> import markovsys as ms
+    >>> spec = ms.loads_spec('''
+    ... markovsys: 1
+    ... name: demo
+    ... components:
+    ...   - name: pump
+    ...     modes: [{name: failed, mtbf: 1000}]
+    ... ''')
+    >>> spec.modes[0].rate_per_time_unit
+    0.001
+    """
+    path = os.fspath(path)
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read()
+    except OSError as exc:
+        raise SpecError(f"cannot read the spec: {exc.strerror or exc}", file=path) from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise SpecError(
+            f"not a text file (byte {exc.start} is not UTF-8); a spec is a YAML text file",
+            file=path,
+        ) from None
+    return loads_spec(text, source=path)
+
+
+def loads_spec(text: str, source: str = "<string>") -> Spec:
+    """Parse and validate a spec given as YAML text. See :func:`load_spec`."""
+    if "\x00" in text:
+        raise SpecError("not a text file (it contains NUL bytes); a spec is a YAML text file",
+                        file=source)
+    try:
+        data = yaml.safe_load(text)
+        node = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
+        problem = getattr(exc, "problem", None) or str(exc)
+        context = getattr(exc, "context", None)
+        msg = f"invalid YAML: {problem}" + (f" ({context})" if context else "")
+        raise SpecError(
+            msg,
+            file=source,
+            line=mark.line + 1 if mark else None,
+            column=mark.column + 1 if mark else None,
+        ) from None
+    marks: dict[str, tuple[int, int]] = {}
+    if node is not None:
+        _collect_marks(node, "", marks, source)
+    if data is None:
+        raise SpecError(
+            "the spec is empty; expected a mapping with at least 'markovsys: 1', 'name' and "
+            "'components'",
+            file=source,
+        )
+    return spec_from_mapping(data, source=source, _marks=marks)
+
+
+def _parent_path(path: str) -> str:
+    if path.endswith("]"):
+        return path[: path.rindex("[")]
+    if "." in path:
+        return path[: path.rindex(".")]
+    return ""
+
+
+def _join(path: str, key) -> str:
+    if isinstance(key, int):
+        return f"{path}[{key}]"
+    return f"{path}.{key}" if path else str(key)
+
+
+def _collect_marks(node, path, marks, source):
+    marks[path] = (node.start_mark.line + 1, node.start_mark.column + 1)
+    if isinstance(node, yaml.MappingNode):
+        seen = {}
+        for knode, vnode in node.value:
+            key = knode.value
+            if key in seen:
+                raise SpecError(
+                    f"duplicate key '{key}' (first at line {seen[key]}); each key may appear "
+                    "once",
+                    file=source,
+                    line=knode.start_mark.line + 1,
+                    column=knode.start_mark.column + 1,
+                    key_path=_join(path, key),
+                )
+            seen[key] = knode.start_mark.line + 1
+            sub = _join(path, key)
+            marks[sub] = (knode.start_mark.line + 1, knode.start_mark.column + 1)
+            _collect_marks(vnode, sub, marks, source)
+            marks[sub] = (knode.start_mark.line + 1, knode.start_mark.column + 1)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            _collect_marks(item, _join(path, i), marks, source)
+
+
+def _path_str(parts) -> str:
+    path = ""
+    for p in parts:
+        path = _join(path, p)
+    return path
+
+
+def _describe_schema_error(err) -> str:
+    v = err.validator
+    if v == "additionalProperties":
+        allowed = sorted(err.schema.get("properties", {}))
+        extra = sorted(set(err.instance) - set(allowed)) if isinstance(err.instance, dict) else []
+        return (f"unknown key{'s' if len(extra) > 1 else ''} {', '.join(map(repr, extra))}; "
+                f"allowed here: {', '.join(allowed)}")
+    if v == "required":
+        return err.message.replace("is a required property", "is required but missing")
+    if v == "exclusiveMinimum":
+        return f"must be > {err.validator_value}, got {err.instance!r}"
+    if v == "minimum":
+        return f"must be >= {err.validator_value}, got {err.instance!r}"
+    if v == "maximum":
+        return f"must be <= {err.validator_value}, got {err.instance!r}"
+    if v == "type":
+        expected = err.validator_value
+        expected = " or ".join(expected) if isinstance(expected, list) else expected
+        return f"expected {expected}, got {type(err.instance).__name__} {err.instance!r}"
+    if v == "enum":
+        return f"must be one of {', '.join(map(str, err.validator_value))}, got {err.instance!r}"
+    if v == "const":
+        return f"must be {err.validator_value!r}, got {err.instance!r}"
+    if v == "pattern":
+        if "then" in list(err.absolute_path):
+            return (f"expected 'component.mode', optionally with '*N' or '*all', got "
+                    f"{err.instance!r}")
+        if isinstance(err.instance, str) and "." in err.validator_value:
+            return f"expected a reference 'component.mode', got {err.instance!r}"
+        return (f"{err.instance!r} is not a valid name (letters, digits and '_', not starting "
+                "with a digit)")
+    if v == "minItems":
+        return f"needs at least {err.validator_value} item(s)"
+    if v == "oneOf":
+        return ("expected a rule {metric: NAME, below|above|at_least|at_most: NUMBER}, "
+                f"or {{all: [rules]}}, or {{any: [rules]}}; got {err.instance!r}")
+    if v in ("minProperties", "maxProperties"):
+        return f"expected a non-empty mapping of the documented form, got {err.instance!r}"
+    return err.message
+
+
+def spec_from_mapping(data: Any, source: str = "<mapping>", _marks=None) -> Spec:
+    """Validate an already-parsed spec (a mapping) and build the :class:`Spec`."""
+    marks = dict(_marks or {})
+
+    def fail(path, message):
+        line, col = _locate(marks, path)
+        raise SpecError(message, file=source, line=line, column=col, key_path=path or None)
+
+    if not isinstance(data, dict):
+        fail("", f"expected a mapping at the top level, got {type(data).__name__}")
+    errors = sorted(_validator().iter_errors(data),
+                    key=lambda e: (len(e.absolute_path), list(map(str, e.absolute_path))))
+    if errors:
+        # report the shallowest, first error: the others often follow from it
+        err = errors[0]
+        if err.validator == "oneOf" and err.context:
+            sub = min(err.context, key=lambda e: len(e.absolute_path))
+            if sub.validator not in ("additionalProperties", "required", "minProperties",
+                                     "maxProperties"):
+                err = sub
+        fail(_path_str(err.absolute_path), _describe_schema_error(err))
+
+    time_unit = data.get("time_unit", "h")
+    components = []
+    comp_names: dict[str, int] = {}
+    for ci, c in enumerate(data["components"]):
+        cpath = f"components[{ci}]"
+        if c["name"] in comp_names:
+            fail(f"{cpath}.name", f"duplicate component name {c['name']!r} (also "
+                                  f"components[{comp_names[c['name']]}])")
+        comp_names[c["name"]] = ci
+        modes = []
+        mode_names = set()
+        for mi, m in enumerate(c["modes"]):
+            mpath = f"{cpath}.modes[{mi}]"
+            if m["name"] in mode_names:
+                fail(f"{mpath}.name", f"duplicate mode name {m['name']!r} in component "
+                                      f"{c['name']!r}")
+            mode_names.add(m["name"])
+            has_rate, has_mtbf = "rate" in m, "mtbf" in m
+            if has_rate == has_mtbf:
+                fail(mpath, "give exactly one of 'rate' (per time unit) and 'mtbf' "
+                            f"(in {time_unit}); got {'both' if has_rate else 'neither'}")
+            rate = float(m["rate"]) if has_rate else 1.0 / float(m["mtbf"])
+            for key, val in (("rate", m.get("rate")), ("mtbf", m.get("mtbf")),
+                             ("repair_rate", m.get("repair_rate"))):
+                if val is not None and not math.isfinite(float(val)):
+                    fail(f"{mpath}.{key}", f"must be a finite number, got {val!r}")
+            if not (rate > 0 and math.isfinite(rate)):
+                fail(f"{mpath}.{'rate' if has_rate else 'mtbf'}",
+                     f"gives the rate {rate!r}; it must be finite and > 0")
+            rr = m.get("repair_rate")
+            modes.append(Mode(c["name"], m["name"], rate,
+                              float(rr) if rr is not None else None))
+        components.append(Component(c["name"], tuple(modes), int(c.get("count", 1)),
+                                    c.get("description", "")))
+    mode_keys = {f"{c.name}.{m.name}": c for c in components for m in c.modes}
+
+    cascades = []
+    for ki, k in enumerate(data.get("cascades", []) or []):
+        kpath = f"cascades[{ki}]"
+        if k["on"] not in mode_keys:
+            fail(f"{kpath}.on", f"refers to the undefined mode {k['on']!r}; defined modes: "
+                                f"{', '.join(sorted(mode_keys))}")
+        targets = []
+        for ti, t in enumerate(k["then"]):
+            ref, _, units = t.partition("*")
+            if ref not in mode_keys:
+                fail(f"{kpath}.then[{ti}]", f"refers to the undefined mode {ref!r}; defined "
+                                            f"modes: {', '.join(sorted(mode_keys))}")
+            n = None if units == "all" else (int(units) if units else 1)
+            if n is not None and n > mode_keys[ref].count:
+                fail(f"{kpath}.then[{ti}]", f"asks for {n} units of {ref!r}, which has only "
+                                            f"{mode_keys[ref].count}")
+            targets.append(CascadeTarget(ref, n))
+        cascades.append(Cascade(k["on"], tuple(targets), float(k.get("probability", 1.0))))
+
+    ss = data.get("state_space", {}) or {}
+    state_space = StateSpaceOptions(
+        max_events=ss.get("max_events"),
+        order=ss.get("order", "aggregated"),
+        max_states=int(ss.get("max_states", StateSpaceOptions.max_states)),
+    )
+
+    ms = data.get("mission", {}) or {}
+    times = tuple(float(t) for t in ms.get("times", []))
+    for ti, t in enumerate(times):
+        if not math.isfinite(t):
+            fail(f"mission.times[{ti}]", f"must be a finite time, got {t!r}")
+    intervals = tuple(
+        Interval(float(iv["duration"]), iv["metric"], float(iv["at_least"]), iv.get("name", ""))
+        for iv in ms.get("intervals", [])
+    )
+    mission = Mission(times, intervals)
+
+    behavior = None
+    if "behavior" in data:
+        b = data["behavior"]
+        behavior = BehaviorSpec(b["model"], dict(b.get("options", {})),
+                                dict(b.get("design", {})), b.get("timeout_s"))
+
+    classes = []
+    class_names = set()
+    for qi, q in enumerate(data.get("classes", []) or []):
+        qpath = f"classes[{qi}]"
+        if q["name"] in class_names:
+            fail(f"{qpath}.name", f"duplicate class name {q['name']!r}")
+        if q["name"] == "unknown":
+            fail(f"{qpath}.name", "'unknown' is reserved for states whose evaluation failed")
+        class_names.add(q["name"])
+        last = qi == len(data["classes"]) - 1
+        if q.get("when") is None and not last:
+            fail(qpath, "only the last class may omit 'when' (it is the default class)")
+        classes.append(ClassSpec(q["name"], q.get("when"), q.get("description", "")))
+    if classes and behavior is None:
+        fail("classes", "classes need a 'behavior' section that gives the metrics they test")
+
+    return Spec(
+        name=data["name"],
+        time_unit=time_unit,
+        components=tuple(components),
+        cascades=tuple(cascades),
+        state_space=state_space,
+        mission=mission,
+        behavior=behavior,
+        classes=tuple(classes),
+        study=data.get("study"),
+        description=data.get("description", ""),
+        source=source,
+        _marks=marks,
+    )
+
+
+def _locate(marks, path):
+    while True:
+        if path in marks:
+            return marks[path]
+        if not path:
+            return (None, None)
+        path = _parent_path(path)
