@@ -13,6 +13,8 @@ References
 from .chain import Chain, State, build_chain
 from .errors import (BehaviorError, ChainError, EvaluationError, MarkovsysError, MetricsError,
                      SolverError, SpecError)
+from .metrics import (availability, class_probabilities, expected_availability,
+                      expected_performance, performance_vector, reliability, unknown_probability)
 from .solver import Solution, interval_averages, solve, steady_state
 from .spec import Spec, load_spec, loads_spec, spec_from_mapping
 
@@ -22,6 +24,8 @@ __all__ = [
     "Chain", "State", "build_chain",
     "MarkovsysError", "SpecError", "ChainError", "SolverError", "MetricsError",
     "BehaviorError", "EvaluationError",
+    "availability", "class_probabilities", "expected_availability", "expected_performance",
+    "performance_vector", "reliability", "unknown_probability",
     "Solution", "solve", "interval_averages", "steady_state",
     "Spec", "load_spec", "loads_spec", "spec_from_mapping",
 ]
