@@ -1,0 +1,31 @@
+"""Exceptions of the King Air 200 behavioural model [Agte2010]_.
+
+Every error raised on purpose by :mod:`behavior.kingair` derives from
+:class:`KingAirError`, so a caller can catch the whole model with one clause.
+The root will later be re-parented to the engine's exception root; catch
+:class:`KingAirError`, not its current base class.
+
+References
+----------
+.. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.
+"""
+
+from __future__ import annotations
+
+__all__ = ["KingAirError", "DesignError", "WeightsError", "AeroError"]
+
+
+class KingAirError(Exception):
+    """Root of the King Air model's exceptions."""
+
+
+class DesignError(KingAirError):
+    """A design mapping has unknown names or values outside their valid range."""
+
+
+class WeightsError(KingAirError):
+    """The weights build-up cannot produce a consistent mission weight."""
+
+
+class AeroError(KingAirError):
+    """The vortex-lattice (AVL) analysis failed or returned non-finite values."""
