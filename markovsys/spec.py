@@ -2,7 +2,7 @@
 
 A spec describes components, their failure modes and rates, cascades, repair,
 how far to enumerate the state space, and the mission [Agte2010]_. It is parsed
-with ``yaml.safe_load``, checked against the JSON Schema shipped in
+with a ``yaml.SafeLoader`` (YAML 1.2 booleans, so ``on`` stays a key), checked against the JSON Schema shipped in
 ``markovsys/schema/spec-v1.json`` and then against the rules a schema cannot
 express (unique names, references in cascades, exactly one of ``rate`` and
 ``mtbf``). Every error names the file, the line and column and the key path.
@@ -283,6 +283,25 @@ def spec_schema() -> dict:
 _VALIDATOR = None
 
 
+class _SpecLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` with YAML 1.2 booleans.
+
+    PyYAML follows YAML 1.1, where ``on``, ``off``, ``yes`` and ``no`` are
+    booleans; the spec's cascade key ``on`` must stay a string. Only ``true``
+    and ``false`` are booleans here. It constructs plain data only, exactly as
+    ``yaml.safe_load`` does.
+    """
+
+
+_SpecLoader.yaml_implicit_resolvers = {
+    ch: [(tag, rx) for tag, rx in resolvers if tag != "tag:yaml.org,2002:bool"]
+    for ch, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+_SpecLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
+    list("tTfF"))
+
+
 def _validator():
     global _VALIDATOR
     if _VALIDATOR is None:
@@ -343,8 +362,8 @@ def loads_spec(text: str, source: str = "<string>") -> Spec:
         raise SpecError("not a text file (it contains NUL bytes); a spec is a YAML text file",
                         file=source)
     try:
-        data = yaml.safe_load(text)
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        data = yaml.load(text, Loader=_SpecLoader)  # a SafeLoader: plain data only
+        node = yaml.compose(text, Loader=_SpecLoader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
         problem = getattr(exc, "problem", None) or str(exc)

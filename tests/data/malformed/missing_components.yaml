@@ -1,0 +1,3 @@
+# expect: 'components' is required
+markovsys: 1
+name: t

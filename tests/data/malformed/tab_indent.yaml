@@ -1,0 +1,5 @@
+# expect: invalid YAML
+markovsys: 1
+name: t
+components:
+	- name: a

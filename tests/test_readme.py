@@ -1,0 +1,25 @@
+"""The README's quick start and CI stay in step."""
+
+import pathlib
+import re
+
+ROOT = pathlib.Path(__file__).parent.parent
+
+
+def quick_start_commands():
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## Quick start", 1)[1].split("\n## ", 1)[0]
+    return re.findall(r"```sh\n(.*?)\n```", section, flags=re.S)
+
+
+def test_quick_start_has_exactly_two_commands():
+    cmds = quick_start_commands()
+    assert len(cmds) == 2
+    assert all("\n" not in c for c in cmds)
+    assert "specs/king-air-200.yaml" in cmds[0]
+    assert "[test]" in cmds[1] and "pytest" in cmds[1]
+
+
+def test_ci_runs_exactly_the_readme_test_command():
+    ci = (ROOT / ".ci" / "run").read_text().splitlines()
+    assert quick_start_commands()[1] in ci
