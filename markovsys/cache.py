@@ -1,0 +1,283 @@
+"""The SQLite cache of behavioural-model results.
+
+One behavioural run per (design, state) is the expensive part of the method
+[Agte2010]_ (about 7 s per run in the paper), so every result is stored as soon
+as it arrives and reused by later runs. A result is keyed by a content hash of
+everything it depends on: the model's name and version, the options, the
+design and the relevant failed modes (:func:`job_key`). Changing any of them
+gives a new key, so a stale result is never reused; timeouts and executors are
+not part of the key.
+
+Every :meth:`ResultCache.put` is its own transaction, so a run killed at any
+point loses at most the results still in flight. The database is in WAL mode
+with a busy timeout, so several processes (two runs, or a run and a reader) can
+use one cache file at the same time.
+
+Examples
+--------
+>>> import tempfile, os
+>>> from markovsys.cache import ResultCache, CachedResult, job_key
+>>> k = job_key("table", "1", {}, {"x": 1.0}, {"pump.failed": 2})
+>>> len(k)
+64
+>>> with tempfile.TemporaryDirectory() as d:
+...     with ResultCache(os.path.join(d, "c.sqlite")) as cache:
+...         cache.put(CachedResult(k, "table", "1", "ok", {"flow": 1.0}))
+...         cache.get(k).metrics
+{'flow': 1.0}
+
+References
+----------
+.. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.
+"""
+
+from __future__ import annotations
+
+import datetime
+import hashlib
+import json
+import math
+import os
+import sqlite3
+import time
+from dataclasses import dataclass
+from typing import Any, Iterable, Mapping, Sequence
+
+from .errors import EvaluationError
+
+__all__ = ["CachedResult", "ResultCache", "job_key", "canonical_json", "SCHEMA_VERSION"]
+
+#: Bumped when the key recipe or the table layout changes (old files are not reused).
+SCHEMA_VERSION = 1
+
+
+def _canonical(obj, path="value"):
+    if obj is None or isinstance(obj, (bool, str)):
+        return obj
+    if isinstance(obj, int):
+        return obj
+    if isinstance(obj, float):
+        if not math.isfinite(obj):
+            return {"__float__": repr(obj)}
+        # integral floats and ints hash alike: 2 and 2.0 are the same design value
+        return int(obj) if obj.is_integer() and abs(obj) < 2**53 else obj
+    if isinstance(obj, Mapping):
+        return {str(k): _canonical(v, f"{path}.{k}") for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_canonical(v, f"{path}[{i}]") for i, v in enumerate(obj)]
+    if isinstance(obj, (datetime.date, datetime.datetime)):
+        return {"__date__": obj.isoformat()}
+    if hasattr(obj, "item") and callable(obj.item):  # numpy scalars
+        return _canonical(obj.item(), path)
+    raise EvaluationError(f"{path} is a {type(obj).__name__}, which cannot be part of a cache "
+                          "key; use numbers, strings, lists and mappings")
+
+
+def canonical_json(obj) -> str:
+    """A canonical JSON text of ``obj`` (sorted keys, no spaces; ``2.0`` written as ``2``).
+
+    Examples
+    --------
+    >>> canonical_json({"b": 2.0, "a": [1, "x"]})
+    '{"a":[1,"x"],"b":2}'
+    """
+    return json.dumps(_canonical(obj), sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def job_key(model: str, version: str, options: Mapping[str, Any], design: Mapping[str, Any],
+            failed: Mapping[str, int]) -> str:
+    """The cache key of one evaluation: SHA-256 of its canonical ingredients.
+
+    Parameters
+    ----------
+    model, version : str
+        The model's ``name`` and ``version``.
+    options, design : mapping
+        ``behavior.options`` and ``behavior.design``.
+    failed : mapping of str to int
+        The relevant failed modes (after ``reacts_to``).
+
+    Returns
+    -------
+    str
+        64 hexadecimal digits.
+    """
+    text = canonical_json({"schema": SCHEMA_VERSION, "model": model, "version": version,
+                           "options": options, "design": design,
+                           "failed": {k: int(n) for k, n in failed.items() if n > 0}})
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+@dataclass(frozen=True)
+class CachedResult:
+    """One stored evaluation.
+
+    Attributes
+    ----------
+    key : str
+    model, version : str
+    status : {"ok", "failed"}
+    metrics : mapping of str to float
+        Empty if the evaluation failed.
+    series : mapping of str to list of float, or None
+    message : str
+        Why it failed (empty when ``ok``).
+    elapsed_s : float
+        Wall time of the evaluation.
+    failed_modes : mapping of str to int
+        The relevant failed modes that were evaluated.
+    created_utc : str
+        ISO time the result was stored.
+    failure : str
+        Kind of failure: ``""`` (ok), ``"error"`` (the model raised),
+        ``"invalid"`` (bad or non-finite result), ``"timeout"`` or ``"crash"``
+        (the worker process died).
+    """
+
+    key: str
+    model: str
+    version: str
+    status: str
+    metrics: Mapping[str, float]
+    series: Mapping[str, list] | None = None
+    message: str = ""
+    elapsed_s: float = 0.0
+    failed_modes: Mapping[str, int] | None = None
+    created_utc: str = ""
+    failure: str = ""
+
+    @property
+    def ok(self) -> bool:
+        """Whether the evaluation succeeded."""
+        return self.status == "ok"
+
+
+_DDL = """
+CREATE TABLE IF NOT EXISTS results (
+    key TEXT PRIMARY KEY,
+    model TEXT NOT NULL,
+    version TEXT NOT NULL,
+    status TEXT NOT NULL CHECK (status IN ('ok', 'failed')),
+    metrics TEXT NOT NULL,
+    series TEXT,
+    message TEXT NOT NULL DEFAULT '',
+    elapsed_s REAL NOT NULL DEFAULT 0,
+    failed_modes TEXT,
+    created_utc TEXT NOT NULL,
+    failure TEXT NOT NULL DEFAULT ''
+);
+CREATE TABLE IF NOT EXISTS meta (name TEXT PRIMARY KEY, value TEXT NOT NULL);
+"""
+
+
+class ResultCache:
+    """An SQLite file of :class:`CachedResult`, safe to share between processes.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The database file (created with its folder if missing).
+    timeout_s : float
+        How long to wait for a lock held by another process.
+
+    Raises
+    ------
+    EvaluationError
+        If the file cannot be opened or is not a markovsys cache.
+    """
+
+    def __init__(self, path, timeout_s: float = 60.0):
+        self.path = os.fspath(path)
+        folder = os.path.dirname(os.path.abspath(self.path))
+        try:
+            os.makedirs(folder, exist_ok=True)
+            self._db = sqlite3.connect(self.path, timeout=timeout_s, isolation_level=None)
+            self._db.execute(f"PRAGMA busy_timeout = {int(timeout_s * 1000)}")
+            self._retry(lambda: self._db.execute("PRAGMA journal_mode = WAL"))
+            self._retry(lambda: self._db.executescript(_DDL))
+            row = self._db.execute("SELECT value FROM meta WHERE name = 'schema'").fetchone()
+            if row is None:
+                self._retry(lambda: self._db.execute(
+                    "INSERT OR IGNORE INTO meta VALUES ('schema', ?)", (str(SCHEMA_VERSION),)))
+            elif row[0] != str(SCHEMA_VERSION):
+                raise EvaluationError(f"cache {self.path} has layout version {row[0]}, this "
+                                      f"markovsys uses {SCHEMA_VERSION}; use another --cache file")
+        except sqlite3.DatabaseError as exc:
+            raise EvaluationError(f"cannot use {self.path} as a result cache: {exc}") from None
+
+    @staticmethod
+    def _retry(fn, tries: int = 50):
+        for i in range(tries):
+            try:
+                return fn()
+            except sqlite3.OperationalError as exc:
+                if "locked" not in str(exc) and "busy" not in str(exc) or i == tries - 1:
+                    raise
+                time.sleep(0.05 * (i + 1))
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def close(self) -> None:
+        """Close the connection."""
+        self._db.close()
+
+    def __len__(self) -> int:
+        return self._db.execute("SELECT COUNT(*) FROM results").fetchone()[0]
+
+    def __contains__(self, key: str) -> bool:
+        return self._db.execute("SELECT 1 FROM results WHERE key = ?", (key,)).fetchone() is not None
+
+    @staticmethod
+    def _row(row) -> CachedResult:
+        key, model, version, status, metrics, series, message, elapsed, failed, created, kind = row
+        return CachedResult(key, model, version, status, json.loads(metrics),
+                            json.loads(series) if series else None, message, float(elapsed),
+                            json.loads(failed) if failed else None, created, kind)
+
+    _COLUMNS = ("key, model, version, status, metrics, series, message, elapsed_s, "
+                "failed_modes, created_utc, failure")
+
+    def get(self, key: str) -> CachedResult | None:
+        """The stored result of ``key``, or ``None``."""
+        row = self._db.execute(f"SELECT {self._COLUMNS} FROM results WHERE key = ?",
+                               (key,)).fetchone()
+        return None if row is None else self._row(row)
+
+    def get_many(self, keys: Iterable[str]) -> dict[str, CachedResult]:
+        """The stored results of those ``keys`` that are present."""
+        keys = list(keys)
+        out = {}
+        for i in range(0, len(keys), 500):
+            chunk = keys[i:i + 500]
+            marks = ",".join("?" * len(chunk))
+            for row in self._db.execute(
+                    f"SELECT {self._COLUMNS} FROM results WHERE key IN ({marks})", chunk):
+                out[row[0]] = self._row(row)
+        return out
+
+    def put(self, result: CachedResult) -> None:
+        """Store ``result`` (replacing any result of the same key) and commit."""
+        created = result.created_utc or datetime.datetime.now(datetime.timezone.utc).isoformat(
+            timespec="seconds")
+        args = (result.key, result.model, result.version, result.status,
+                json.dumps(dict(result.metrics), allow_nan=False),
+                None if result.series is None else json.dumps(result.series),
+                result.message, float(result.elapsed_s),
+                None if result.failed_modes is None else json.dumps(dict(result.failed_modes)),
+                created, result.failure)
+        self._retry(lambda: self._db.execute(
+            f"INSERT OR REPLACE INTO results ({self._COLUMNS}) VALUES (?,?,?,?,?,?,?,?,?,?,?)",
+            args))
+
+    def keys(self) -> list[str]:
+        """Every stored key."""
+        return [r[0] for r in self._db.execute("SELECT key FROM results ORDER BY key")]
+
+    def delete(self, keys: Sequence[str]) -> None:
+        """Forget the results of ``keys``."""
+        self._retry(lambda: self._db.executemany("DELETE FROM results WHERE key = ?",
+                                                 [(k,) for k in keys]))

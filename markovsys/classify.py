@@ -1,0 +1,175 @@
+"""Classification of states against performance bounds [Agte2010]_.
+
+The spec's ``classes:`` are listed worst first, e.g. ``system_loss``,
+``mission_loss``, ``operational``. Each has a rule on the state's metrics:
+
+* ``{metric: m, below: v}`` holds when ``G_m < v``; ``above``: ``G_m > v``;
+  ``at_least``: ``G_m >= v``; ``at_most``: ``G_m <= v``;
+* ``{all: [rules]}`` holds when every rule holds, ``{any: [rules]}`` when one does.
+
+The first class whose rule holds wins; the last class may omit ``when`` and is
+then the default. A state none of whose rules holds and with no default class
+is ``unclassified``. Two classes are reserved: ``unknown`` for states whose
+evaluation failed (or lack a metric a rule needs) and ``truncated`` for the
+absorbing state of the truncated state space, which is never evaluated. A spec
+without ``classes:`` classifies every evaluated state ``evaluated``.
+
+Examples
+--------
+>>> from markovsys.spec import ClassSpec
+>>> classes = (ClassSpec("loss", {"metric": "flow", "below": 10}),
+...            ClassSpec("degraded", {"any": [{"metric": "flow", "below": 100},
+...                                           {"metric": "head", "at_most": 5}]}),
+...            ClassSpec("ok"))
+>>> [classify({"flow": f, "head": 20.0}, classes)[0] for f in (0.0, 50.0, 100.0)]
+['loss', 'degraded', 'ok']
+>>> classify(None, classes)
+('unknown', None)
+
+References
+----------
+.. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.
+"""
+
+from __future__ import annotations
+
+import operator
+from typing import Any, Iterator, Mapping, Sequence
+
+__all__ = ["UNKNOWN", "TRUNCATED", "UNCLASSIFIED", "EVALUATED", "classify", "rule_holds",
+           "rule_metrics", "class_names", "check_metrics"]
+
+UNKNOWN = "unknown"
+TRUNCATED = "truncated"
+UNCLASSIFIED = "unclassified"
+EVALUATED = "evaluated"
+
+_COMPARE = {
+    "below": operator.lt,
+    "above": operator.gt,
+    "at_least": operator.ge,
+    "at_most": operator.le,
+}
+
+
+class _MissingMetric(Exception):
+    def __init__(self, metric):
+        super().__init__(metric)
+        self.metric = metric
+
+
+def rule_holds(rule: Mapping[str, Any], metrics: Mapping[str, float]) -> bool:
+    """Whether ``rule`` holds for ``metrics``.
+
+    Raises
+    ------
+    KeyError
+        If the rule tests a metric that ``metrics`` lacks.
+
+    Examples
+    --------
+    >>> rule_holds({"all": [{"metric": "a", "at_least": 1}, {"metric": "b", "below": 0}]},
+    ...            {"a": 1.0, "b": -1.0})
+    True
+    """
+    try:
+        return _holds(rule, metrics)
+    except _MissingMetric as exc:
+        raise KeyError(exc.metric) from None
+
+
+def _holds(rule, metrics) -> bool:
+    if "all" in rule:
+        return all(_holds(r, metrics) for r in rule["all"])
+    if "any" in rule:
+        return any(_holds(r, metrics) for r in rule["any"])
+    name = rule["metric"]
+    if name not in metrics:
+        raise _MissingMetric(name)
+    (op, bound), = ((k, v) for k, v in rule.items() if k != "metric")
+    return bool(_COMPARE[op](float(metrics[name]), float(bound)))
+
+
+def _leaves(rule, path) -> Iterator[tuple[str, str]]:
+    for combo in ("all", "any"):
+        if combo in rule:
+            for i, r in enumerate(rule[combo]):
+                yield from _leaves(r, f"{path}.{combo}[{i}]")
+            return
+    yield f"{path}.metric", rule["metric"]
+
+
+def rule_metrics(classes: Sequence, prefix: str = "classes") -> list[tuple[str, str]]:
+    """Every metric the rules test, as ``(key path, metric)`` in spec order.
+
+    Examples
+    --------
+    >>> from markovsys.spec import ClassSpec
+    >>> rule_metrics([ClassSpec("x", {"any": [{"metric": "a", "below": 1}]}), ClassSpec("y")])
+    [('classes[0].when.any[0].metric', 'a')]
+    """
+    out = []
+    for i, c in enumerate(classes):
+        if c.when is not None:
+            out.extend(_leaves(c.when, f"{prefix}[{i}].when"))
+    return out
+
+
+def class_names(classes: Sequence) -> list[str]:
+    """Names of the classes reported for a spec, in order, reserved ones last."""
+    names = [c.name for c in classes] if classes else [EVALUATED]
+    if classes and classes[-1].when is not None:
+        names.append(UNCLASSIFIED)
+    return names + [UNKNOWN, TRUNCATED]
+
+
+def classify(metrics: Mapping[str, float] | None, classes: Sequence) -> tuple[str, str | None]:
+    """The class of a state with ``metrics`` (``None``: evaluation failed).
+
+    Returns
+    -------
+    (str, str or None)
+        The class name and, for ``unknown``, why (``None`` otherwise, or when
+        the evaluation itself failed: its message is kept with the evaluation).
+    """
+    if metrics is None:
+        return UNKNOWN, None
+    if not classes:
+        return EVALUATED, None
+    for c in classes:
+        if c.when is None:
+            return c.name, None
+        try:
+            if _holds(c.when, metrics):
+                return c.name, None
+        except _MissingMetric as exc:
+            return UNKNOWN, (f"the model returned no metric {exc.metric!r}, which the rule of "
+                             f"class {c.name!r} tests")
+    return UNCLASSIFIED, None
+
+
+def check_metrics(spec, returned: set[str], model_name: str) -> None:
+    """Raise if a class rule or a mission interval tests a metric no evaluation returned.
+
+    Parameters
+    ----------
+    spec : Spec
+    returned : set of str
+        Union of the metric names returned by the successful evaluations
+        (nothing is checked when it is empty: then every state is unknown anyway).
+    model_name : str
+
+    Raises
+    ------
+    SpecError
+        At the line of the first offending ``metric:`` key.
+    """
+    if not returned:
+        return
+    uses = rule_metrics(spec.classes)
+    uses += [(f"mission.intervals[{i}].metric", iv.metric)
+             for i, iv in enumerate(spec.mission.intervals)]
+    for path, metric in uses:
+        if metric not in returned:
+            raise spec.error(path, f"metric {metric!r} is not returned by the behavioural model "
+                                   f"{model_name!r}; it returns: {', '.join(sorted(returned))}")

@@ -1,0 +1,342 @@
+"""The behavioural-model protocol and the registry that finds models by name.
+
+A behavioural model is run once per Markov state (and design) and returns the
+state's performance metrics G_k [Agte2010]_. markovsys knows nothing about the
+physics; any object that follows the protocol below can be plugged in.
+
+The protocol
+------------
+A model is an object -- or a class that is instantiated with no arguments --
+with these attributes:
+
+``name : str``
+    The model's name (part of every cache key).
+``version : str``
+    The model's version (part of every cache key). Change it whenever the
+    model's results change, so that cached results are not reused.
+``reacts_to : tuple of str or None`` (optional, default ``None``)
+    The mode keys (``component.mode``) the model reacts to; ``None`` means
+    all. Failed modes outside ``reacts_to`` are dropped before evaluation, so
+    states that differ only in other modes share one evaluation.
+``evaluate(self, failed_modes, design, options)``
+    ``failed_modes`` maps mode key to the number of failed units (only modes
+    with at least one failed unit, filtered by ``reacts_to``; ``{}`` is the
+    nominal state); ``design`` is the spec's ``behavior.design`` mapping of
+    design variables; ``options`` is the spec's ``behavior.options``. It
+    returns a mapping of metric name to a finite float, or an
+    :class:`Evaluation` (metrics plus optional time series for plots).
+
+The ``truncated`` state is never evaluated. A model that raises, returns a
+non-finite metric or runs past the timeout fails that one evaluation only.
+
+Finding a model
+---------------
+``behavior.model`` in a spec is either
+
+* the name of an entry point in the group ``markovsys.behaviors`` (the
+  built-in ``table`` model registers there exactly as third parties do), or
+* ``module:attr`` (``attr`` may be dotted), imported with the spec's folder
+  searched first, so a user's own ``station_model.py`` beside the spec works
+  without installing anything.
+
+Loading is lazy: nothing is imported until a model is asked for, and a missing
+or broken model raises :class:`~markovsys.errors.BehaviorError` naming it.
+
+Examples
+--------
+>>> from markovsys.plugins import load_model, Evaluation
+>>> model = load_model("table")
+>>> model.name
+'table'
+>>> class Doubler:
+...     name, version, reacts_to = "doubler", "1", None
+...     def evaluate(self, failed_modes, design, options):
+...         return {"x": 2.0 * design["x"]}
+>>> check_model(Doubler()).evaluate({}, {"x": 1.5}, {})
+{'x': 3.0}
+
+References
+----------
+.. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, "A Simulation-based Design
+   Model for Analysis and Optimization of Multi-State Aircraft Performance",
+   AIAA 2010-2997.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import os
+import sys
+from dataclasses import dataclass, field
+from importlib import metadata
+from typing import Any, Mapping, Protocol, Sequence, runtime_checkable
+
+from .errors import BehaviorError
+
+__all__ = [
+    "ENTRY_POINT_GROUP",
+    "BehaviorModel",
+    "Evaluation",
+    "ModelRef",
+    "InvalidResult",
+    "available_models",
+    "load_model",
+    "check_model",
+    "relevant_modes",
+    "normalize_result",
+]
+
+#: Entry-point group in which behavioural models register.
+ENTRY_POINT_GROUP = "markovsys.behaviors"
+
+
+@runtime_checkable
+class BehaviorModel(Protocol):
+    """What markovsys needs of a behavioural model (see the module docstring)."""
+
+    name: str
+    version: str
+
+    def evaluate(self, failed_modes: Mapping[str, int], design: Mapping[str, Any],
+                 options: Mapping[str, Any]) -> "Mapping[str, float] | Evaluation":
+        """Performance metrics of the system with ``failed_modes`` failed."""
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """The result of one behavioural run.
+
+    Attributes
+    ----------
+    metrics : mapping of str to float
+        Named performance metrics (G_k of [Agte2010]_); names should carry
+        their unit, e.g. ``flow_m3_per_h``.
+    series : mapping of str to sequence of float, optional
+        Time series for plots (e.g. ``{"time_s": [...], "bank_deg": [...]}``).
+    """
+
+    metrics: Mapping[str, float]
+    series: Mapping[str, Sequence[float]] | None = None
+
+
+@dataclass(frozen=True)
+class ModelRef:
+    """How a worker process finds the same model again (picklable).
+
+    Attributes
+    ----------
+    name : str
+        ``behavior.model`` as written in the spec.
+    search_path : tuple of str
+        Folders searched first for ``module:attr`` (the spec's folder).
+    extra_path : tuple of str
+        Further folders of the loading process's ``sys.path``, appended in a
+        worker if missing there.
+    """
+
+    name: str
+    search_path: tuple[str, ...] = ()
+    extra_path: tuple[str, ...] = field(default=(), compare=False)
+
+    def load(self) -> BehaviorModel:
+        """Load the model (cached per process)."""
+        for p in self.extra_path:
+            if p not in sys.path:
+                sys.path.append(p)
+        return load_model(self.name, search_path=self.search_path)
+
+
+class InvalidResult(Exception):
+    """A model returned something that is not a valid result (internal to evaluation)."""
+
+
+def available_models() -> dict[str, str]:
+    """Registered models: ``{entry point name: "module:attr"}`` (nothing is imported).
+
+    Examples
+    --------
+    >>> available_models()["table"]
+    'markovsys.table_model:TableModel'
+    """
+    return {ep.name: ep.value for ep in metadata.entry_points(group=ENTRY_POINT_GROUP)}
+
+
+_LOADED: dict[tuple[str, tuple[str, ...]], BehaviorModel] = {}
+
+
+def load_model(name: str, *, search_path: Sequence[str] = ()) -> BehaviorModel:
+    """Find, import and check the behavioural model called ``name``.
+
+    Parameters
+    ----------
+    name : str
+        An entry point of the group ``markovsys.behaviors``, or ``module:attr``.
+    search_path : sequence of str
+        Folders searched before ``sys.path`` when importing ``module:attr``
+        (typically the spec's folder).
+
+    Returns
+    -------
+    BehaviorModel
+        The model object (a class is instantiated with no arguments). Loaded
+        models are cached per process.
+
+    Raises
+    ------
+    BehaviorError
+        If no such model is registered or importable, importing it fails, or
+        the object does not follow the protocol; the message names the model.
+    """
+    if not isinstance(name, str) or not name.strip():
+        raise BehaviorError(f"behavior.model must be a model name, got {name!r}")
+    key = (name, tuple(os.path.abspath(p) for p in search_path))
+    if key in _LOADED:
+        return _LOADED[key]
+    eps = {ep.name: ep for ep in metadata.entry_points(group=ENTRY_POINT_GROUP)}
+    if name in eps:
+        ep = eps[name]
+        where = f"behavioural model {name!r} (entry point {ep.value!r} in {ENTRY_POINT_GROUP})"
+        try:
+            obj = ep.load()
+        except Exception as exc:  # noqa: BLE001 - any import failure is the plugin's fault
+            raise BehaviorError(f"{where} cannot be loaded: {type(exc).__name__}: {exc}") from exc
+    elif ":" in name:
+        obj = _import_ref(name, key[1])
+        where = f"behavioural model {name!r}"
+    else:
+        known = ", ".join(sorted(eps)) or "none"
+        raise BehaviorError(
+            f"no behavioural model {name!r}: it is neither an entry point of the group "
+            f"{ENTRY_POINT_GROUP!r} (registered: {known}) nor a 'module:attr' reference")
+    model = check_model(obj, where=where)
+    _LOADED[key] = model
+    return model
+
+
+def _import_ref(ref: str, search_path: tuple[str, ...]):
+    module_name, _, attr = ref.partition(":")
+    if not module_name or not attr:
+        raise BehaviorError(f"behavioural model {ref!r}: expected 'module:attr'")
+    # the spec's folder stays on sys.path, so the user's module can import its siblings later
+    sys.path[:0] = [p for p in search_path if p not in sys.path]
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        if exc.name and module_name.startswith(exc.name):
+            looked = ", ".join(search_path) if search_path else "sys.path"
+            raise BehaviorError(
+                f"behavioural model {ref!r}: no module {module_name!r} (looked in {looked} and "
+                "sys.path; put the module beside the spec or on PYTHONPATH)") from None
+        raise BehaviorError(f"behavioural model {ref!r} cannot be imported: "
+                            f"{type(exc).__name__}: {exc}") from exc
+    except Exception as exc:  # noqa: BLE001
+        raise BehaviorError(f"behavioural model {ref!r} cannot be imported: "
+                            f"{type(exc).__name__}: {exc}") from exc
+    obj = module
+    for part in attr.split("."):
+        try:
+            obj = getattr(obj, part)
+        except AttributeError:
+            raise BehaviorError(f"behavioural model {ref!r}: module {module_name!r} has no "
+                                f"attribute {attr!r}") from None
+    return obj
+
+
+def check_model(obj, where: str | None = None) -> BehaviorModel:
+    """Instantiate ``obj`` if it is a class and check that it follows the protocol.
+
+    Raises
+    ------
+    BehaviorError
+        Naming the model and what is missing or wrong.
+    """
+    where = where or f"behavioural model {getattr(obj, 'name', obj)!r}"
+    if isinstance(obj, type):
+        try:
+            obj = obj()
+        except Exception as exc:  # noqa: BLE001
+            raise BehaviorError(f"{where} cannot be instantiated with no arguments: "
+                                f"{type(exc).__name__}: {exc}") from exc
+    problems = []
+    for attr in ("name", "version"):
+        v = getattr(obj, attr, None)
+        if not isinstance(v, str) or not v:
+            problems.append(f"'{attr}' must be a non-empty string (got {v!r})")
+    if not callable(getattr(obj, "evaluate", None)):
+        problems.append("it has no method evaluate(failed_modes, design, options)")
+    rt = getattr(obj, "reacts_to", None)
+    if rt is not None and (isinstance(rt, str) or not all(isinstance(k, str) for k in rt)):
+        problems.append(f"'reacts_to' must be None or a tuple of mode keys (got {rt!r})")
+    if problems:
+        raise BehaviorError(f"{where} does not follow the markovsys model protocol: "
+                            + "; ".join(problems))
+    return obj
+
+
+def relevant_modes(failed: Mapping[str, int], reacts_to: Sequence[str] | None) -> dict[str, int]:
+    """The failed modes a model reacts to, sorted by key.
+
+    Examples
+    --------
+    >>> relevant_modes({"pump.failed": 3, "bus.failed": 1}, ("pump.failed",))
+    {'pump.failed': 3}
+    >>> relevant_modes({"b.x": 1, "a.y": 2}, None)
+    {'a.y': 2, 'b.x': 1}
+    """
+    keep = None if reacts_to is None else set(reacts_to)
+    return {k: int(n) for k, n in sorted(failed.items()) if n > 0 and (keep is None or k in keep)}
+
+
+def normalize_result(raw) -> Evaluation:
+    """Check a model's return value and turn it into an :class:`Evaluation`.
+
+    Raises
+    ------
+    InvalidResult
+        If it is not a mapping of metric names to finite numbers (or an
+        Evaluation holding one), naming the offending metric.
+
+    Examples
+    --------
+    >>> normalize_result({"flow": 3}).metrics
+    {'flow': 3.0}
+    >>> normalize_result({"flow": float("nan")})
+    Traceback (most recent call last):
+    ...
+    markovsys.plugins.InvalidResult: metric 'flow' is nan (metrics must be finite numbers)
+    """
+    series = None
+    if isinstance(raw, Evaluation):
+        metrics, series = raw.metrics, raw.series
+    else:
+        metrics = raw
+    if not isinstance(metrics, Mapping):
+        raise InvalidResult(f"the model returned {type(metrics).__name__}, expected a mapping "
+                            "of metric names to numbers or an Evaluation")
+    if not metrics:
+        raise InvalidResult("the model returned no metrics")
+    out = {}
+    for k, v in metrics.items():
+        if not isinstance(k, str):
+            raise InvalidResult(f"metric name {k!r} is not a string")
+        if isinstance(v, bool):
+            raise InvalidResult(f"metric {k!r} is a bool, expected a number")
+        try:
+            f = float(v)
+        except (TypeError, ValueError):
+            raise InvalidResult(f"metric {k!r} is {v!r}, expected a number") from None
+        if not math.isfinite(f):
+            raise InvalidResult(f"metric {k!r} is {f} (metrics must be finite numbers)")
+        out[k] = f
+    if series is not None:
+        if not isinstance(series, Mapping):
+            raise InvalidResult("series must be a mapping of names to sequences of numbers")
+        clean = {}
+        for k, seq in series.items():
+            try:
+                clean[str(k)] = [float(x) for x in seq]
+            except (TypeError, ValueError):
+                raise InvalidResult(f"series {k!r} is not a sequence of numbers") from None
+        series = clean
+    return Evaluation(out, series)

@@ -1,0 +1,190 @@
+"""The built-in ``table`` behavioural model: per-state metrics written in the spec.
+
+For systems without a simulator, the performance G_k of each state [Agte2010]_
+can be given directly::
+
+    behavior:
+      model: table
+      options:
+        states:
+          nominal:                    {flow_m3_per_h: 300}
+          pump.failed:                {flow_m3_per_h: 220}
+          pump.failed*2:              {flow_m3_per_h: 120}
+          bus.failed+pump.failed*3:   {flow_m3_per_h: 0}
+        default: {flow_m3_per_h: 0}
+
+A state is named by its label as markovsys prints it (``markovsys states``):
+``nominal``, or the failed modes ``component.mode`` (with ``*N`` for N failed
+units) joined by ``+``. The order of the parts and spaces around ``+`` do not
+matter. A state matches only its exact set of failed modes and counts; states
+not listed get ``default`` (without a default, their evaluation fails and they
+are class ``unknown``). The table describes sets of failures, so in a spec of
+``order: sequence`` every sequence with the same failed modes gets the same row.
+
+Examples
+--------
+>>> model = TableModel()
+>>> opts = {"states": {"nominal": {"g": 3.0}, "b.x + a.y*2": {"g": 1.0}},
+...         "default": {"g": 0.0}}
+>>> model.evaluate({"a.y": 2, "b.x": 1}, {}, opts)
+{'g': 1.0}
+>>> model.evaluate({"a.y": 1}, {}, opts)
+{'g': 0.0}
+
+References
+----------
+.. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any, Callable, Mapping
+
+__all__ = ["TableModel", "parse_label", "check_table_options"]
+
+_PART = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*\.[A-Za-z_][A-Za-z0-9_]*)(?:\*([1-9][0-9]*))?$")
+
+
+def parse_label(label: str) -> dict[str, int]:
+    """The failed modes of an aggregated state label.
+
+    Parameters
+    ----------
+    label : str
+        ``nominal`` or ``comp.mode[*N]`` parts joined by ``+``.
+
+    Returns
+    -------
+    dict of str to int
+        Failed units per mode key, sorted by key.
+
+    Raises
+    ------
+    ValueError
+        If the label is not of that form (the message says why).
+
+    Examples
+    --------
+    >>> parse_label("pump.failed*2+bus.failed")
+    {'bus.failed': 1, 'pump.failed': 2}
+    >>> parse_label("nominal")
+    {}
+    """
+    text = str(label).strip()
+    if text == "nominal":
+        return {}
+    if text == "truncated":
+        raise ValueError("'truncated' is never evaluated; it cannot have a row")
+    if ">" in text:
+        raise ValueError(f"{text!r} is a sequence label; the table is keyed by the set of failed "
+                         "modes, e.g. 'a.failed+b.failed'")
+    out: dict[str, int] = {}
+    for part in text.split("+"):
+        m = _PART.match(part.strip())
+        if not m:
+            raise ValueError(f"{part.strip()!r} in {text!r} is not 'component.mode' or "
+                             "'component.mode*N'")
+        key, n = m.group(1), int(m.group(2) or 1)
+        if key in out:
+            raise ValueError(f"{key!r} appears twice in {text!r}")
+        out[key] = n
+    return dict(sorted(out.items()))
+
+
+def _metrics(row, what: str) -> dict[str, float]:
+    if not isinstance(row, Mapping) or not row:
+        raise ValueError(f"{what} must be a non-empty mapping of metric names to numbers, "
+                         f"got {row!r}")
+    out = {}
+    for k, v in row.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ValueError(f"{what}: metric {k!r} must be a number, got {v!r}")
+        out[str(k)] = float(v)
+    return out
+
+
+def _table(options: Mapping[str, Any]):
+    if not isinstance(options, Mapping):
+        raise ValueError("the table model's options must be a mapping {states: ..., default: ...}")
+    extra = set(options) - {"states", "default"}
+    if extra:
+        raise ValueError(f"unknown option(s) {sorted(extra)} of the table model; allowed: states, "
+                         "default")
+    states = options.get("states", {}) or {}
+    if not isinstance(states, Mapping):
+        raise ValueError("options.states must be a mapping {state label: {metric: value}}")
+    rows: dict[tuple, dict[str, float]] = {}
+    for label, row in states.items():
+        key = tuple(parse_label(label).items())
+        if key in rows:
+            raise ValueError(f"state {label!r} is listed twice (labels that differ only in order "
+                             "name the same state)")
+        rows[key] = _metrics(row, f"states[{label!r}]")
+    default = options.get("default")
+    return rows, (None if default is None else _metrics(default, "default"))
+
+
+def check_table_options(options: Mapping[str, Any], spec, error: Callable | None = None) -> None:
+    """Check the table against a spec before any evaluation.
+
+    Parameters
+    ----------
+    options : mapping
+        ``behavior.options``.
+    spec : Spec
+        Gives the mode keys and unit counts that labels may use.
+    error : callable, optional
+        ``error(key_path, message) -> Exception`` (default: ``spec.error``).
+
+    Raises
+    ------
+    SpecError
+        For a malformed table or a label naming a mode the spec does not have,
+        pointing at the line of the offending key.
+    """
+    error = error or spec.error
+    base = "behavior.options"
+    try:
+        _table(options)
+    except ValueError as exc:
+        raise error(base, str(exc)) from None
+    counts = {m.key: c.count for c in spec.components for m in c.modes}
+    for label in (options.get("states") or {}):
+        path = f"{base}.states.{label}"
+        for key, n in parse_label(label).items():
+            if key not in counts:
+                raise error(path, f"state {label!r} names the mode {key!r}, which the spec does "
+                                  f"not define; modes: {', '.join(sorted(counts))}")
+            if n > counts[key]:
+                raise error(path, f"state {label!r} has {n} failed units of {key!r}, whose "
+                                  f"component has only {counts[key]}")
+
+
+class TableModel:
+    """Per-state metrics from ``behavior.options`` (see the module docstring).
+
+    Registered as the entry point ``table`` of the group ``markovsys.behaviors``.
+    """
+
+    name = "table"
+    version = "1"
+    reacts_to = None
+
+    def evaluate(self, failed_modes: Mapping[str, int], design: Mapping[str, Any],
+                 options: Mapping[str, Any]) -> dict[str, float]:
+        """The row of the state with ``failed_modes``, else the default row.
+
+        Raises
+        ------
+        ValueError
+            If the options are malformed, or the state has no row and there is no default.
+        """
+        rows, default = _table(options)
+        key = tuple(sorted((k, int(n)) for k, n in failed_modes.items() if n > 0))
+        if key in rows:
+            return dict(rows[key])
+        if default is None:
+            label = "+".join(k if n == 1 else f"{k}*{n}" for k, n in key) or "nominal"
+            raise ValueError(f"state {label!r} is not in the table and there is no default row")
+        return dict(default)
