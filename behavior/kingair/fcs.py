@@ -1,0 +1,420 @@
+"""Flight control system of the climbing-turn scenario as JSBSim XML [Agte2010]_.
+
+The paper flies its scenario with PID controllers: airspeed held with the
+elevator, bank held with whatever the state leaves (ailerons, else rudder,
+else differential thrust), sideslip held with the rudder or, without rudder,
+with the throttles [Agte2010]_. Here every loop is a JSBSim ``<system>`` /
+``<flight_control>`` channel (JSBSim Reference Manual, "Flight Control and
+Systems": ``pid``, ``summer``, ``switch``, ``fcs_function``,
+``pure_gain``, ``lag_filter``, ``actuator``) so the loop runs in C++ at
+the simulation rate with no Python per step.
+
+One aircraft XML serves all eight failure states: the channel selection is
+driven by input properties the scenario sets once before ``run_ic``:
+
+``fcs/kingair/ailerons-failed``, ``fcs/kingair/rudder-failed``,
+``fcs/kingair/left-engine-failed`` (0 or 1);
+``fcs/kingair/engine-failure-time-s`` (10 s);
+``fcs/kingair/airspeed-cmd-kcas``, ``fcs/kingair/bank-cmd-rad``,
+``fcs/kingair/theta-trim-rad``;
+``fcs/kingair/controllers-on`` (0 during trim, 1 in flight).
+
+The loops add to JSBSim's standard pilot commands (``fcs/elevator-cmd-norm``
+plus ``fcs/pitch-trim-cmd-norm``, ``fcs/aileron-cmd-norm``,
+``fcs/rudder-cmd-norm``, ``fcs/throttle-cmd-norm[n]``), scaled by the
+deflection limits. JSBSim's trim sets those, so after trim they hold the trim
+values and the loops start from zero.
+
+Channel selection (documented choice where the paper is silent)
+---------------------------------------------------------------
+* bank with ailerons if they work; else with the rudder (through dihedral,
+  negative rudder = nose right = roll right); else with differential thrust.
+* airspeed: an outer PI loop turns the airspeed error into a pitch-attitude
+  command about the trim attitude ``fcs/kingair/theta-trim-rad``; an inner
+  loop flies it with the elevator (attitude and pitch-rate feedback).
+* sideslip with the rudder only when the rudder works **and** is not already
+  flying the bank; otherwise with differential thrust.
+* yaw damper whenever the rudder works (the real aircraft has one): rudder
+  proportional to the yaw rate in excess of the steady coordinated-turn rate
+  ``(g/V) sin(phi) cos(theta)``, which damps the Dutch roll without opposing
+  the turn (a washout filter would do the same but starts with a transient).
+* a failed surface is held at exactly zero deflection (stuck at neutral).
+* left-engine failure at ``engine-failure-time-s``: throttle 0, power factor 0
+  (the engine file multiplies its power by it), feather command 1, and the
+  aerodynamic feathered-propeller drag term fades in with the feathering time
+  constant (2.5 s).
+
+Sign conventions follow :class:`behavior.kingair.data.AeroData`: positive
+elevator trailing edge down (nose down), positive aileron rolls right,
+positive rudder yaws nose left.
+
+References
+----------
+.. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.
+.. [JSBSim] J. S. Berndt et al., "JSBSim Reference Manual", jsbsim.org.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = [
+    "ControllerGains",
+    "DEFAULT_GAINS",
+    "INPUT_PROPERTIES",
+    "autopilot_system_xml",
+    "flight_control_xml",
+]
+
+INPUT_PROPERTIES = {
+    "fcs/kingair/ailerons-failed": 0.0,
+    "fcs/kingair/rudder-failed": 0.0,
+    "fcs/kingair/left-engine-failed": 0.0,
+    "fcs/kingair/engine-failure-time-s": 10.0,
+    "fcs/kingair/airspeed-cmd-kcas": 140.0,
+    "fcs/kingair/theta-trim-rad": 0.0,
+    "fcs/kingair/bank-cmd-rad": 0.2617994,
+    "fcs/kingair/controllers-on": 0.0,
+}
+"""Input properties of the controllers and their defaults (set at run time).
+
+``controllers-on`` is 0 during trim (the loops hold their trim outputs) and
+set to 1 by the scenario when the run starts."""
+
+
+@dataclass(frozen=True)
+class ControllerGains:
+    """PID gains (units in the names: per knot, per radian, per rad/s).
+
+    Attributes
+    ----------
+    speed_kp_rad_per_kt, speed_ki_rad_per_kt_s : float
+        Airspeed error [kt] to pitch-attitude command [rad] (outer loop).
+    pitch_attitude_rad_per_rad : float
+        Pitch-attitude error to elevator (inner loop).
+    pitch_rate_rad_per_rad_s : float
+        Pitch-rate damping to elevator.
+    aileron_kp, aileron_ki : float
+        Bank error [rad] to aileron [rad] (and per second).
+    roll_rate_rad_per_rad_s : float
+        Roll-rate damping to aileron.
+    rudder_bank_kp, rudder_bank_ki, rudder_roll_rate : float
+        Bank error to rudder, used when the ailerons have failed.
+    thrust_bank_kp, thrust_bank_ki, thrust_roll_rate : float
+        Bank error [rad] to differential throttle [-].
+    beta_rudder_kp, beta_rudder_ki : float
+        Sideslip [rad] to rudder [rad].
+    beta_thrust_kp, beta_thrust_ki : float
+        Sideslip [rad] to differential throttle [-].
+    yaw_damper_rad_per_rad_s : float
+        Yaw rate in excess of the coordinated-turn rate to rudder.
+    """
+
+    speed_kp_rad_per_kt: float = 0.006
+    speed_ki_rad_per_kt_s: float = 0.0006
+    pitch_attitude_rad_per_rad: float = 1.5
+    pitch_rate_rad_per_rad_s: float = 0.6
+    aileron_kp: float = 1.5
+    aileron_ki: float = 0.3
+    roll_rate_rad_per_rad_s: float = 0.5
+    rudder_bank_kp: float = 1.5
+    rudder_bank_ki: float = 0.3
+    rudder_roll_rate: float = 0.8
+    thrust_bank_kp: float = 3.0
+    thrust_bank_ki: float = 0.5
+    thrust_roll_rate: float = 1.5
+    beta_rudder_kp: float = 1.5
+    beta_rudder_ki: float = 1.0
+    beta_thrust_kp: float = 3.0
+    beta_thrust_ki: float = 1.0
+    yaw_damper_rad_per_rad_s: float = 0.8
+
+
+DEFAULT_GAINS = ControllerGains()
+
+
+def _pid(name, inp, kp, ki, clip=None):
+    lines = [f'    <pid name="{name}">', f"      <input>{inp}</input>",
+             f"      <kp>{kp:.6g}</kp>", f"      <ki>{ki:.6g}</ki>", "      <kd>0</kd>",
+             "      <trigger>fcs/kingair/integrators-hold</trigger>"]
+    if clip is not None:
+        lines.append(f"      <clipto><min>{-clip:.6g}</min><max>{clip:.6g}</max></clipto>")
+    lines.append("    </pid>")
+    return "\n".join(lines)
+
+
+def _gain(name, inp, k, output=None):
+    out = "" if output is None else f"      <output>{output}</output>\n"
+    return (f'    <pure_gain name="{name}">\n      <input>{inp}</input>\n'
+            f"      <gain>{k:.6g}</gain>\n{out}    </pure_gain>")
+
+
+def _summer(name, inputs, clip=None):
+    body = "\n".join(f"      <input>{i}</input>" for i in inputs)
+    c = "" if clip is None else f"\n      <clipto><min>{clip[0]:.6g}</min><max>{clip[1]:.6g}</max></clipto>"
+    return f'    <summer name="{name}">\n{body}{c}\n    </summer>'
+
+
+def _fn(name, expr, output=None):
+    out = "" if output is None else f"      <output>{output}</output>\n"
+    return (f'    <fcs_function name="{name}">\n      <function>\n{expr}\n      </function>\n'
+            f"{out}    </fcs_function>")
+
+
+def autopilot_system_xml(
+    max_deflection_deg: tuple[float, float, float, float],
+    gains: ControllerGains = DEFAULT_GAINS,
+) -> str:
+    """The controller loops as a JSBSim ``<system>`` file.
+
+    Parameters
+    ----------
+    max_deflection_deg : tuple of float
+        (aileron, elevator, rudder, flap) limits [deg]; they scale the
+        normalised pilot (trim) commands to radians.
+    gains : ControllerGains
+        Loop gains.
+
+    Returns
+    -------
+    str
+        XML text for ``systems/kingair_autopilot.xml``. Outputs (commands
+        before the failure logic): ``fcs/kingair/elevator-cmd-rad``,
+        ``fcs/kingair/aileron-cmd-rad``, ``fcs/kingair/rudder-cmd-rad``,
+        ``fcs/kingair/throttle-diff-norm`` (positive: more left thrust).
+    """
+    import math
+
+    g = gains
+    ail_rad, elev_rad, rud_rad = (math.radians(v) for v in max_deflection_deg[:3])
+    pilot = "\n".join([
+        _fn("fcs/kingair/elevator-pilot-rad",
+            f"        <product><value>{elev_rad:.6g}</value><sum>"
+            "<property>fcs/elevator-cmd-norm</property>"
+            "<property>fcs/pitch-trim-cmd-norm</property></sum></product>"),
+        _fn("fcs/kingair/aileron-pilot-rad",
+            f"        <product><value>{ail_rad:.6g}</value><sum>"
+            "<property>fcs/aileron-cmd-norm</property>"
+            "<property>fcs/roll-trim-cmd-norm</property></sum></product>"),
+        _fn("fcs/kingair/rudder-pilot-rad",
+            f"        <product><value>{rud_rad:.6g}</value><sum>"
+            "<property>fcs/rudder-cmd-norm</property>"
+            "<property>fcs/yaw-trim-cmd-norm</property></sum></product>"),
+    ])
+    props = "\n".join(f'  <property value="{v:.7g}">{k}</property>'
+                      for k, v in INPUT_PROPERTIES.items())
+    on = "fcs/kingair/controllers-on"
+    sel = "\n".join([
+        _fn("fcs/kingair/integrators-hold",
+            f"        <difference><value>1</value><property>{on}</property></difference>"),
+        _fn("fcs/kingair/bank-via-ailerons",
+            "        <difference><value>1</value>"
+            "<property>fcs/kingair/ailerons-failed</property></difference>"),
+        _fn("fcs/kingair/bank-via-rudder",
+            "        <product><property>fcs/kingair/ailerons-failed</property>"
+            "<difference><value>1</value><property>fcs/kingair/rudder-failed</property>"
+            "</difference></product>"),
+        _fn("fcs/kingair/bank-via-thrust",
+            "        <product><property>fcs/kingair/ailerons-failed</property>"
+            "<property>fcs/kingair/rudder-failed</property></product>"),
+        _fn("fcs/kingair/beta-via-rudder",
+            "        <product><difference><value>1</value>"
+            "<property>fcs/kingair/ailerons-failed</property></difference>"
+            "<difference><value>1</value><property>fcs/kingair/rudder-failed</property>"
+            "</difference></product>"),
+        _fn("fcs/kingair/beta-via-thrust",
+            "        <difference><value>1</value>"
+            "<property>fcs/kingair/beta-via-rudder</property></difference>"),
+    ])
+    speed = "\n".join([
+        _summer("fcs/kingair/speed-error-kt",
+                ["fcs/kingair/airspeed-cmd-kcas", "-velocities/vc-kts"], (-40.0, 40.0)),
+        # outer loop: slow (positive error) lowers the pitch-attitude command
+        _pid("fcs/kingair/speed-pid", "fcs/kingair/speed-error-kt",
+             g.speed_kp_rad_per_kt, g.speed_ki_rad_per_kt_s, 0.3),
+        _summer("fcs/kingair/theta-cmd-rad",
+                ["fcs/kingair/theta-trim-rad", "-fcs/kingair/speed-pid"]),
+        # inner loop: nose above the command needs positive (trailing-edge-down) elevator
+        _summer("fcs/kingair/theta-error-rad",
+                ["attitude/theta-rad", "-fcs/kingair/theta-cmd-rad"], (-0.5, 0.5)),
+        _gain("fcs/kingair/pitch-attitude-rad", "fcs/kingair/theta-error-rad",
+              g.pitch_attitude_rad_per_rad),
+        _gain("fcs/kingair/pitch-damping-rad", "velocities/q-rad_sec",
+              g.pitch_rate_rad_per_rad_s),
+        _fn("fcs/kingair/elevator-loop-rad",
+            f"        <product><property>{on}</property><sum>"
+            "<property>fcs/kingair/pitch-attitude-rad</property>"
+            "<property>fcs/kingair/pitch-damping-rad</property></sum></product>"),
+        _summer("fcs/kingair/elevator-cmd-rad",
+                ["fcs/kingair/elevator-pilot-rad", "fcs/kingair/elevator-loop-rad"]),
+    ])
+    bank = "\n".join([
+        _summer("fcs/kingair/bank-error-rad",
+                ["fcs/kingair/bank-cmd-rad", "-attitude/phi-rad"], (-1.0, 1.0)),
+        # ailerons: positive aileron rolls right
+        _pid("fcs/kingair/aileron-bank-pid", "fcs/kingair/bank-error-rad",
+             g.aileron_kp, g.aileron_ki, 0.6),
+        _gain("fcs/kingair/aileron-roll-damping", "velocities/p-rad_sec",
+              -g.roll_rate_rad_per_rad_s),
+        _fn("fcs/kingair/aileron-loop-rad",
+            f"        <product><property>{on}</property><sum>"
+            "<property>fcs/kingair/aileron-bank-pid</property>"
+            "<property>fcs/kingair/aileron-roll-damping</property></sum></product>"),
+        _summer("fcs/kingair/aileron-cmd-rad",
+                ["fcs/kingair/aileron-pilot-rad", "fcs/kingair/aileron-loop-rad"]),
+        # rudder for bank: negative rudder (nose right) rolls right via dihedral
+        _pid("fcs/kingair/rudder-bank-pid", "fcs/kingair/bank-error-rad",
+             -g.rudder_bank_kp, -g.rudder_bank_ki, 0.6),
+        _gain("fcs/kingair/rudder-roll-damping", "velocities/p-rad_sec", g.rudder_roll_rate),
+        _summer("fcs/kingair/rudder-bank-rad",
+                ["fcs/kingair/rudder-bank-pid", "fcs/kingair/rudder-roll-damping"]),
+        # differential thrust for bank: more left thrust yaws right, rolls right
+        _pid("fcs/kingair/thrust-bank-pid", "fcs/kingair/bank-error-rad",
+             g.thrust_bank_kp, g.thrust_bank_ki, 1.0),
+        _gain("fcs/kingair/thrust-roll-damping", "velocities/p-rad_sec", -g.thrust_roll_rate),
+        _summer("fcs/kingair/thrust-bank-norm",
+                ["fcs/kingair/thrust-bank-pid", "fcs/kingair/thrust-roll-damping"]),
+    ])
+    beta = "\n".join([
+        # rudder: beta > 0 needs nose right = negative rudder
+        _pid("fcs/kingair/rudder-beta-pid", "aero/beta-rad",
+             -g.beta_rudder_kp, -g.beta_rudder_ki, 0.6),
+        # throttles: beta > 0 needs more left thrust
+        _pid("fcs/kingair/thrust-beta-pid", "aero/beta-rad",
+             g.beta_thrust_kp, g.beta_thrust_ki, 1.0),
+        # yaw rate in excess of the coordinated-turn rate (g/V) sin(phi) cos(theta)
+        _fn("fcs/kingair/excess-yaw-rate-rad_sec",
+            "        <difference><property>velocities/r-rad_sec</property><product>"
+            "<value>32.174</value><quotient><value>1</value><max><value>50</value>"
+            "<property>velocities/vtrue-fps</property></max></quotient>"
+            "<sin><property>attitude/phi-rad</property></sin>"
+            "<cos><property>attitude/theta-rad</property></cos></product></difference>"),
+        _gain("fcs/kingair/yaw-damper-rad", "fcs/kingair/excess-yaw-rate-rad_sec",
+              g.yaw_damper_rad_per_rad_s),
+        _fn("fcs/kingair/rudder-loop-rad",
+            f"        <product><property>{on}</property><sum>"
+            "<product><property>fcs/kingair/bank-via-rudder</property>"
+            "<property>fcs/kingair/rudder-bank-rad</property></product>"
+            "<product><property>fcs/kingair/beta-via-rudder</property>"
+            "<property>fcs/kingair/rudder-beta-pid</property></product>"
+            "<property>fcs/kingair/yaw-damper-rad</property></sum></product>"),
+        _summer("fcs/kingair/rudder-cmd-rad",
+                ["fcs/kingair/rudder-pilot-rad", "fcs/kingair/rudder-loop-rad"]),
+        _fn("fcs/kingair/throttle-diff-norm",
+            f"        <product><property>{on}</property><sum>"
+            "<product><property>fcs/kingair/bank-via-thrust</property>"
+            "<property>fcs/kingair/thrust-bank-norm</property></product>"
+            "<product><property>fcs/kingair/beta-via-thrust</property>"
+            "<property>fcs/kingair/thrust-beta-pid</property></product></sum></product>"),
+    ])
+    return "\n".join([
+        '<?xml version="1.0"?>',
+        "<!-- King Air climbing-turn controllers, written by behavior.kingair.fcs -->",
+        '<system name="kingair-autopilot">',
+        props,
+        '  <channel name="channel selection">', sel, pilot, "  </channel>",
+        '  <channel name="airspeed with elevator">', speed, "  </channel>",
+        '  <channel name="bank">', bank, "  </channel>",
+        '  <channel name="sideslip and yaw damper">', beta, "  </channel>",
+        "</system>",
+        "",
+    ])
+
+
+def _switch(name, default, cases):
+    out = [f'    <switch name="{name}">', f"      <default value=\"{default}\"/>"]
+    for value, tests in cases:
+        out.append(f'      <test logic="AND" value="{value}">')
+        out.extend(f"        {t}" for t in tests)
+        out.append("      </test>")
+    out.append("    </switch>")
+    return "\n".join(out)
+
+
+def _actuator(name, inp, limit_deg, rate_deg_s, out):
+    import math
+
+    lim = math.radians(limit_deg)
+    rate = math.radians(rate_deg_s)
+    return "\n".join([
+        f'    <actuator name="{name}">', f"      <input>{inp}</input>",
+        f"      <rate_limit>{rate:.6g}</rate_limit>",
+        f"      <clipto><min>{-lim:.6g}</min><max>{lim:.6g}</max></clipto>",
+        f"      <output>{out}</output>", "    </actuator>",
+    ])
+
+
+def flight_control_xml(max_deflection_deg: tuple[float, float, float, float]) -> str:
+    """The ``<flight_control>`` element: failures, stuck surfaces, actuators, throttles.
+
+    Parameters
+    ----------
+    max_deflection_deg : tuple of float
+        (aileron, elevator, rudder, flap) deflection limits [deg], from
+        :attr:`behavior.kingair.data.AeroData.max_deflection_deg`.
+
+    Returns
+    -------
+    str
+        XML fragment to embed in the aircraft file. Surface positions go to
+        ``fcs/elevator-pos-rad``, ``fcs/left-aileron-pos-rad`` (right
+        aileron mirrors it), ``fcs/rudder-pos-rad``.
+    """
+    ail, elev, rud, _flap = max_deflection_deg
+    failed_now = _switch("fcs/kingair/left-engine-failed-now", 0, [(1, [
+        "fcs/kingair/left-engine-failed GE 0.5",
+        "simulation/sim-time-sec GE fcs/kingair/engine-failure-time-s",
+    ])])
+    channel_fail = "\n".join([
+        failed_now,
+        _fn("fcs/kingair/engine-power-factor[0]",
+            "        <difference><value>1</value>"
+            "<property>fcs/kingair/left-engine-failed-now</property></difference>"),
+        _fn("fcs/kingair/engine-power-factor[1]", "        <value>1</value>"),
+        _fn("fcs/kingair/feather-left-norm",
+            "        <property>fcs/kingair/left-engine-failed-now</property>",
+            output="fcs/feather-cmd-norm[0]"),
+        '    <lag_filter name="fcs/kingair/feathered-drag-norm">\n'
+        "      <input>fcs/kingair/left-engine-failed-now</input>\n"
+        "      <c1>0.4</c1>\n    </lag_filter>",
+    ])
+    surfaces = "\n".join([
+        _actuator("fcs/kingair/elevator-actuator", "fcs/kingair/elevator-cmd-rad",
+                  elev, 60.0, "fcs/elevator-pos-rad"),
+        _switch("fcs/kingair/aileron-live-rad", "fcs/kingair/aileron-cmd-rad",
+                [(0, ["fcs/kingair/ailerons-failed GE 0.5"])]),
+        _actuator("fcs/kingair/aileron-actuator", "fcs/kingair/aileron-live-rad",
+                  ail, 80.0, "fcs/left-aileron-pos-rad"),
+        _gain("fcs/kingair/right-aileron-rad", "fcs/left-aileron-pos-rad", -1.0,
+              output="fcs/right-aileron-pos-rad"),
+        _switch("fcs/kingair/rudder-live-rad", "fcs/kingair/rudder-cmd-rad",
+                [(0, ["fcs/kingair/rudder-failed GE 0.5"])]),
+        _actuator("fcs/kingair/rudder-actuator", "fcs/kingair/rudder-live-rad",
+                  rud, 60.0, "fcs/rudder-pos-rad"),
+    ])
+    thr = "\n".join([
+        _fn("fcs/kingair/throttle-left-norm",
+            "        <product><difference><value>1</value>"
+            "<property>fcs/kingair/left-engine-failed-now</property></difference>"
+            "<max><value>0</value><difference>"
+            "<property>fcs/throttle-cmd-norm[0]</property>"
+            "<max><value>0</value><product><value>-1</value>"
+            "<property>fcs/kingair/throttle-diff-norm</property></product></max>"
+            "</difference></max></product>"),
+        _fn("fcs/kingair/throttle-right-norm",
+            "        <max><value>0</value><difference>"
+            "<property>fcs/throttle-cmd-norm[1]</property>"
+            "<max><value>0</value><property>fcs/kingair/throttle-diff-norm</property></max>"
+            "</difference></max>"),
+        _gain("fcs/kingair/throttle-left-out", "fcs/kingair/throttle-left-norm", 1.0,
+              output="fcs/throttle-pos-norm[0]"),
+        _gain("fcs/kingair/throttle-right-out", "fcs/kingair/throttle-right-norm", 1.0,
+              output="fcs/throttle-pos-norm[1]"),
+    ])
+    return "\n".join([
+        '  <flight_control name="kingair-fcs">',
+        '    <channel name="engine failure">', channel_fail, "    </channel>",
+        '    <channel name="surfaces">', surfaces, "    </channel>",
+        '    <channel name="throttles">', thr, "    </channel>",
+        "  </flight_control>",
+    ])

@@ -1,0 +1,616 @@
+"""The 90 s climbing-turn scenario of [Agte2010]_ flown in JSBSim.
+
+One behavioural run per Markov state: start trimmed in a full-throttle,
+constant-speed climbing turn at 5,000 ft, 140 KCAS, 15 deg of right bank;
+fly 90 s at 120 Hz with the controllers of :mod:`behavior.kingair.fcs`
+(running inside JSBSim); fail the left engine at t = 10 s if the state says
+so; failed control surfaces are stuck at neutral for the whole run.
+
+Airspeed is **calibrated** airspeed (KCAS, JSBSim ``velocities/vc-kts``),
+held by the elevator loop; the paper's "140 kt, close to best cruise-climb
+speed" is an indicated speed.
+
+Trim
+----
+JSBSim's own trim (``simulation/do_simple_trim``) cannot trim this aircraft:
+its propulsion steady-state iteration steps 0.5 s, which makes the constant
+speed governor diverge, and its turn mode trims the throttle while we want
+full throttle with a free climb angle. :func:`trim_aircraft` therefore
+solves the steady coordinated turn itself, with JSBSim's equations of
+motion: unknowns angle of attack, sideslip, flight-path angle and the
+elevator, aileron and rudder commands; residuals the six body accelerations
+``udot, vdot, wdot, pdot, qdot, rdot`` computed by ``run_ic`` with the body
+rates of the steady turn ``p = -w sin(theta)``, ``q = w sin(phi) cos(theta)``,
+``r = w cos(phi) cos(theta)``, ``w = g tan(phi) / (V cos(gamma))``;
+Newton's method with a finite-difference Jacobian. Throttle is 1. The
+propellers are held at the fixed blade angle that absorbs the rated power at
+2,000 rpm (:func:`~behavior.kingair.propulsion.governed_pitch_deg`), JSBSim's
+propulsion steady state is run at that pitch, and the governor is switched
+back on when the run starts. The trim is done with all systems working; a
+failed surface then jumps to neutral at t = 0 (the trim values are small in
+a steady turn).
+
+Metrics
+-------
+* ``Ps = dh/dt + (V/g) dV/dt`` (V true airspeed) averaged over the last
+  10 s [Agte2010]_ eq. 3. Its average over a window is exactly the change of
+  energy height ``h + V^2/(2g)`` over the window divided by its length, so
+  it is computed from the window's end points (no numerical differentiation).
+* Average bank angle over the same window, from the 10 Hz samples.
+* Loss of aircraft, checked at 10 Hz: ``|bank| > 75 deg``, angle of attack
+  above the stall angle (the alpha of maximum CL, from the aircraft
+  manifest) plus 5 deg or below the polar's lowest alpha, ``|sideslip| >
+  25 deg``, or a non-finite state. The run stops there; the raw metrics are
+  computed over the 10 s before the loss, the filtered metrics are
+  Ps = -1000 ft/min and bank 0, as in [Agte2010]_.
+
+Performance: the loop is ``fdm.run()`` only; every 12th step reads a handful
+of pre-fetched property nodes (time series at 10 Hz, loss check).
+
+References
+----------
+.. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.
+.. [JSBSim] J. S. Berndt et al., "JSBSim Reference Manual", jsbsim.org.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import jsbsim
+import numpy as np
+
+from behavior.kingair import propulsion as _prop
+from behavior.kingair.aircraft_xml import AIRCRAFT_NAME, read_manifest
+from behavior.kingair.errors import KingAirError
+
+__all__ = [
+    "FAILURE_MODES",
+    "ScenarioError",
+    "UnknownFailureModeError",
+    "TrimError",
+    "ScenarioSettings",
+    "DEFAULT_SETTINGS",
+    "TrimResult",
+    "ScenarioResult",
+    "validate_failed_modes",
+    "trim_aircraft",
+    "run_scenario",
+    "LOST_PS_FT_MIN",
+]
+
+FAILURE_MODES = ("left_engine.failed", "rudder.stuck", "ailerons.stuck")
+"""Failure modes the scenario understands (component.mode)."""
+
+LOST_PS_FT_MIN = -1000.0
+"""Filtered Ps reported for a lost aircraft [ft/min] [Agte2010]_."""
+
+_G_FT_S2 = 32.174
+
+
+class ScenarioError(KingAirError):
+    """The scenario cannot be run (bad inputs, JSBSim failure)."""
+
+
+class UnknownFailureModeError(ScenarioError, ValueError):
+    """A failed-mode name is not one of :data:`FAILURE_MODES`."""
+
+
+class TrimError(ScenarioError):
+    """The steady climbing turn could not be trimmed."""
+
+
+@dataclass(frozen=True)
+class ScenarioSettings:
+    """Scenario constants (units in the names).
+
+    Attributes
+    ----------
+    altitude_ft, airspeed_kcas, bank_deg : float
+        Start and commanded state.
+    duration_s, rate_hz : float
+        Simulated time and integration rate.
+    engine_failure_time_s : float
+        Time of the left-engine failure in states that have it.
+    window_s : float
+        Averaging window at the end of the run.
+    sample_every : int
+        Steps between samples of the time series and loss checks.
+    max_bank_deg, max_sideslip_deg, stall_margin_deg : float
+        Loss-of-aircraft limits.
+    """
+
+    altitude_ft: float = 5000.0
+    airspeed_kcas: float = 140.0
+    bank_deg: float = 15.0
+    duration_s: float = 90.0
+    rate_hz: float = 120.0
+    engine_failure_time_s: float = 10.0
+    window_s: float = 10.0
+    sample_every: int = 12
+    max_bank_deg: float = 75.0
+    max_sideslip_deg: float = 25.0
+    stall_margin_deg: float = 5.0
+
+
+DEFAULT_SETTINGS = ScenarioSettings()
+
+
+@dataclass(frozen=True)
+class TrimResult:
+    """Trimmed steady climbing turn (all systems working).
+
+    Attributes
+    ----------
+    alpha_deg, beta_deg, gamma_deg, theta_deg, phi_deg : float
+        Angles of the trimmed state.
+    elevator_cmd_norm, aileron_cmd_norm, rudder_cmd_norm : float
+        Normalised trim commands (``fcs/pitch-trim-cmd-norm``,
+        ``fcs/aileron-cmd-norm``, ``fcs/rudder-cmd-norm``).
+    blade_angle_deg : float
+        Propeller blade angle absorbing the rated power at 2,000 rpm.
+    climb_rate_ft_min : float
+        Rate of climb of the trimmed turn.
+    max_residual : float
+        Largest absolute body acceleration left [ft/s^2 or rad/s^2].
+    iterations : int
+        Newton iterations used.
+    """
+
+    alpha_deg: float
+    beta_deg: float
+    gamma_deg: float
+    theta_deg: float
+    phi_deg: float
+    elevator_cmd_norm: float
+    aileron_cmd_norm: float
+    rudder_cmd_norm: float
+    blade_angle_deg: float
+    climb_rate_ft_min: float
+    max_residual: float
+    iterations: int
+
+
+@dataclass(frozen=True)
+class ScenarioResult:
+    """Outcome of one climbing-turn run.
+
+    Attributes
+    ----------
+    failed_modes : tuple of str
+        The state's failed modes, sorted.
+    ps_ft_min, bank_deg : float
+        Filtered metrics: raw values, or -1000 ft/min and 0 deg if lost.
+    ps_raw_ft_min, bank_raw_deg : float
+        Ps and average bank over the last ``window_s`` flown.
+    lost : bool
+        Whether the aircraft departed (see module docstring).
+    loss_reason : str or None
+        Which limit was crossed first.
+    loss_time_s : float or None
+        When.
+    time_s, sideslip_deg, bank_series_deg, altitude_ft, airspeed_kcas : tuple of float
+        Time series at ``rate_hz / sample_every`` (10 Hz).
+    trim : TrimResult
+        The trimmed start.
+    """
+
+    failed_modes: tuple[str, ...]
+    ps_ft_min: float
+    bank_deg: float
+    ps_raw_ft_min: float
+    bank_raw_deg: float
+    lost: bool
+    loss_reason: str | None
+    loss_time_s: float | None
+    time_s: tuple[float, ...] = field(repr=False)
+    sideslip_deg: tuple[float, ...] = field(repr=False)
+    bank_series_deg: tuple[float, ...] = field(repr=False)
+    altitude_ft: tuple[float, ...] = field(repr=False)
+    airspeed_kcas: tuple[float, ...] = field(repr=False)
+    trim: TrimResult = field(repr=False)
+
+
+def validate_failed_modes(failed_modes: Iterable[str]) -> tuple[str, ...]:
+    """Check failed-mode names and return them sorted and de-duplicated.
+
+    Parameters
+    ----------
+    failed_modes : iterable of str
+        Names from :data:`FAILURE_MODES`.
+
+    Returns
+    -------
+    tuple of str
+
+    Raises
+    ------
+    UnknownFailureModeError
+        If a name is unknown (or a bare string is passed).
+
+    Examples
+    --------
+    >>> validate_failed_modes(["rudder.stuck", "left_engine.failed"])
+    ('left_engine.failed', 'rudder.stuck')
+    >>> validate_failed_modes(["rudder.broken"])
+    Traceback (most recent call last):
+    ...
+    behavior.kingair.scenario.UnknownFailureModeError: unknown failed mode(s) ['rudder.broken']; known: left_engine.failed, rudder.stuck, ailerons.stuck
+    """
+    if isinstance(failed_modes, str):
+        raise UnknownFailureModeError(
+            f"failed_modes must be a collection of names, got the string {failed_modes!r}")
+    modes = tuple(failed_modes)
+    bad = sorted({m for m in modes if m not in FAILURE_MODES}, key=str)
+    if bad:
+        raise UnknownFailureModeError(
+            f"unknown failed mode(s) {bad}; known: {', '.join(FAILURE_MODES)}")
+    return tuple(sorted(set(modes)))
+
+
+class _Sim:
+    """A JSBSim instance rooted at one aircraft folder, with checked writes."""
+
+    def __init__(self, aircraft_dir: Path, rate_hz: float):
+        jsbsim.FGJSBBase().debug_lvl = 0
+        _silence_jsbsim_logger()
+        self.fdm = jsbsim.FGFDMExec(str(aircraft_dir))
+        self.fdm.set_debug_level(0)
+        try:
+            ok = self.fdm.load_model(AIRCRAFT_NAME)
+        except jsbsim.BaseError as exc:
+            raise ScenarioError(f"JSBSim cannot load {aircraft_dir}: {exc}") from exc
+        if not ok:
+            raise ScenarioError(f"JSBSim cannot load the aircraft in {aircraft_dir}")
+        self.fdm.set_dt(1.0 / rate_hz)
+        self.rate_hz = rate_hz
+        self.pm = self.fdm.get_property_manager()
+        self._nodes: dict[str, object] = {}
+
+    def node(self, name: str):
+        n = self._nodes.get(name)
+        if n is None:
+            if not self.pm.hasNode(name):
+                raise ScenarioError(f"JSBSim property {name!r} does not exist")
+            n = self.pm.get_node(name)
+            self._nodes[name] = n
+        return n
+
+    def set(self, name: str, value: float) -> None:
+        """Write a property that must already exist (a typo raises)."""
+        self.node(name).set_double_value(float(value))
+
+    def get(self, name: str) -> float:
+        return self.node(name).get_double_value()
+
+
+_LOGGER_SET = False
+
+
+def _silence_jsbsim_logger() -> None:
+    """Route JSBSim's log messages (trim chatter, warnings) to nowhere."""
+    global _LOGGER_SET
+    if _LOGGER_SET:
+        return
+
+    class _Quiet(jsbsim.FGLogger):
+        def set_level(self, level):
+            pass
+
+        def file_location(self, filename, line):
+            pass
+
+        def message(self, message):
+            pass
+
+        def format(self, format):
+            pass
+
+        def flush(self):
+            pass
+
+    try:
+        jsbsim.set_logger(_Quiet())
+    except Exception:  # pragma: no cover - older bindings without a logger API
+        pass
+    _LOGGER_SET = True
+
+
+_ACCELS = (
+    "accelerations/udot-ft_sec2",
+    "accelerations/vdot-ft_sec2",
+    "accelerations/wdot-ft_sec2",
+    "accelerations/pdot-rad_sec2",
+    "accelerations/qdot-rad_sec2",
+    "accelerations/rdot-rad_sec2",
+)
+_CONTROLS = ("fcs/pitch-trim-cmd-norm", "fcs/aileron-cmd-norm", "fcs/rudder-cmd-norm")
+
+
+def _set_state(sim: _Sim, s: ScenarioSettings, x) -> None:
+    """Set the IC of a steady coordinated turn for x = (alpha, beta, gamma [deg], controls)."""
+    alpha, beta, gamma, de, da, dr = (float(v) for v in x)
+    sim.set("ic/h-sl-ft", s.altitude_ft)
+    sim.set("ic/psi-true-deg", 0.0)
+    sim.set("ic/phi-deg", s.bank_deg)
+    sim.set("ic/beta-deg", beta)
+    sim.set("ic/alpha-deg", alpha)
+    sim.set("ic/gamma-deg", gamma)
+    sim.set("ic/vc-kts", s.airspeed_kcas)
+    theta = sim.get("ic/theta-rad")
+    phi = math.radians(s.bank_deg)
+    vt = sim.get("ic/vt-fps")
+    w = _G_FT_S2 * math.tan(phi) / (vt * math.cos(math.radians(gamma)))
+    sim.set("ic/p-rad_sec", -w * math.sin(theta))
+    sim.set("ic/q-rad_sec", w * math.sin(phi) * math.cos(theta))
+    sim.set("ic/r-rad_sec", w * math.cos(phi) * math.cos(theta))
+    for name, v in zip(_CONTROLS, (de, da, dr)):
+        sim.set(name, v)
+
+
+def _residual(sim: _Sim, s: ScenarioSettings, x) -> np.ndarray:
+    _set_state(sim, s, x)
+    sim.fdm.run_ic()
+    return np.array([sim.get(a) for a in _ACCELS])
+
+
+def _prepare(sim: _Sim, s: ScenarioSettings) -> None:
+    sim.set("fcs/kingair/controllers-on", 0.0)
+    sim.set("fcs/kingair/airspeed-cmd-kcas", s.airspeed_kcas)
+    sim.set("fcs/kingair/bank-cmd-rad", math.radians(s.bank_deg))
+    sim.set("fcs/kingair/engine-failure-time-s", s.engine_failure_time_s)
+    for flag in ("ailerons-failed", "rudder-failed", "left-engine-failed"):
+        sim.set(f"fcs/kingair/{flag}", 0.0)
+    sim.set("propulsion/set-running", -1)
+    for i in range(2):
+        sim.set(f"fcs/throttle-cmd-norm[{i}]", 1.0)
+        sim.set(f"fcs/advance-cmd-norm[{i}]", 1.0)
+        sim.set(f"fcs/feather-cmd-norm[{i}]", 0.0)
+
+
+def _set_props_fixed_pitch(sim: _Sim, pitch_deg: float) -> None:
+    for i in range(2):
+        sim.set(f"propulsion/engine[{i}]/constant-speed-mode", 0.0)
+        sim.set(f"propulsion/engine[{i}]/blade-angle", pitch_deg)
+
+
+_SPIN_UP_S = 4.0
+
+
+def _spin_up(sim: _Sim, pitch_deg: float) -> None:
+    """Spin the engines and propellers up to their steady state at fixed pitch.
+
+    JSBSim starts propellers at 0 rpm and its own steady-state iteration
+    (0.5 s steps) diverges from there, so the engines are run for
+    ``_SPIN_UP_S`` of simulated time with the equations of motion frozen
+    (``simulation/models/FGPropagate/enabled`` = 0): the airframe stays at
+    its initial condition while N1 and rpm settle. ``run_ic`` afterwards
+    resets the airframe state but not the propeller rpm.
+    """
+    _set_props_fixed_pitch(sim, pitch_deg)
+    sim.set("simulation/models/FGPropagate/enabled", 0.0)
+    run = sim.fdm.run
+    for _ in range(int(_SPIN_UP_S * sim.rate_hz)):
+        run()
+    sim.set("simulation/models/FGPropagate/enabled", 1.0)
+
+
+_TRIM_CACHE: dict[tuple, TrimResult] = {}
+
+
+def _solve_trim(sim: _Sim, s: ScenarioSettings, x0=None) -> TrimResult:
+    _prepare(sim, s)
+    x = np.array([3.0, 0.0, 4.0, 0.0, 0.0, 0.0] if x0 is None else x0, dtype=float)
+    _set_state(sim, s, x)
+    sim.fdm.run_ic()
+    rho = sim.get("atmosphere/rho-slugs_ft3")
+    pitch = _prop.governed_pitch_deg(sim.get("velocities/u-aero-fps"), rho,
+                                     _prop.PT6A_41.max_power_hp, _prop.HARTZELL_3_BLADE.max_rpm)
+    _spin_up(sim, pitch)
+    steps = np.array([0.01, 0.01, 0.01, 1e-3, 1e-3, 1e-3])
+    scale = np.array([1.0, 1.0, 1.0, 10.0, 10.0, 10.0])  # rad/s^2 weigh like 0.1 ft/s^2
+    f = _residual(sim, s, x)
+    it = 0
+    for it in range(1, 16):
+        if np.max(np.abs(f * scale)) < 1e-4:
+            break
+        jac = np.empty((6, 6))
+        for k in range(6):
+            xk = x.copy()
+            xk[k] += steps[k]
+            jac[:, k] = (_residual(sim, s, xk) - f) / steps[k]
+        try:
+            dx = np.linalg.solve(jac * scale[:, None], -f * scale)
+        except np.linalg.LinAlgError as exc:
+            raise TrimError(f"singular trim Jacobian at x={x.tolist()}") from exc
+        lim = np.array([3.0, 3.0, 3.0, 0.2, 0.2, 0.2])
+        dx = np.clip(dx, -lim, lim)
+        x = x + dx
+        f = _residual(sim, s, x)
+        if not np.all(np.isfinite(f)):
+            raise TrimError(f"non-finite accelerations while trimming at x={x.tolist()}")
+    resid = float(np.max(np.abs(f)))
+    if not (resid < 1e-2 and np.all(np.abs(x[3:]) <= 1.0) and abs(x[1]) < 10.0):
+        raise TrimError(
+            f"steady climbing turn did not trim: residual {resid:.3g}, state "
+            f"alpha={x[0]:.2f} beta={x[1]:.2f} gamma={x[2]:.2f} deg, commands "
+            f"{x[3]:.3f}/{x[4]:.3f}/{x[5]:.3f}")
+    theta = sim.get("ic/theta-deg")
+    climb = sim.get("ic/vt-fps") * math.sin(math.radians(x[2])) * 60.0
+    return TrimResult(
+        alpha_deg=float(x[0]), beta_deg=float(x[1]), gamma_deg=float(x[2]),
+        theta_deg=float(theta), phi_deg=s.bank_deg, elevator_cmd_norm=float(x[3]),
+        aileron_cmd_norm=float(x[4]), rudder_cmd_norm=float(x[5]),
+        blade_angle_deg=float(pitch), climb_rate_ft_min=float(climb),
+        max_residual=resid, iterations=it,
+    )
+
+
+def _start_trimmed(sim: _Sim, s: ScenarioSettings, trim: TrimResult) -> None:
+    """Put a fresh instance in the trimmed state, propellers governed, loops on."""
+    _prepare(sim, s)
+    x = (trim.alpha_deg, trim.beta_deg, trim.gamma_deg, trim.elevator_cmd_norm,
+         trim.aileron_cmd_norm, trim.rudder_cmd_norm)
+    _set_state(sim, s, x)
+    sim.fdm.run_ic()
+    _spin_up(sim, trim.blade_angle_deg)
+    _set_state(sim, s, x)
+    sim.fdm.run_ic()
+    sim.fdm.get_propulsion().get_steady_state()
+    for i in range(2):
+        sim.set(f"propulsion/engine[{i}]/constant-speed-mode", 1.0)
+    sim.set("fcs/kingair/theta-trim-rad", math.radians(trim.theta_deg))
+    sim.set("fcs/kingair/controllers-on", 1.0)
+
+
+def trim_aircraft(
+    aircraft_dir: str | os.PathLike, settings: ScenarioSettings = DEFAULT_SETTINGS
+) -> TrimResult:
+    """Trim the steady full-throttle climbing turn of one aircraft folder.
+
+    The result is cached per process by (folder, settings).
+
+    Parameters
+    ----------
+    aircraft_dir : path
+        Folder written by :func:`behavior.kingair.aircraft_xml.write_aircraft`.
+    settings : ScenarioSettings
+        Altitude, airspeed and bank of the turn.
+
+    Returns
+    -------
+    TrimResult
+
+    Raises
+    ------
+    TrimError
+        If Newton's method does not reach a steady state.
+    ScenarioError
+        If the folder is not a complete aircraft.
+    """
+    folder = Path(aircraft_dir).resolve()
+    read_manifest(folder)
+    key = (str(folder), settings)
+    hit = _TRIM_CACHE.get(key)
+    if hit is not None:
+        return hit
+    sim = _Sim(folder, settings.rate_hz)
+    trim = _solve_trim(sim, settings)
+    _TRIM_CACHE[key] = trim
+    return trim
+
+
+def _energy_height_ft(h_ft: float, vt_fps: float) -> float:
+    return h_ft + vt_fps * vt_fps / (2.0 * _G_FT_S2)
+
+
+def run_scenario(
+    aircraft_dir: str | os.PathLike,
+    failed_modes: Iterable[str] = (),
+    settings: ScenarioSettings = DEFAULT_SETTINGS,
+) -> ScenarioResult:
+    """Fly the 90 s climbing turn for one Markov state.
+
+    Parameters
+    ----------
+    aircraft_dir : path
+        Folder written by :func:`behavior.kingair.aircraft_xml.write_aircraft`
+        (JSBSim root: ``aircraft/``, ``engine/``, ``systems/``).
+    failed_modes : iterable of str
+        Subset of :data:`FAILURE_MODES`.
+    settings : ScenarioSettings
+        Scenario constants.
+
+    Returns
+    -------
+    ScenarioResult
+
+    Raises
+    ------
+    UnknownFailureModeError
+        For a failed-mode name not in :data:`FAILURE_MODES`.
+    TrimError, ScenarioError
+        If the start cannot be trimmed or JSBSim fails.
+    """
+    modes = validate_failed_modes(failed_modes)
+    folder = Path(aircraft_dir).resolve()
+    manifest = read_manifest(folder)
+    trim = trim_aircraft(folder, settings)
+    s = settings
+    sim = _Sim(folder, s.rate_hz)
+    _start_trimmed(sim, s, trim)
+    sim.set("fcs/kingair/left-engine-failed", float("left_engine.failed" in modes))
+    sim.set("fcs/kingair/rudder-failed", float("rudder.stuck" in modes))
+    sim.set("fcs/kingair/ailerons-failed", float("ailerons.stuck" in modes))
+
+    n_steps = int(round(s.duration_s * s.rate_hz))
+    every = int(s.sample_every)
+    n_samples = n_steps // every + 1
+    dt_sample = every / s.rate_hz
+    alpha_hi = float(manifest["alpha_stall_deg"]) + s.stall_margin_deg
+    alpha_lo = float(manifest["alpha_min_deg"])
+    phi_lim, beta_lim = s.max_bank_deg, s.max_sideslip_deg
+
+    n_beta, n_phi, n_h = (sim.node("aero/beta-deg"), sim.node("attitude/phi-deg"),
+                          sim.node("position/h-sl-ft"))
+    n_vc, n_vt, n_alpha = (sim.node("velocities/vc-kts"), sim.node("velocities/vtrue-fps"),
+                           sim.node("aero/alpha-deg"))
+    data = np.full((n_samples, 6), np.nan)
+    run = sim.fdm.run
+    lost_reason = None
+    k = 0
+    for k in range(n_samples):
+        if k:
+            for _ in range(every):
+                run()
+        row = (n_beta.get_double_value(), n_phi.get_double_value(), n_h.get_double_value(),
+               n_vc.get_double_value(), n_vt.get_double_value(), n_alpha.get_double_value())
+        data[k] = row
+        b, p, _h, _v, _vt, a = row
+        if not (abs(p) <= phi_lim and abs(b) <= beta_lim and alpha_lo <= a <= alpha_hi):
+            if not all(math.isfinite(v) for v in row):
+                lost_reason = "non-finite state"
+            elif abs(p) > phi_lim:
+                lost_reason = f"|bank| {abs(p):.1f} deg > {phi_lim:g} deg"
+            elif abs(b) > beta_lim:
+                lost_reason = f"|sideslip| {abs(b):.1f} deg > {beta_lim:g} deg"
+            else:
+                lost_reason = (f"angle of attack {a:.1f} deg outside "
+                               f"[{alpha_lo:g}, {alpha_hi:g}] deg")
+            break
+    data = data[: k + 1]
+    t = np.arange(k + 1) * dt_sample
+    t_end = t[-1]
+    win = max(1, int(round(s.window_s / dt_sample)))
+    i0 = max(0, len(t) - 1 - win)
+    span = t_end - t[i0]
+    if span > 0:
+        e0 = _energy_height_ft(data[i0, 2], data[i0, 4])
+        e1 = _energy_height_ft(data[-1, 2], data[-1, 4])
+        ps_raw = (e1 - e0) / span * 60.0
+        bank_raw = float(np.mean(data[i0:, 1]))
+    else:
+        ps_raw = bank_raw = float("nan")
+    lost = lost_reason is not None or not math.isfinite(ps_raw)
+    if lost and lost_reason is None:
+        lost_reason = "non-finite metrics"
+    return ScenarioResult(
+        failed_modes=modes,
+        ps_ft_min=LOST_PS_FT_MIN if lost else float(ps_raw),
+        bank_deg=0.0 if lost else bank_raw,
+        ps_raw_ft_min=float(ps_raw),
+        bank_raw_deg=bank_raw,
+        lost=lost,
+        loss_reason=lost_reason,
+        loss_time_s=float(t_end) if lost else None,
+        time_s=tuple(float(v) for v in t),
+        sideslip_deg=tuple(float(v) for v in data[:, 0]),
+        bank_series_deg=tuple(float(v) for v in data[:, 1]),
+        altitude_ft=tuple(float(v) for v in data[:, 2]),
+        airspeed_kcas=tuple(float(v) for v in data[:, 3]),
+        trim=trim,
+    )
