@@ -111,6 +111,7 @@ def aircraft_key(
     mass: MassProperties,
     aero: AeroData,
     engine_location_in: tuple[float, float, float],
+    gains: _fcs.ControllerGains = _fcs.DEFAULT_GAINS,
 ) -> str:
     """Hash (hex, 16 characters) identifying an aircraft folder.
 
@@ -122,6 +123,8 @@ def aircraft_key(
         Discipline outputs.
     engine_location_in : tuple of float
         Right propeller hub (x, y, z) [in]; the left one mirrors y.
+    gains : ControllerGains, optional
+        Controller gains written into the systems file.
 
     Returns
     -------
@@ -145,7 +148,7 @@ def aircraft_key(
             "engine_location_in": list(engine_location_in),
             "engine": _jsonable(_prop.PT6A_41),
             "propeller": _jsonable(_prop.HARTZELL_3_BLADE),
-            "gains": _jsonable(_fcs.DEFAULT_GAINS),
+            "gains": _jsonable(gains),
         },
         sort_keys=True,
     )
@@ -426,6 +429,7 @@ def write_aircraft(
     aero: AeroData,
     engine_location_in: tuple[float, float, float],
     cache_dir: str | os.PathLike | None = None,
+    gains: _fcs.ControllerGains = _fcs.DEFAULT_GAINS,
 ) -> Path:
     """Write (or reuse) the JSBSim root folder of one design.
 
@@ -441,6 +445,8 @@ def write_aircraft(
         Right propeller hub (x, y, z) [in].
     cache_dir : path, optional
         Parent of the per-design folders; default :func:`default_cache_dir`.
+    gains : ControllerGains, optional
+        Controller gains (part of the cache key).
 
     Returns
     -------
@@ -464,7 +470,7 @@ def write_aircraft(
     True
     """
     parent = Path(cache_dir) if cache_dir is not None else default_cache_dir()
-    key = aircraft_key(design, mass, aero, engine_location_in)
+    key = aircraft_key(design, mass, aero, engine_location_in, gains)
     final = parent / f"kingair-{key}"
     if is_complete(final):
         return final
@@ -473,7 +479,8 @@ def write_aircraft(
                                                                       engine_location_in),
         f"engine/{_prop.ENGINE_FILE}.xml": _prop.engine_xml(),
         f"engine/{_prop.PROPELLER_FILE}.xml": _prop.propeller_xml(),
-        "systems/kingair_autopilot.xml": _fcs.autopilot_system_xml(aero.max_deflection_deg),
+        "systems/kingair_autopilot.xml": _fcs.autopilot_system_xml(aero.max_deflection_deg,
+                                                                   gains),
     }
     try:
         parent.mkdir(parents=True, exist_ok=True)

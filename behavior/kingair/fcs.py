@@ -32,8 +32,11 @@ Channel selection (documented choice where the paper is silent)
 * airspeed: an outer PI loop turns the airspeed error into a pitch-attitude
   command about the trim attitude ``fcs/kingair/theta-trim-rad``; an inner
   loop flies it with the elevator (attitude and pitch-rate feedback).
-* sideslip with the rudder only when the rudder works **and** is not already
-  flying the bank; otherwise with differential thrust.
+* sideslip with the rudder when the rudder works **and** is not already
+  flying the bank (PI); otherwise with differential thrust, proportional only,
+  so it cannot wind an engine down to idle against the sideslip that a
+  rudder-flown bank needs; not at all when differential thrust flies the
+  bank (state 6: the sideslip is what rolls the aircraft there).
 * yaw damper whenever the rudder works (the real aircraft has one): rudder
   proportional to the yaw rate in excess of the steady coordinated-turn rate
   ``(g/V) sin(phi) cos(theta)``, which damps the Dutch roll without opposing
@@ -117,16 +120,16 @@ class ControllerGains:
     aileron_kp: float = 1.5
     aileron_ki: float = 0.3
     roll_rate_rad_per_rad_s: float = 0.5
-    rudder_bank_kp: float = 1.5
-    rudder_bank_ki: float = 0.3
-    rudder_roll_rate: float = 0.8
+    rudder_bank_kp: float = 0.8
+    rudder_bank_ki: float = 0.2
+    rudder_roll_rate: float = 1.5
     thrust_bank_kp: float = 3.0
     thrust_bank_ki: float = 0.5
     thrust_roll_rate: float = 1.5
     beta_rudder_kp: float = 1.5
     beta_rudder_ki: float = 1.0
-    beta_thrust_kp: float = 3.0
-    beta_thrust_ki: float = 1.0
+    beta_thrust_kp: float = 2.0
+    beta_thrust_ki: float = 0.0
     yaw_damper_rad_per_rad_s: float = 0.8
 
 
@@ -223,8 +226,9 @@ def autopilot_system_xml(
             "<difference><value>1</value><property>fcs/kingair/rudder-failed</property>"
             "</difference></product>"),
         _fn("fcs/kingair/beta-via-thrust",
-            "        <difference><value>1</value>"
-            "<property>fcs/kingair/beta-via-rudder</property></difference>"),
+            "        <difference><value>1</value><sum>"
+            "<property>fcs/kingair/beta-via-rudder</property>"
+            "<property>fcs/kingair/bank-via-thrust</property></sum></difference>"),
     ])
     speed = "\n".join([
         _summer("fcs/kingair/speed-error-kt",
