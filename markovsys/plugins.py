@@ -224,10 +224,10 @@ def _import_ref(ref: str, search_path: tuple[str, ...]):
         module = importlib.import_module(module_name)
     except ModuleNotFoundError as exc:
         if exc.name and module_name.startswith(exc.name):
-            looked = ", ".join(search_path) if search_path else "sys.path"
+            looked = f"{', '.join(search_path)} and sys.path" if search_path else "sys.path"
             raise BehaviorError(
-                f"behavioural model {ref!r}: no module {module_name!r} (looked in {looked} and "
-                "sys.path; put the module beside the spec or on PYTHONPATH)") from None
+                f"behavioural model {ref!r}: no module {module_name!r} (looked in {looked}; put "
+                "the module beside the spec or on PYTHONPATH)") from None
         raise BehaviorError(f"behavioural model {ref!r} cannot be imported: "
                             f"{type(exc).__name__}: {exc}") from exc
     except Exception as exc:  # noqa: BLE001

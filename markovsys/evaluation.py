@@ -1,0 +1,385 @@
+"""Evaluation of every state of a chain with a behavioural model [Agte2010]_.
+
+The method runs the behavioural model once per Markov state (and design) to get
+the state's performance G_k. This module turns a chain into *jobs*, runs the
+jobs that are not already in the cache, and maps the results back to states.
+
+Jobs
+----
+A job is a unique pair (design, relevant failed modes). The relevant failed
+modes of a state are its failed modes filtered by the model's ``reacts_to``;
+states with the same relevant modes share one job (e.g. ``bus.failed+pump.failed*3``
+and ``pump.failed*3`` when the model reacts only to the pumps), and in the
+``sequence`` order all sequences of the same set share one job, since the
+model sees counts, not order. The ``truncated`` state is never evaluated.
+
+Each job is keyed by :func:`markovsys.cache.job_key` (model name and version,
+options, design, relevant failed modes). Results are stored in the cache one
+by one as they arrive, so a run that is killed and started again evaluates
+only what was missing and gives the same answer.
+
+Failures
+--------
+A job fails, without stopping the others, when the model raises, returns a
+non-finite or non-numeric metric, runs past the timeout (its worker process is
+killed) or crashes its worker. Failed jobs are stored with their message and
+their states are class ``unknown``. A later run reuses a failure (the model is
+deterministic) unless ``retry_failed`` is set; a timed-out job is retried when
+the new timeout is longer than the one it ran into.
+
+References
+----------
+.. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from dataclasses import dataclass
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from .cache import CachedResult, ResultCache, job_key
+from .chain import Chain
+from .errors import BehaviorError, EvaluationError
+from .executors import Executor, Task, make_executor
+from .plugins import BehaviorModel, ModelRef, check_model, load_model, relevant_modes
+from .progress import Progress
+
+__all__ = ["Job", "StateResult", "EvaluationResult", "plan_jobs", "evaluate", "model_ref"]
+
+
+@dataclass(frozen=True)
+class Job:
+    """One behavioural run: the relevant failed modes and the states that share it.
+
+    Attributes
+    ----------
+    key : str
+        Cache key.
+    failed_modes : mapping of str to int
+        Relevant failed modes (after ``reacts_to``).
+    states : tuple of int
+        Indices of the states that use this job.
+    """
+
+    key: str
+    failed_modes: Mapping[str, int]
+    states: tuple[int, ...]
+
+    @property
+    def label(self) -> str:
+        """The failed modes as a state label (``nominal`` when none)."""
+        return "+".join(k if n == 1 else f"{k}*{n}"
+                        for k, n in sorted(self.failed_modes.items())) or "nominal"
+
+
+@dataclass(frozen=True)
+class StateResult:
+    """The evaluation of one state.
+
+    Attributes
+    ----------
+    index : int
+    label : str
+    status : {"ok", "failed", "truncated"}
+    metrics : mapping of str to float
+        Empty unless ``ok``.
+    series : mapping or None
+    message : str
+        Why the evaluation failed.
+    failure : str
+        Kind of failure (see :class:`markovsys.executors.Outcome`).
+    job : str or None
+        Cache key of the job (``None`` for ``truncated``).
+    cached : bool
+        Whether the result came from the cache.
+    elapsed_s : float
+    """
+
+    index: int
+    label: str
+    status: str
+    metrics: Mapping[str, float]
+    series: Mapping[str, list] | None = None
+    message: str = ""
+    failure: str = ""
+    job: str | None = None
+    cached: bool = False
+    elapsed_s: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        """Whether the state has metrics."""
+        return self.status == "ok"
+
+
+@dataclass(frozen=True)
+class EvaluationResult:
+    """The evaluation of every state of a chain.
+
+    Attributes
+    ----------
+    model, version : str
+        The model's name and version.
+    states : tuple of StateResult
+        By state index.
+    jobs : tuple of Job
+    n_cached : int
+        Jobs whose result came from the cache.
+    n_evaluated : int
+        Jobs run now.
+    n_failed : int
+        Jobs (cached or run now) that failed.
+    elapsed_s : float
+        Wall time of the evaluation step.
+    executor : str
+        Description of the executor (empty if nothing had to run).
+    cache_path : str or None
+    """
+
+    model: str
+    version: str
+    states: tuple[StateResult, ...]
+    jobs: tuple[Job, ...]
+    n_cached: int
+    n_evaluated: int
+    n_failed: int
+    elapsed_s: float
+    executor: str = ""
+    cache_path: str | None = None
+
+    @property
+    def n_jobs(self) -> int:
+        """Number of jobs."""
+        return len(self.jobs)
+
+    @property
+    def metric_names(self) -> tuple[str, ...]:
+        """Every metric returned by a successful evaluation, sorted."""
+        return tuple(sorted({k for s in self.states if s.ok for k in s.metrics}))
+
+    def performance(self, metric: str) -> np.ndarray:
+        """``G`` of ``metric`` per state index (``nan`` where unknown).
+
+        Examples
+        --------
+        >>> r = EvaluationResult("m", "1", (StateResult(0, "nominal", "ok", {"g": 2.0}),
+        ...                                 StateResult(1, "a.x", "failed", {})), (), 0, 0, 1, 0.0)
+        >>> r.performance("g")
+        array([ 2., nan])
+        """
+        return np.array([s.metrics.get(metric, np.nan) if s.ok else np.nan for s in self.states],
+                        dtype=float)
+
+
+def _options(chain: Chain) -> tuple[Mapping[str, Any], Mapping[str, Any]]:
+    b = chain.spec.behavior
+    if b is None:
+        return {}, {}
+    return dict(b.options), dict(b.design)
+
+
+def plan_jobs(chain: Chain, model: BehaviorModel, options: Mapping[str, Any] | None = None,
+              design: Mapping[str, Any] | None = None) -> list[Job]:
+    """The unique jobs of a chain, in order of their first state.
+
+    Parameters
+    ----------
+    chain : Chain
+    model : BehaviorModel
+        Gives ``name``, ``version`` and ``reacts_to``.
+    options, design : mapping, optional
+        Default: the spec's ``behavior.options`` and ``behavior.design``.
+
+    Examples
+    --------
+    >>> import markovsys as ms
+    >>> from markovsys.table_model import TableModel
+    >>> spec = ms.loads_spec('''
+    ... markovsys: 1
+    ... name: two
+    ... components:
+    ...   - {name: a, modes: [{name: failed, rate: 1.0e-3}]}
+    ...   - {name: b, modes: [{name: failed, rate: 2.0e-3}]}
+    ... ''')
+    >>> class OnlyA(TableModel):
+    ...     reacts_to = ("a.failed",)
+    >>> [(j.label, j.states) for j in plan_jobs(ms.build_chain(spec), OnlyA())]
+    [('nominal', (0, 2)), ('a.failed', (1, 3))]
+    """
+    o, d = _options(chain)
+    options = o if options is None else options
+    design = d if design is None else design
+    reacts_to = getattr(model, "reacts_to", None)
+    by_key: dict[str, tuple[dict, list[int]]] = {}
+    for i in range(chain.n_states):
+        if i == chain.truncated:
+            continue
+        rel = relevant_modes(chain.state(i).failed, reacts_to)
+        key = job_key(model.name, model.version, options, design, rel)
+        if key in by_key:
+            by_key[key][1].append(i)
+        else:
+            by_key[key] = (rel, [i])
+    return [Job(k, rel, tuple(states)) for k, (rel, states) in by_key.items()]
+
+
+def model_ref(name_or_model, spec=None) -> tuple[BehaviorModel, ModelRef]:
+    """Load a model and make the :class:`ModelRef` by which workers load it again.
+
+    Parameters
+    ----------
+    name_or_model : str or model object
+        A name as in ``behavior.model``, or a model object whose class is
+        importable (``module:Class``; workers instantiate the class anew).
+    spec : Spec, optional
+        Its folder is searched first for a ``module:attr`` model.
+
+    Raises
+    ------
+    BehaviorError
+        If the model cannot be loaded, or an object's class cannot be
+        re-imported by a worker.
+    """
+    search = ()
+    if spec is not None and spec.source and os.path.isfile(spec.source):
+        search = (os.path.dirname(os.path.abspath(spec.source)),)
+    extra = tuple(os.path.abspath(p) for p in sys.path if p and os.path.isdir(p))
+    if isinstance(name_or_model, str):
+        model = load_model(name_or_model, search_path=search)
+        return model, ModelRef(name_or_model, search, extra)
+    model = check_model(name_or_model)
+    cls = model if isinstance(model, type) else type(model)
+    if cls.__module__ in ("__main__", "builtins") or "<locals>" in cls.__qualname__:
+        raise BehaviorError(f"behavioural model {model.name!r}: its class "
+                            f"{cls.__module__}.{cls.__qualname__} cannot be imported by worker "
+                            "processes; define it in a module and name it 'module:attr'")
+    return model, ModelRef(f"{cls.__module__}:{cls.__qualname__}", search, extra)
+
+
+def _retry(res: CachedResult, timeout_s: float | None, retry_failed: bool) -> bool:
+    if res.ok:
+        return False
+    if retry_failed:
+        return True
+    if res.failure == "timeout":
+        return timeout_s is None or timeout_s > res.elapsed_s * 1.05
+    return False
+
+
+def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
+             executor: str | Executor = "processes", workers: int | None = None,
+             scheduler: str | None = None, cache: str | os.PathLike | ResultCache | None = None,
+             timeout_s: float | None = None, retry_failed: bool = False,
+             progress: bool | None = None, stderr=None) -> EvaluationResult:
+    """Evaluate every state of ``chain`` with the behavioural model.
+
+    Parameters
+    ----------
+    chain : Chain
+    model : str or model object, optional
+        Default: the spec's ``behavior.model``.
+    executor : {"serial", "processes", "dask"} or Executor
+    workers : int, optional
+        Worker processes (default: one per core).
+    scheduler : str, optional
+        Dask scheduler address (implies ``executor="dask"``).
+    cache : path or ResultCache, optional
+        Where results are kept; ``None`` keeps nothing between runs.
+    timeout_s : float, optional
+        Per-job timeout (default: the spec's ``behavior.timeout_s``; none if unset).
+    retry_failed : bool
+        Evaluate again the jobs whose cached result is a failure.
+    progress : bool, optional
+        Show a progress bar on standard error (default: when it is a terminal).
+    stderr : file object, optional
+        Standard error of the worker processes (the model's prints).
+
+    Returns
+    -------
+    EvaluationResult
+
+    Raises
+    ------
+    BehaviorError
+        If the model cannot be loaded (here or in a worker).
+    SpecError
+        If the spec has no ``behavior`` section and no model is given.
+    """
+    spec = chain.spec
+    if model is None:
+        if spec.behavior is None:
+            raise spec.error("behavior", "evaluating states needs a 'behavior' section naming "
+                                         "the model")
+        model = spec.behavior.model
+    if timeout_s is None and spec.behavior is not None:
+        timeout_s = spec.behavior.timeout_s
+    if timeout_s is not None and not timeout_s > 0:
+        raise EvaluationError(f"the timeout must be > 0 s, got {timeout_s!r}")
+    m, ref = model_ref(model, spec)
+    options, design = _options(chain)
+    jobs = plan_jobs(chain, m, options, design)
+    start = time.monotonic()
+
+    own_cache = cache is not None and not isinstance(cache, ResultCache)
+    db = ResultCache(cache) if own_cache else cache
+    try:
+        known = db.get_many(j.key for j in jobs) if db is not None else {}
+        todo = [j for j in jobs if j.key not in known or _retry(known[j.key], timeout_s,
+                                                                 retry_failed)]
+        results: dict[str, tuple[CachedResult, bool]] = {
+            k: (r, True) for k, r in known.items()}
+        described = ""
+        if todo:
+            ex = executor if isinstance(executor, Executor) else make_executor(
+                executor, workers=workers, scheduler=scheduler, stderr=stderr)
+            described = ex.describe()
+            tasks = [Task(i, dict(j.failed_modes), design, options) for i, j in enumerate(todo)]
+            bar = Progress(len(todo), label=f"evaluating {m.name}", enabled=progress)
+            try:
+                stream = ex.imap(ref, tasks, timeout_s)
+                try:
+                    for out in stream:
+                        job = todo[out.job_id]
+                        if out.fatal:
+                            raise BehaviorError(f"a worker process cannot load the model: "
+                                                f"{out.message}")
+                        res = CachedResult(job.key, m.name, m.version, out.status,
+                                           dict(out.metrics), out.series, out.message,
+                                           out.elapsed_s, dict(job.failed_modes),
+                                           failure=out.failure)
+                        if db is not None:
+                            db.put(res)
+                        results[job.key] = (res, False)
+                        bar.update(failed=not out.ok)
+                finally:
+                    stream.close()
+            finally:
+                bar.close()
+                if not isinstance(executor, Executor):
+                    ex.close()
+    finally:
+        if own_cache:
+            db.close()
+
+    states = []
+    for job in jobs:
+        res, cached = results[job.key]
+        for i in job.states:
+            states.append(StateResult(i, chain.labels[i], res.status, dict(res.metrics),
+                                      res.series, res.message, res.failure, job.key, cached,
+                                      res.elapsed_s))
+    if chain.truncated is not None:
+        states.append(StateResult(chain.truncated, chain.labels[chain.truncated], "truncated",
+                                  {}, message="not evaluated: the truncated state space"))
+    states.sort(key=lambda s: s.index)
+    n_failed = sum(1 for j in jobs if not results[j.key][0].ok)
+    n_evaluated = sum(1 for j in jobs if not results[j.key][1])
+    return EvaluationResult(
+        m.name, m.version, tuple(states), tuple(jobs), len(jobs) - n_evaluated, n_evaluated,
+        n_failed, time.monotonic() - start, described,
+        None if db is None else getattr(db, "path", None))

@@ -1,0 +1,66 @@
+"""Test behavioural models: one that fails on demand, and ones that cannot be used.
+
+``Faulty`` computes ``g = g0 - penalty * (failed units)`` and ``spare = units
+left``; the options choose states (by label) for which it raises, hangs,
+returns NaN or kills its process, and a file to which it appends one line per
+evaluation (label and process id), so tests can count evaluations.
+"""
+
+import math
+import os
+import time
+
+__all__ = ["Faulty", "FaultyV2", "NoEvaluate", "Picky"]
+
+
+def _label(failed_modes):
+    return "+".join(k if n == 1 else f"{k}*{n}" for k, n in sorted(failed_modes.items())) \
+        or "nominal"
+
+
+class Faulty:
+    """Raises, hangs, returns NaN or crashes for the states named in the options."""
+
+    name = "faulty"
+    version = "1"
+    reacts_to = None
+
+    def evaluate(self, failed_modes, design, options):
+        label = _label(failed_modes)
+        log = options.get("log")
+        if log:
+            with open(log, "a", encoding="utf-8") as fh:
+                fh.write(f"{label} {os.getpid()} {self.version}\n")
+        if label in options.get("raise_for", ()):
+            raise RuntimeError(f"model blew up for {label}")
+        if label in options.get("hang_for", ()):
+            time.sleep(3600)
+        if label in options.get("crash_for", ()):
+            os._exit(3)
+        if options.get("sleep_s"):
+            time.sleep(float(options["sleep_s"]))
+        units = sum(failed_modes.values())
+        if label in options.get("nan_for", ()):
+            return {"g": math.nan, "spare": 0.0}
+        g = float(design.get("g0", 100.0)) - float(options.get("penalty", 10.0)) * units
+        return {"g": g, "spare": float(options.get("units", 3)) - units}
+
+
+class FaultyV2(Faulty):
+    """The same model under a new version (for cache invalidation)."""
+
+    version = "2"
+
+
+class NoEvaluate:
+    """Breaks the protocol: no evaluate method."""
+
+    name = "no-evaluate"
+    version = "1"
+
+
+class Picky(Faulty):
+    """Reacts only to ``a.failed``."""
+
+    name = "picky"
+    reacts_to = ("a.failed",)
