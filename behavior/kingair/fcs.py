@@ -27,16 +27,22 @@ values and the loops start from zero.
 
 Channel selection (documented choice where the paper is silent)
 ---------------------------------------------------------------
-* bank with ailerons if they work; else with the rudder (through dihedral,
-  negative rudder = nose right = roll right); else with differential thrust.
 * airspeed: an outer PI loop turns the airspeed error into a pitch-attitude
   command about the trim attitude ``fcs/kingair/theta-trim-rad``; an inner
   loop flies it with the elevator (attitude and pitch-rate feedback).
-* sideslip with the rudder when the rudder works **and** is not already
-  flying the bank (PI); otherwise with differential thrust, proportional only,
-  so it cannot wind an engine down to idle against the sideslip that a
-  rudder-flown bank needs; not at all when differential thrust flies the
-  bank (state 6: the sideslip is what rolls the aircraft there).
+* bank with the ailerons if they work (PI plus roll-rate damping).
+* without ailerons, bank through sideslip: a PI loop turns the bank error
+  into a sideslip command (negative sideslip rolls right through the
+  dihedral effect), limited to ``sideslip_cmd_max_rad``. That is how both
+  "bank with rudder" and "bank with differential thrust" work physically
+  (yaw, then roll from sideslip); a cascade keeps the inner yaw loop
+  well-damped across designs.
+* sideslip (to zero, or to that command) with the rudder when it works (PI);
+  otherwise with differential thrust (proportional only, so it cannot wind an
+  engine down to idle; positive = more left thrust).
+* state 7 (left engine, rudder and ailerons failed): no control of bank, as
+  in the paper's table; the throttle still holds sideslip (it can only
+  reduce the live engine).
 * yaw damper whenever the rudder works (the real aircraft has one): rudder
   proportional to the yaw rate in excess of the steady coordinated-turn rate
   ``(g/V) sin(phi) cos(theta)``, which damps the Dutch roll without opposing
@@ -101,14 +107,17 @@ class ControllerGains:
         Bank error [rad] to aileron [rad] (and per second).
     roll_rate_rad_per_rad_s : float
         Roll-rate damping to aileron.
-    rudder_bank_kp, rudder_bank_ki, rudder_roll_rate : float
-        Bank error to rudder, used when the ailerons have failed.
-    thrust_bank_kp, thrust_bank_ki, thrust_roll_rate : float
-        Bank error [rad] to differential throttle [-].
+    sideslip_bank_kp, sideslip_bank_ki, sideslip_roll_rate : float
+        Bank error [rad] (and roll rate [rad/s]) to sideslip command [rad],
+        used when the ailerons have failed.
+    sideslip_cmd_max_rad : float
+        Limit of the sideslip command.
     beta_rudder_kp, beta_rudder_ki : float
-        Sideslip [rad] to rudder [rad].
+        Sideslip error [rad] to rudder [rad].
     beta_thrust_kp, beta_thrust_ki : float
-        Sideslip [rad] to differential throttle [-].
+        Sideslip error [rad] to differential throttle [-].
+    thrust_yaw_damping_per_rad_s : float
+        Excess yaw rate [rad/s] to differential throttle (without rudder).
     yaw_damper_rad_per_rad_s : float
         Yaw rate in excess of the coordinated-turn rate to rudder.
     """
@@ -120,16 +129,15 @@ class ControllerGains:
     aileron_kp: float = 1.5
     aileron_ki: float = 0.3
     roll_rate_rad_per_rad_s: float = 0.5
-    rudder_bank_kp: float = 0.8
-    rudder_bank_ki: float = 0.2
-    rudder_roll_rate: float = 1.5
-    thrust_bank_kp: float = 3.0
-    thrust_bank_ki: float = 0.5
-    thrust_roll_rate: float = 1.5
+    sideslip_bank_kp: float = 0.5
+    sideslip_bank_ki: float = 0.1
+    sideslip_roll_rate: float = 0.5
+    sideslip_cmd_max_rad: float = 0.15
     beta_rudder_kp: float = 1.5
     beta_rudder_ki: float = 1.0
-    beta_thrust_kp: float = 2.0
+    beta_thrust_kp: float = 3.0
     beta_thrust_ki: float = 0.0
+    thrust_yaw_damping_per_rad_s: float = 4.0
     yaw_damper_rad_per_rad_s: float = 0.8
 
 
@@ -210,25 +218,20 @@ def autopilot_system_xml(
     sel = "\n".join([
         _fn("fcs/kingair/integrators-hold",
             f"        <difference><value>1</value><property>{on}</property></difference>"),
+        _fn("fcs/kingair/rudder-works",
+            "        <difference><value>1</value>"
+            "<property>fcs/kingair/rudder-failed</property></difference>"),
         _fn("fcs/kingair/bank-via-ailerons",
             "        <difference><value>1</value>"
             "<property>fcs/kingair/ailerons-failed</property></difference>"),
-        _fn("fcs/kingair/bank-via-rudder",
+        # ailerons failed: bank through a sideslip command, unless the state has
+        # nothing left to yaw with symmetrically (state 7: no control of bank)
+        _fn("fcs/kingair/bank-via-sideslip",
             "        <product><property>fcs/kingair/ailerons-failed</property>"
-            "<difference><value>1</value><property>fcs/kingair/rudder-failed</property>"
-            "</difference></product>"),
-        _fn("fcs/kingair/bank-via-thrust",
-            "        <product><property>fcs/kingair/ailerons-failed</property>"
-            "<property>fcs/kingair/rudder-failed</property></product>"),
-        _fn("fcs/kingair/beta-via-rudder",
-            "        <product><difference><value>1</value>"
-            "<property>fcs/kingair/ailerons-failed</property></difference>"
-            "<difference><value>1</value><property>fcs/kingair/rudder-failed</property>"
-            "</difference></product>"),
-        _fn("fcs/kingair/beta-via-thrust",
-            "        <difference><value>1</value><sum>"
-            "<property>fcs/kingair/beta-via-rudder</property>"
-            "<property>fcs/kingair/bank-via-thrust</property></sum></difference>"),
+            "<difference><value>1</value><product>"
+            "<property>fcs/kingair/rudder-failed</property>"
+            "<property>fcs/kingair/left-engine-failed</property></product></difference>"
+            "</product>"),
     ])
     speed = "\n".join([
         _summer("fcs/kingair/speed-error-kt",
@@ -266,25 +269,25 @@ def autopilot_system_xml(
             "<property>fcs/kingair/aileron-roll-damping</property></sum></product>"),
         _summer("fcs/kingair/aileron-cmd-rad",
                 ["fcs/kingair/aileron-pilot-rad", "fcs/kingair/aileron-loop-rad"]),
-        # rudder for bank: negative rudder (nose right) rolls right via dihedral
-        _pid("fcs/kingair/rudder-bank-pid", "fcs/kingair/bank-error-rad",
-             -g.rudder_bank_kp, -g.rudder_bank_ki, 0.6),
-        _gain("fcs/kingair/rudder-roll-damping", "velocities/p-rad_sec", g.rudder_roll_rate),
-        _summer("fcs/kingair/rudder-bank-rad",
-                ["fcs/kingair/rudder-bank-pid", "fcs/kingair/rudder-roll-damping"]),
-        # differential thrust for bank: more left thrust yaws right, rolls right
-        _pid("fcs/kingair/thrust-bank-pid", "fcs/kingair/bank-error-rad",
-             g.thrust_bank_kp, g.thrust_bank_ki, 1.0),
-        _gain("fcs/kingair/thrust-roll-damping", "velocities/p-rad_sec", -g.thrust_roll_rate),
-        _summer("fcs/kingair/thrust-bank-norm",
-                ["fcs/kingair/thrust-bank-pid", "fcs/kingair/thrust-roll-damping"]),
+        # without ailerons: negative sideslip (wind from the left) rolls right
+        # through the dihedral effect (Clbeta < 0)
+        _pid("fcs/kingair/sideslip-bank-pid", "fcs/kingair/bank-error-rad",
+             -g.sideslip_bank_kp, -g.sideslip_bank_ki, g.sideslip_cmd_max_rad),
+        _gain("fcs/kingair/sideslip-roll-damping", "velocities/p-rad_sec",
+              g.sideslip_roll_rate),
+        _fn("fcs/kingair/beta-cmd-rad",
+            "        <product><property>fcs/kingair/bank-via-sideslip</property><sum>"
+            "<property>fcs/kingair/sideslip-bank-pid</property>"
+            "<property>fcs/kingair/sideslip-roll-damping</property></sum></product>"),
     ])
     beta = "\n".join([
-        # rudder: beta > 0 needs nose right = negative rudder
-        _pid("fcs/kingair/rudder-beta-pid", "aero/beta-rad",
+        _summer("fcs/kingair/beta-error-rad",
+                ["aero/beta-rad", "-fcs/kingair/beta-cmd-rad"], (-0.5, 0.5)),
+        # rudder: sideslip above the command needs nose right = negative rudder
+        _pid("fcs/kingair/rudder-beta-pid", "fcs/kingair/beta-error-rad",
              -g.beta_rudder_kp, -g.beta_rudder_ki, 0.6),
-        # throttles: beta > 0 needs more left thrust
-        _pid("fcs/kingair/thrust-beta-pid", "aero/beta-rad",
+        # throttles: sideslip above the command needs more left thrust
+        _pid("fcs/kingair/thrust-beta-pid", "fcs/kingair/beta-error-rad",
              g.beta_thrust_kp, g.beta_thrust_ki, 1.0),
         # yaw rate in excess of the coordinated-turn rate (g/V) sin(phi) cos(theta)
         _fn("fcs/kingair/excess-yaw-rate-rad_sec",
@@ -297,19 +300,18 @@ def autopilot_system_xml(
               g.yaw_damper_rad_per_rad_s),
         _fn("fcs/kingair/rudder-loop-rad",
             f"        <product><property>{on}</property><sum>"
-            "<product><property>fcs/kingair/bank-via-rudder</property>"
-            "<property>fcs/kingair/rudder-bank-rad</property></product>"
-            "<product><property>fcs/kingair/beta-via-rudder</property>"
-            "<property>fcs/kingair/rudder-beta-pid</property></product>"
+            "<property>fcs/kingair/rudder-beta-pid</property>"
             "<property>fcs/kingair/yaw-damper-rad</property></sum></product>"),
         _summer("fcs/kingair/rudder-cmd-rad",
                 ["fcs/kingair/rudder-pilot-rad", "fcs/kingair/rudder-loop-rad"]),
+        # yaw damping with the throttles: yawing right needs more right thrust
+        _gain("fcs/kingair/thrust-yaw-damping", "fcs/kingair/excess-yaw-rate-rad_sec",
+              -g.thrust_yaw_damping_per_rad_s),
         _fn("fcs/kingair/throttle-diff-norm",
-            f"        <product><property>{on}</property><sum>"
-            "<product><property>fcs/kingair/bank-via-thrust</property>"
-            "<property>fcs/kingair/thrust-bank-norm</property></product>"
-            "<product><property>fcs/kingair/beta-via-thrust</property>"
-            "<property>fcs/kingair/thrust-beta-pid</property></product></sum></product>"),
+            f"        <product><property>{on}</property>"
+            "<property>fcs/kingair/rudder-failed</property><sum>"
+            "<property>fcs/kingair/thrust-beta-pid</property>"
+            "<property>fcs/kingair/thrust-yaw-damping</property></sum></product>"),
     ])
     return "\n".join([
         '<?xml version="1.0"?>',

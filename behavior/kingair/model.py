@@ -1,0 +1,293 @@
+"""The King Air 200 behavioural model: design in, climbing-turn metrics out.
+
+The integrated model of [Agte2010]_ (their Figure 2) as a chain of verbs,
+each a function of typed inputs to typed outputs::
+
+    Design --weights.mass_properties--> MassProperties
+           --aero.aero_data------------> AeroData
+           --aircraft_xml.write_aircraft-> JSBSim folder
+           --scenario.run_scenario------> ScenarioResult
+
+:func:`evaluate` runs the whole chain for one Markov state and returns the
+metrics the engine classifies; :func:`simulate` returns the full
+:class:`~behavior.kingair.scenario.ScenarioResult` (time series included);
+:class:`KingAirClimbingTurn` is the plugin the engine loads through the
+``markovsys.behaviors`` entry point.
+
+Caching: building an aircraft runs AVL (about a second). The built folder is
+remembered per process and, on disk, in ``<cache>/index/<key>.txt`` where the
+key hashes the design, the writer version and the source of the upstream
+discipline modules (so editing ``aero.py`` invalidates it). Delete the cache
+folder to force a rebuild.
+
+``source="reference"`` builds from :mod:`behavior.kingair.reference`
+(published-data stand-in, for testing the flight side in isolation) instead
+of the weights and AVL disciplines.
+
+References
+----------
+.. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.
+.. [JSBSim] J. S. Berndt et al., "JSBSim Reference Manual", jsbsim.org.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+from behavior.kingair import aircraft_xml as _xml
+from behavior.kingair.errors import KingAirError
+from behavior.kingair.scenario import (
+    DEFAULT_SETTINGS,
+    FAILURE_MODES,
+    ScenarioResult,
+    ScenarioSettings,
+    run_scenario,
+    validate_failed_modes,
+)
+
+__all__ = [
+    "KingAirClimbingTurn",
+    "build_aircraft",
+    "engine_location_in",
+    "evaluate",
+    "simulate",
+    "METRIC_NAMES",
+]
+
+METRIC_NAMES = ("ps_ft_min", "bank_deg", "ps_raw_ft_min", "bank_raw_deg", "lost")
+"""Keys of the mapping :func:`evaluate` returns."""
+
+_UPSTREAM = ("design.py", "geometry.py", "weights.py", "aero.py", "avl_geometry.py", "data.py")
+_BUILT: dict[tuple, Path] = {}
+
+
+def _as_design(design):
+    from behavior.kingair.design import Design
+
+    if design is None:
+        return Design.baseline()
+    if isinstance(design, Design):
+        return design
+    if isinstance(design, Mapping):
+        return Design.from_mapping(design)
+    raise KingAirError(
+        f"design must be None, a Design or a mapping of Table 1 names, got {type(design)!r}")
+
+
+def engine_location_in(design) -> tuple[float, float, float]:
+    """Right propeller hub (x, y, z) [in] of a design, from its geometry.
+
+    The propeller sits at the nacelle nose (spinner); the left one mirrors y.
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    tuple of float
+    """
+    from behavior.kingair.geometry import geometry
+
+    g = geometry(design)
+    return (12.0 * g.nacelle_nose_x_ft, 12.0 * g.nacelle_y_ft, 12.0 * g.nacelle_z_ft)
+
+
+def _upstream_fingerprint() -> str:
+    h = hashlib.sha256(_xml.WRITER_VERSION.encode())
+    here = Path(__file__).parent
+    for name in _UPSTREAM:
+        p = here / name
+        h.update(name.encode())
+        h.update(p.read_bytes() if p.is_file() else b"-")
+    return h.hexdigest()[:16]
+
+
+def build_aircraft(
+    design=None,
+    cache_dir: str | os.PathLike | None = None,
+    *,
+    source: str = "chain",
+) -> Path:
+    """Run design -> weights -> aero -> XML and return the JSBSim folder.
+
+    Parameters
+    ----------
+    design : Design, mapping of str to float, or None
+        Table 1 variables (names not given keep their baseline value);
+        ``None`` is the baseline.
+    cache_dir : path, optional
+        Cache parent folder (default
+        :func:`behavior.kingair.aircraft_xml.default_cache_dir`).
+    source : {"chain", "reference"}
+        ``"chain"``: weights and AVL disciplines; ``"reference"``: the
+        published-data reference dataset (``design`` then only names the
+        folder; the reference data do not depend on it).
+
+    Returns
+    -------
+    Path
+        JSBSim root folder.
+
+    Raises
+    ------
+    KingAirError
+        From any discipline (design, weights, aero, XML).
+    """
+    parent = Path(cache_dir) if cache_dir is not None else _xml.default_cache_dir()
+    if source == "reference":
+        from behavior.kingair import reference as ref
+
+        mapping = {} if design is None else dict(
+            design.to_mapping() if hasattr(design, "to_mapping") else design)
+        return _xml.write_aircraft(mapping, ref.reference_mass_properties(),
+                                   ref.reference_aero_data(),
+                                   ref.REFERENCE_ENGINE_LOCATION_IN, parent)
+    if source != "chain":
+        raise KingAirError(f"source must be 'chain' or 'reference', got {source!r}")
+    d = _as_design(design)
+    key = hashlib.sha256(f"{d.design_hash()}|{_upstream_fingerprint()}".encode()).hexdigest()[:24]
+    mem = _BUILT.get((str(parent), key))
+    if mem is not None and _xml.is_complete(mem):
+        return mem
+    index = parent / "index" / f"{key}.txt"
+    if index.is_file():
+        folder = parent / index.read_text().strip()
+        if _xml.is_complete(folder):
+            _BUILT[(str(parent), key)] = folder
+            return folder
+    from behavior.kingair.aero import aero_data
+    from behavior.kingair.weights import mass_properties
+
+    mass = mass_properties(d)
+    aero = aero_data(d, mass)
+    folder = _xml.write_aircraft(d.to_mapping(), mass, aero, engine_location_in(d), parent)
+    index.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=index.parent, prefix=".idx-")
+    with os.fdopen(fd, "w") as fh:
+        fh.write(folder.name)
+    os.replace(tmp, index)
+    _BUILT[(str(parent), key)] = folder
+    return folder
+
+
+def _mode_names(failed_modes) -> tuple[str, ...]:
+    if isinstance(failed_modes, Mapping):
+        failed_modes = [k for k, n in failed_modes.items() if n]
+    return validate_failed_modes(failed_modes)
+
+
+def simulate(
+    failed_modes: Iterable[str] | Mapping[str, int] = (),
+    design=None,
+    *,
+    cache_dir: str | os.PathLike | None = None,
+    source: str = "chain",
+    settings: ScenarioSettings = DEFAULT_SETTINGS,
+) -> ScenarioResult:
+    """Fly one state of one design and return everything (time series too).
+
+    Parameters
+    ----------
+    failed_modes : iterable of str, or mapping of str to int
+        Failed modes (names from
+        :data:`behavior.kingair.scenario.FAILURE_MODES`); a mapping counts a
+        mode as failed when its value is non-zero.
+    design : Design, mapping, or None
+        See :func:`build_aircraft`.
+    cache_dir, source
+        See :func:`build_aircraft`.
+    settings : ScenarioSettings
+        Scenario constants.
+
+    Returns
+    -------
+    ScenarioResult
+    """
+    modes = _mode_names(failed_modes)
+    folder = build_aircraft(design, cache_dir, source=source)
+    return run_scenario(folder, modes, settings)
+
+
+def evaluate(
+    failed_modes: Iterable[str] | Mapping[str, int] = (),
+    design=None,
+    **kwargs: Any,
+) -> dict[str, float]:
+    """Climbing-turn metrics of one Markov state [Agte2010]_.
+
+    Parameters
+    ----------
+    failed_modes : iterable of str, or mapping of str to int
+        Failed modes.
+    design : Design, mapping, or None
+        Table 1 variables; ``None`` is the baseline.
+    **kwargs
+        Passed to :func:`simulate` (``cache_dir``, ``source``, ``settings``).
+
+    Returns
+    -------
+    dict of str to float
+        ``ps_ft_min`` and ``bank_deg`` (filtered: -1000 and 0 for a lost
+        aircraft), ``ps_raw_ft_min``, ``bank_raw_deg`` and ``lost`` (0 or 1).
+
+    Raises
+    ------
+    UnknownFailureModeError
+        For an unknown failed-mode name.
+    """
+    r = simulate(failed_modes, design, **kwargs)
+    return {
+        "ps_ft_min": float(r.ps_ft_min),
+        "bank_deg": float(r.bank_deg),
+        "ps_raw_ft_min": float(r.ps_raw_ft_min),
+        "bank_raw_deg": float(r.bank_raw_deg),
+        "lost": 1.0 if r.lost else 0.0,
+    }
+
+
+class KingAirClimbingTurn:
+    """The King Air 200 climbing-turn model as a markovsys behavioural plugin.
+
+    ``options`` may hold ``cache_dir`` (aircraft cache folder), ``source``
+    (``"chain"`` or ``"reference"``) and ``series`` (true: return a
+    :class:`markovsys.plugins.Evaluation` with the time series).
+    Raw metrics of a lost aircraft can be non-finite (a diverged state); they
+    are then replaced by the filtered values so the engine gets finite floats.
+    """
+
+    name = "kingair-climbing-turn"
+    version = "1"
+    reacts_to = FAILURE_MODES
+
+    def evaluate(self, failed_modes, design, options):
+        """Metrics of one state (see :func:`evaluate`)."""
+        import math
+
+        opts = dict(options or {})
+        r = simulate(failed_modes, design or None, cache_dir=opts.get("cache_dir"),
+                     source=opts.get("source", "chain"))
+        metrics = {
+            "ps_ft_min": float(r.ps_ft_min),
+            "bank_deg": float(r.bank_deg),
+            "ps_raw_ft_min": float(r.ps_raw_ft_min),
+            "bank_raw_deg": float(r.bank_raw_deg),
+            "lost": 1.0 if r.lost else 0.0,
+        }
+        if not math.isfinite(metrics["ps_raw_ft_min"]):
+            metrics["ps_raw_ft_min"] = metrics["ps_ft_min"]
+        if not math.isfinite(metrics["bank_raw_deg"]):
+            metrics["bank_raw_deg"] = metrics["bank_deg"]
+        if opts.get("series"):
+            from markovsys.plugins import Evaluation
+
+            return Evaluation(metrics, {
+                "time_s": r.time_s, "sideslip_deg": r.sideslip_deg,
+                "bank_deg": r.bank_series_deg, "altitude_ft": r.altitude_ft,
+                "airspeed_kcas": r.airspeed_kcas})
+        return metrics
