@@ -117,7 +117,7 @@ class Design:
     vtail_sweep_deg: float = 28.0  # estimate (quarter chord; LE ~45 deg incl. dorsal)
     vtail_tc: float = 0.12  # estimate
     vtail_root_z_ft: float = 1.5  # estimate: fin root on the raised tail cone (height 14 ft 10 in check)
-    vtail_root_te_x_ft: float = 43.3  # estimate: rudder TE near the tail cone end
+    vtail_root_le_x_ft: float = 24.6  # estimate: fin root LE incl. dorsal (rudder TE ~43.3 ft)
 
     # --- fuselage ---------------------------------------------------------------
     fuselage_length_ft: float = 43.83  # 43 ft 10 in overall (aeropedia)

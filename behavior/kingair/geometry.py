@@ -14,7 +14,8 @@ Assumptions
   ``tan L_n = tan L_m - 4/A (n - m)(1 - taper)/(1 + taper)`` (Raymer, ch. 4).
 * The wing root section is on the aircraft centreline (the carry-through
   inside the fuselage is part of the reference area, as usual).
-* The fin's root trailing edge is at ``vtail_root_te_x_ft``; the horizontal
+* The fin's root leading edge is at ``vtail_root_le_x_ft`` (as in an AVL
+  file with fixed section leading edges: a larger fin grows aft); the horizontal
   tail (a T-tail) sits on the fin tip with its root trailing edge at the fin
   tip trailing edge. A taller or more swept fin therefore also moves the
   horizontal tail aft.
@@ -123,8 +124,8 @@ class Geometry:
     ----------
     wing, htail, vtail : Planform
     wing_sections : tuple of Section
-        Right-wing AVL sections: root, flap end, aileron start, aileron end,
-        tip (the left wing is the mirror image).
+        Right-wing AVL sections: root (centreline), fuselage side, flap end,
+        aileron start, aileron end, tip (the left wing is the mirror image).
     htail_sections : tuple of Section
         Right half of the horizontal tail: root (on the fin tip) and tip.
     vtail_sections : tuple of Section
@@ -330,14 +331,16 @@ def geometry(design: Design) -> Geometry:
             span_frac=eta,
         )
 
-    etas = sorted({0.0, d.flap_span_frac, d.aileron_span_start_frac, d.aileron_span_end_frac, 1.0})
+    eta_side = min(0.5 * d.fuselage_width_ft / semispan, 0.5 * d.flap_span_frac)
+    etas = sorted(
+        {0.0, eta_side, d.flap_span_frac, d.aileron_span_start_frac, d.aileron_span_end_frac, 1.0}
+    )
     wing_sections = tuple(wing_section(e) for e in etas)
 
-    # Fin: root trailing edge fixed, root LE from the root chord.
-    vt_root_chord = 2.0 * d.vtail_area_ft2 / (d.vtail_height_ft * (1.0 + d.vtail_taper))
+    # Fin: root leading edge fixed.
     vtail = _planform(
         d.vtail_area_ft2, d.vtail_height_ft, d.vtail_taper, d.vtail_sweep_deg,
-        d.vtail_root_te_x_ft - vt_root_chord, d.vtail_root_z_ft, single_panel=True,
+        d.vtail_root_le_x_ft, d.vtail_root_z_ft, single_panel=True,
     )
     vt_tan_le = math.tan(math.radians(vtail.sweep_le_deg))
     vt_tip_le_x = vtail.root_le_x_ft + d.vtail_height_ft * vt_tan_le

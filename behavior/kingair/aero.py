@@ -1,0 +1,625 @@
+"""Aerodynamics of a King Air 200 design: AVL plus a parasite-drag build-up [Agte2010]_.
+
+The aerodynamics discipline of [Agte2010]_ (their Figure 2, item 3). The
+vortex-lattice program AVL ([AVL]_, through its Python build ``optvl``) gives
+the lift curve, induced drag, pitching moment, the flap and elevator
+increments and the stability and control derivatives; a component build-up
+([Raymer]_ section 12.5) gives the parasite drag, and a simple stall model
+caps the lift.
+
+Flight condition
+----------------
+Derivatives are taken at the scenario's start, 140 kt at 5,000 ft ISA
+(Mach 0.215), trimmed to CL = :data:`TRIM_CL` (0.45, the cruise-climb lift
+coefficient at 12,500 lb: W / (q S) = 12,500 / (66.4 x 303) = 0.62 in level
+flight at 140 KTAS; 0.45 is the brief's value, the mid-climb weight and the
+15 deg bank hardly matter for the linear derivatives) with the elevator
+trimming Cm = 0, about the mission c.g. from :mod:`behavior.kingair.weights`.
+
+Polar (``alpha_deg``, ``cl``, ``cd``, ``cm``)
+---------------------------------------------
+* AVL CL(alpha), Cm(alpha) at zero elevator, -10 ... 20 deg in 2 deg steps.
+* CD = cd0 + CDi (AVL, surface integration) + lift-dependent profile drag
+  ``K_PROFILE (CL - CL_MIN_DRAG)**2`` with K_PROFILE = 0.010 and
+  CL_MIN_DRAG = 0.15 (estimate: the growth of section drag away from the
+  drag bucket of a cambered 23-series section), + post-stall separation drag.
+* Stall (estimate, documented here, not from AVL): CLmax clean
+  = :data:`CLMAX_CLEAN` x cos(sweep)/cos(4 deg) (Raymer eq. 12.15 scaling
+  with sweep), CLmin = -0.6 CLmax. The curve follows AVL up to 0.9 CLmax,
+  bends over a parabola tangent to the linear curve that peaks at CLmax,
+  then loses 0.03 per degree, floored at 0.75 CLmax. Beyond the peak the
+  drag grows by 1.2 sin^2(alpha - alpha_stall).
+
+Parasite drag (``cd0``)
+-----------------------
+Raymer's component build-up, fully turbulent flat-plate skin friction
+Cf = 0.455 / (log10 Re)^2.58 / (1 + 0.144 M^2)^0.65 at 140 kt / 5,000 ft
+(propeller wash over the wing roots and nacelles; a laminar run is not
+credited), form factors FF = [1 + 0.6/0.3 t/c + 100 (t/c)^4][1.34 M^0.18
+cos^0.28 Lambda] for surfaces, 1 + 60/f^3 + f/400 for the fuselage and
+1 + 0.35/f for the nacelles, interference Q = 1.0 (filleted low wing,
+fuselage), 1.04 (T-tail surfaces), 1.5 (nacelles on the wing). Wetted areas
+of surfaces: 2 x exposed area x (1 + 0.25 t/c). Miscellaneous:
+``CD_MISC_FT2`` = 1.0 ft^2 (engine intake/exhaust stacks and oil coolers of
+two PT6A nacelles, windshield, antennas; estimate) and leakage and
+protuberances +5 % (Raymer, propeller aircraft 2-5 %). Baseline: 0.0254
+(see :func:`parasite_drag`); the minimum of the whole polar is then about
+0.029 (washout makes the span loading poor at low CL), against about 0.02
+at the low-CL end of the C-12C flight-test polar quoted by [Agte2010]_.
+
+Feathered propeller (``cd_feathered_prop_nacelle``)
+---------------------------------------------------
+Extra drag of one dead engine with its propeller feathered, on top of the
+clean nacelle drag already in ``cd0``: a drag coefficient of 0.02 based on
+the propeller disc area (estimate; feathered blades are nearly edge-on,
+published values lie around 0.01-0.03 of disc area) plus 25 % of that
+nacelle's own parasite drag for inlet spillage and the lost cowl/cooling
+flow. About 0.0045 at the baseline.
+
+Fin effectiveness (``K_FIN``)
+-----------------------------
+AVL models the fuselage as a slender body (source/doublet line) that adds
+the full Munk yawing moment (Cnbeta about -0.09 here) but gives the fin
+neither the end-plate (reflection) effect of the fuselage nor the body
+sidewash. With the fin as AVL sees it, the baseline is directionally
+unstable (Cnbeta = -0.017), which the aircraft is not. The fin's share of
+every lateral-directional derivative (beta, p and r derivatives and all
+rudder derivatives; found by a second AVL run without the fin at the same
+alpha and elevator) is therefore multiplied by ``K_FIN`` = 1.7. Bounds for
+the factor: the fuselage end-plate alone (effective fin aspect ratio about
+1.5x geometric, Helmbold lift slope ratio about 1.5) and the full DATCOM /
+Raymer side-force slope with sidewash (0.724 + 3.06 (Sv/S)/(1 + cos L) +
+0.4 zw/d + 0.009 A, about 1.9x AVL's fin). 1.7 is the middle; it gives
+Cnbeta = +0.046 and |Cnbeta/Clbeta| = 0.27, below the 0.33 rule of thumb,
+as [Agte2010]_ report for the King Air 200. This is a calibration and the
+least certain number in the module.
+
+At the fin's very low aspect ratio (0.59, Table 1's 116.8 ft^2 over
+8.33 ft) the fin's side force depends on its height far more than on its
+area (slender-surface behaviour); in AVL a larger area at fixed height even
+lowers Cnbeta slightly, while a taller fin raises it strongly.
+
+Sign conventions and units
+--------------------------
+As documented in :mod:`behavior.kingair.data`: per radian, stability axes;
+rate derivatives per pb/2V, qc/2V, rb/2V (AVL's p', q', r'). AVL's control
+derivatives are per degree and are multiplied by 180/pi here; the control
+gains in :mod:`behavior.kingair.avl_geometry` give ``cl_da > 0`` for a right
+roll command and ``cn_dr < 0`` for positive (trailing-edge-left) rudder.
+Propeller slipstream and thrust effects are not modelled (AVL has none).
+
+References
+----------
+.. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.
+.. [AVL] M. Drela, H. Youngren, "AVL 3.x User Primer" (avl_doc.txt): run
+   case variables, stability-axis derivatives, control derivatives per degree.
+.. [Raymer] D. P. Raymer, "Aircraft Design: A Conceptual Approach", AIAA,
+   section 12.5 (component build-up), eq. 12.15 (CLmax with sweep).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import math
+import os
+import sys
+import tempfile
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+
+from .avl_geometry import CONTROL_NAMES, avl_input
+from .data import AeroData, MassProperties
+from .design import Design
+from .errors import AeroError
+from .geometry import Geometry, geometry
+from .weights import gross_properties, mass_properties
+
+__all__ = [
+    "TRIM_CL",
+    "TRIM_SPEED_KT",
+    "TRIM_ALTITUDE_FT",
+    "CLMAX_CLEAN",
+    "ALPHA_DEG",
+    "MAX_DEFLECTION_DEG",
+    "AeroAnalysis",
+    "aero_data",
+    "aero_analysis",
+    "parasite_drag",
+]
+
+#: Trim lift coefficient of the derivative run (cruise climb, the brief's ~0.45).
+TRIM_CL = 0.45
+#: Scenario start speed and altitude ([Agte2010]_ section 4).
+TRIM_SPEED_KT = 140.0
+TRIM_ALTITUDE_FT = 5000.0
+#: Clean CLmax of the baseline (4 deg sweep); estimate, the brief's ~1.6.
+CLMAX_CLEAN = 1.6
+#: Angle-of-attack breakpoints of the polar tables, degrees.
+ALPHA_DEG: tuple[float, ...] = tuple(float(a) for a in range(-10, 21, 2))
+#: Deflection limits (aileron, elevator, rudder, flap), degrees; estimates typical
+#: of the type (King Air 200 flaps 35 deg full; others not from a primary source).
+MAX_DEFLECTION_DEG: tuple[float, float, float, float] = (15.0, 20.0, 25.0, 35.0)
+
+#: Fin effectiveness factor for the fuselage end-plate effect AVL omits (module notes).
+K_FIN = 1.7
+K_PROFILE = 0.010
+CL_MIN_DRAG = 0.15
+CD_MISC_FT2 = 1.0
+LEAKAGE_PROTUBERANCE = 0.05
+FEATHERED_DISC_CD = 0.02
+NACELLE_SPILLAGE_FRAC = 0.25
+FLAP_SECANT_DEG = 30.0
+#: Raymer eq. 12.61 flap profile-drag factor, slotted flaps (0.0074 per degree above 10).
+F_FLAP_SLOTTED = 0.0074
+
+_RAD = math.pi / 180.0
+
+
+@dataclass(frozen=True)
+class AeroAnalysis:
+    """Everything the aero run produced: the hand-over data and diagnostics.
+
+    Attributes
+    ----------
+    data : AeroData
+        The hand-over object (what :func:`aero_data` returns).
+    alpha_trim_deg, elevator_trim_deg : float
+        Trim at ``TRIM_CL`` about the reference point (AVL's elevator angle,
+        trailing edge down positive).
+    cl_max : float
+        Clean CLmax of the stall model.
+    static_margin : float
+        AVL's static margin (neutral point minus c.g., fraction of MAC).
+    neutral_point_x_ft : float
+    cd0_breakdown : tuple of (name, D/q ft^2)
+    mach : float
+    span_efficiency : float
+        AVL's span efficiency at trim.
+    """
+
+    data: AeroData
+    alpha_trim_deg: float
+    elevator_trim_deg: float
+    cl_max: float
+    static_margin: float
+    neutral_point_x_ft: float
+    cd0_breakdown: tuple[tuple[str, float], ...]
+    mach: float
+    span_efficiency: float
+
+
+# ---------------------------------------------------------------------------
+# atmosphere and parasite drag
+# ---------------------------------------------------------------------------
+def _isa(h_ft: float) -> tuple[float, float, float]:
+    """ISA density (slug/ft^3), speed of sound (ft/s), viscosity (slug/ft/s) below 36,089 ft."""
+    theta = 1.0 - 6.8756e-6 * h_ft
+    t_r = 518.67 * theta
+    rho = 0.0023769 * theta**4.2561
+    a = math.sqrt(1.4 * 1716.49 * t_r)
+    t_k = t_r / 1.8
+    mu = 1.458e-6 * t_k**1.5 / (t_k + 110.4) * 0.0208854  # Sutherland, Pa s -> slug/ft/s
+    return rho, a, mu
+
+
+def _flight_condition() -> tuple[float, float, float]:
+    """Mach, Reynolds number per ft and dynamic pressure (lb/ft^2) of the trim point."""
+    rho, a, mu = _isa(TRIM_ALTITUDE_FT)
+    v = TRIM_SPEED_KT * 1.687810
+    return v / a, rho * v / mu, 0.5 * rho * v * v
+
+
+def _cf_turbulent(re: float, mach: float) -> float:
+    return 0.455 / (math.log10(re) ** 2.58 * (1.0 + 0.144 * mach * mach) ** 0.65)
+
+
+def _ff_surface(tc: float, sweep_max_t_deg: float, mach: float) -> float:
+    return (1.0 + 0.6 / 0.3 * tc + 100.0 * tc**4) * (
+        1.34 * mach**0.18 * math.cos(math.radians(sweep_max_t_deg)) ** 0.28
+    )
+
+
+def parasite_drag(design: Design, geom: Geometry | None = None) -> tuple[float, tuple[tuple[str, float], ...]]:
+    """Parasite drag coefficient from Raymer's component build-up (module notes).
+
+    Parameters
+    ----------
+    design : Design
+    geom : Geometry, optional
+        ``geometry(design)`` if not given.
+
+    Returns
+    -------
+    cd0 : float
+        Referred to the wing area.
+    breakdown : tuple of (name, D/q in ft^2)
+
+    Examples
+    --------
+    >>> from behavior.kingair.design import Design
+    >>> cd0, parts = parasite_drag(Design.baseline())
+    >>> 0.018 < cd0 < 0.032
+    True
+    """
+    d = design
+    g = geom if geom is not None else geometry(d)
+    mach, re_ft, _ = _flight_condition()
+    parts: list[tuple[str, float]] = []
+
+    # wing: exposed area outside the fuselage
+    y_side = 0.5 * d.fuselage_width_ft
+    c_side = g.wing_chord_ft(y_side)
+    exposed = d.wing_area_ft2 - y_side * (g.wing.root_chord_ft + c_side)
+    tc_w = 0.5 * (d.wing_tc_root + d.wing_tc_tip)
+    sweep_t = _sweep_line(g.wing.sweep_qc_deg, 0.3, g.wing.aspect_ratio, d.wing_taper)
+    parts.append(("wing", _cf_turbulent(re_ft * g.wing.mac_ft, mach)
+                  * _ff_surface(tc_w, sweep_t, mach) * 1.0 * 2.0 * exposed * (1.0 + 0.25 * tc_w)))
+    sweep_t = _sweep_line(g.htail.sweep_qc_deg, 0.3, g.htail.aspect_ratio, d.htail_taper)
+    parts.append(("htail", _cf_turbulent(re_ft * g.htail.mac_ft, mach)
+                  * _ff_surface(d.htail_tc, sweep_t, mach) * 1.04
+                  * 2.0 * d.htail_area_ft2 * (1.0 + 0.25 * d.htail_tc)))
+    sweep_t = _sweep_line(g.vtail.sweep_qc_deg, 0.3, 2.0 * g.vtail.aspect_ratio, d.vtail_taper)
+    parts.append(("vtail", _cf_turbulent(re_ft * g.vtail.mac_ft, mach)
+                  * _ff_surface(d.vtail_tc, sweep_t, mach) * 1.04
+                  * 2.0 * d.vtail_area_ft2 * (1.0 + 0.25 * d.vtail_tc)))
+    f_fus = d.fuselage_length_ft / math.sqrt(d.fuselage_width_ft * d.fuselage_height_ft)
+    parts.append(("fuselage", _cf_turbulent(re_ft * d.fuselage_length_ft, mach)
+                  * (1.0 + 60.0 / f_fus**3 + f_fus / 400.0) * 1.0 * g.fuselage_wetted_area_ft2))
+    parts.append(("nacelles", d.engine_count * _nacelle_dq(g, re_ft, mach)))
+    parts.append(("misc_intakes_exhausts_windshield_antennas", CD_MISC_FT2))
+    subtotal = sum(p[1] for p in parts)
+    parts.append(("leakage_protuberances", LEAKAGE_PROTUBERANCE * subtotal))
+    total = sum(p[1] for p in parts)
+    return total / d.wing_area_ft2, tuple(parts)
+
+
+def _nacelle_dq(g: Geometry, re_ft: float, mach: float) -> float:
+    f = g.nacelle_length_ft / g.nacelle_diameter_ft
+    return (_cf_turbulent(re_ft * g.nacelle_length_ft, mach) * (1.0 + 0.35 / f) * 1.5
+            * g.nacelle_wetted_area_ft2)
+
+
+def _sweep_line(sweep_qc_deg: float, n: float, aspect_ratio: float, taper: float) -> float:
+    t = math.tan(math.radians(sweep_qc_deg)) - 4.0 / aspect_ratio * (n - 0.25) * (1.0 - taper) / (
+        1.0 + taper
+    )
+    return math.degrees(math.atan(t))
+
+
+def _feathered_drag(design: Design, geom: Geometry) -> float:
+    mach, re_ft, _ = _flight_condition()
+    disc = math.pi * 0.25 * design.prop_diameter_ft**2
+    dq = FEATHERED_DISC_CD * disc + NACELLE_SPILLAGE_FRAC * _nacelle_dq(geom, re_ft, mach)
+    return dq / design.wing_area_ft2
+
+
+# ---------------------------------------------------------------------------
+# stall model
+# ---------------------------------------------------------------------------
+def _stall_polar(alpha_deg: np.ndarray, cl_lin: np.ndarray, cl_max: float,
+                 slope_per_deg: float) -> tuple[np.ndarray, np.ndarray]:
+    """Apply the documented stall model to the linear AVL lift curve.
+
+    Returns the corrected CL and the post-stall separation drag increment.
+    """
+    cl = cl_lin.copy()
+    dcd = np.zeros_like(cl)
+    a = slope_per_deg
+    for sign, cmax in ((1.0, cl_max), (-1.0, 0.6 * cl_max)):
+        c1 = 0.9 * cmax
+        dc = cmax - c1
+        # alpha at which the linear curve reaches c1 (interpolated on the linear fit)
+        a0 = float(np.interp(0.0, cl_lin, alpha_deg)) if np.all(np.diff(cl_lin) > 0) else 0.0
+        alpha1 = a0 + sign * c1 / a
+        da_peak = 2.0 * dc / a
+        s = sign * (alpha_deg - alpha1)
+        knee = (s > 0) & (s <= da_peak)
+        post = s > da_peak
+        cl[knee] = sign * (c1 + a * s[knee] - a * a * s[knee] ** 2 / (4.0 * dc))
+        drop = np.maximum(cmax - 0.03 * (s[post] - da_peak), 0.75 * cmax)
+        cl[post] = sign * drop
+        dcd[post] = 1.2 * np.sin(np.radians(s[post] - da_peak)) ** 2
+    return cl, dcd
+
+
+# ---------------------------------------------------------------------------
+# AVL driver
+# ---------------------------------------------------------------------------
+_AVL_LOCK = threading.Lock()
+
+
+@contextlib.contextmanager
+def _avl_import_guard():
+    """optvl copies its Fortran library into a fresh directory under the system temp
+    dir and imports it from there; it refuses to if that temp dir is itself on
+    ``sys.path`` (e.g. a script run from /tmp). Hide such entries while it loads."""
+    tmp = os.path.realpath(tempfile.gettempdir())
+    saved = list(sys.path)
+    sys.path[:] = [p for p in sys.path if os.path.realpath(p or os.getcwd()) != tmp]
+    try:
+        yield
+    finally:
+        sys.path[:] = saved
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Silence the Fortran layer's writes to file descriptor 1."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(fd)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, fd)
+        yield
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
+        os.close(devnull)
+
+
+def _finite(name: str, v: float) -> float:
+    v = float(v)
+    if not math.isfinite(v):
+        raise AeroError(f"AVL returned a non-finite {name}: {v}")
+    return v
+
+
+def _run_avl(design: Design, geom: Geometry, ref_ft: tuple[float, float, float]) -> dict:
+    try:
+        from optvl import OVLSolver
+    except ImportError as exc:  # pragma: no cover - dependency missing
+        raise AeroError("optvl (AVL) is not installed; pip install optvl") from exc
+    mach, _, _ = _flight_condition()
+    inp = avl_input(design, geom, ref_ft, mach)
+    out: dict = {"mach": mach}
+    with _AVL_LOCK, _quiet_stdout():
+        with _avl_import_guard():
+            try:
+                solver = OVLSolver(input_dict=inp)
+            except Exception as exc:
+                raise AeroError(f"AVL could not load the geometry: {exc}") from exc
+        names = solver.get_control_names()
+        if tuple(names) != CONTROL_NAMES:
+            raise AeroError(f"unexpected AVL control order {names}")
+
+        def set_all_controls(**vals: float) -> None:
+            for c in CONTROL_NAMES:
+                solver.set_constraint(c, c, float(vals.get(c, 0.0)))
+
+        # 1. alpha sweep, controls neutral
+        set_all_controls()
+        cl, cdi, cm = [], [], []
+        for a in ALPHA_DEG:
+            solver.set_constraint("alpha", "alpha", a)
+            solver.execute_run()
+            f = solver.get_total_forces()
+            cl.append(_finite("CL", f["CL"]))
+            cdi.append(_finite("CDi", f["CDi"]))
+            cm.append(_finite("Cm", f["Cm"]))
+        out["cl_lin"], out["cdi"], out["cm"] = np.array(cl), np.array(cdi), np.array(cm)
+
+        # 2. trim: alpha -> CL, elevator -> Cm = 0
+        solver.set_constraint("alpha", "CL", TRIM_CL)
+        solver.set_constraint("elevator", "Cm", 0.0)
+        solver.execute_run()
+        f = solver.get_total_forces()
+        if abs(f["CL"] - TRIM_CL) > 1e-3 or abs(f["Cm"]) > 1e-3:
+            raise AeroError(f"AVL trim did not converge: CL={f['CL']}, Cm={f['Cm']}")
+        out["alpha_trim"] = _finite("alpha", solver.get_variable("alpha"))
+        out["de_trim"] = _finite("elevator", solver.get_control_deflection("elevator"))
+        out["trim_forces"] = dict(f)
+        out["stab"] = {k: _finite(k, v) for k, v in solver.get_stab_derivs().items()}
+        out["ctrl"] = {k: _finite(k, v) for k, v in solver.get_control_stab_derivs().items()}
+
+        # 3. flap secant at fixed alpha and elevator
+        solver.set_constraint("alpha", "alpha", out["alpha_trim"])
+        solver.set_constraint("elevator", "elevator", out["de_trim"])
+        solver.execute_run()
+        f0 = dict(solver.get_total_forces())
+        solver.set_constraint("flap", "flap", FLAP_SECANT_DEG)
+        solver.execute_run()
+        f1 = dict(solver.get_total_forces())
+        out["flap_secant"] = (f0, f1)
+        del solver
+
+        # 4. the same condition without the fin, to isolate the fin's contribution
+        with _avl_import_guard():
+            try:
+                bare = OVLSolver(input_dict=avl_input(design, geom, ref_ft, mach, with_fin=False))
+            except Exception as exc:
+                raise AeroError(f"AVL could not load the fin-less geometry: {exc}") from exc
+        for c in CONTROL_NAMES:
+            bare.set_constraint(c, c, 0.0)
+        bare.set_constraint("alpha", "alpha", out["alpha_trim"])
+        bare.set_constraint("elevator", "elevator", out["de_trim"])
+        bare.execute_run()
+        out["stab_nofin"] = {k: _finite(k, v) for k, v in bare.get_stab_derivs().items()}
+        out["ctrl_nofin"] = {k: _finite(k, v) for k, v in bare.get_control_stab_derivs().items()}
+        del bare
+    return out
+
+
+#: AVL stability derivatives the fin contributes to and :data:`K_FIN` scales.
+_FIN_STAB_KEYS = (
+    "dCY/dbeta", "dCl'/dbeta", "dCn'/dbeta",
+    "dCY/dp'", "dCl'/dp'", "dCn'/dp'",
+    "dCY/dr'", "dCl'/dr'", "dCn'/dr'",
+)
+
+
+def _fin_corrected(full: dict, nofin: dict, keys, k_fin: float) -> dict:
+    """``full + (k_fin - 1)(full - nofin)`` for ``keys``: the fin's share scaled by k_fin."""
+    out = dict(full)
+    for k in keys:
+        out[k] = full[k] + (k_fin - 1.0) * (full[k] - nofin.get(k, 0.0))
+    return out
+
+
+def _ref_point_ft(design: Design, mass: MassProperties | None) -> tuple[float, float, float]:
+    m = mass if mass is not None else mass_properties(design)
+    gp = gross_properties(m)
+    return (gp.cg_x_in / 12.0, 0.0, gp.cg_z_in / 12.0)
+
+
+@functools.lru_cache(maxsize=64)
+def _aero_cached(design: Design, mass: MassProperties | None) -> AeroAnalysis:
+    d = design
+    g = geometry(d)
+    ref = _ref_point_ft(d, mass)
+    r = _run_avl(d, g, ref)
+    st = _fin_corrected(r["stab"], r["stab_nofin"], _FIN_STAB_KEYS, K_FIN)
+    rudder_keys = tuple(k for k in r["ctrl"] if k.endswith("/drudder"))
+    # without the fin the rudder has no surface: its derivatives are entirely the fin's
+    ct = _fin_corrected(r["ctrl"], {}, rudder_keys, K_FIN)
+    per_rad = 180.0 / math.pi
+
+    def ctrl(func: str, control: str) -> float:
+        return ct[f"d{func}/d{control}"] * per_rad
+
+    cd0, breakdown = parasite_drag(d, g)
+    alpha = np.array(ALPHA_DEG)
+    cl_alpha = st["dCL/dalpha"]
+    cl_max = CLMAX_CLEAN * math.cos(math.radians(d.wing_sweep_deg)) / math.cos(math.radians(4.0))
+    cl, dcd_stall = _stall_polar(alpha, r["cl_lin"], cl_max, cl_alpha * _RAD)
+    cl_prof = np.clip(cl, -cl_max, cl_max)
+    cd = cd0 + r["cdi"] + K_PROFILE * (cl_prof - CL_MIN_DRAG) ** 2 + dcd_stall
+    # induced drag after the stall follows the reduced lift (CDi ~ CL^2)
+    lin = r["cl_lin"]
+    safe = np.where(np.abs(lin) > 1e-9, lin, 1.0)
+    ratio = np.where(np.abs(lin) > 1e-9, (cl / safe) ** 2, 1.0)
+    cd = cd - r["cdi"] * (1.0 - np.minimum(ratio, 1.0))
+
+    f0, f1 = r["flap_secant"]
+    dfl = FLAP_SECANT_DEG * _RAD
+    # Raymer eq. 12.61 profile-drag increment over the flapped (exposed) wing area
+    y0 = 0.5 * d.fuselage_width_ft
+    y1 = d.flap_span_frac * 0.5 * d.wing_span_ft
+    s_flapped = 2.0 * (y1 - y0) * 0.5 * (g.wing_chord_ft(y0) + g.wing_chord_ft(y1))
+    dcd0_flap = F_FLAP_SLOTTED * d.flap_chord_frac * (s_flapped / d.wing_area_ft2) * max(
+        FLAP_SECANT_DEG - 10.0, 0.0
+    )
+    cd_df = (f1["CD"] - f0["CD"] + dcd0_flap) / dfl
+
+    data = AeroData(
+        wing_area_ft2=d.wing_area_ft2,
+        wing_span_ft=d.wing_span_ft,
+        mac_ft=g.wing.mac_ft,
+        aero_ref_x_in=12.0 * ref[0],
+        aero_ref_y_in=12.0 * ref[1],
+        aero_ref_z_in=12.0 * ref[2],
+        alpha_deg=tuple(float(a) for a in alpha),
+        cl=tuple(float(v) for v in cl),
+        cd=tuple(float(v) for v in cd),
+        cm=tuple(float(v) for v in r["cm"]),
+        cd0=cd0,
+        cd_feathered_prop_nacelle=_feathered_drag(d, g),
+        cl_de=ctrl("CL", "elevator"),
+        cd_de=abs(ctrl("CD", "elevator")),
+        cm_de=ctrl("Cm", "elevator"),
+        cl_df=(f1["CL"] - f0["CL"]) / dfl,
+        cd_df=cd_df,
+        cm_df=(f1["Cm"] - f0["Cm"]) / dfl,
+        cy_beta=st["dCY/dbeta"],
+        cl_beta=st["dCl'/dbeta"],
+        cn_beta=st["dCn'/dbeta"],
+        cl_p=st["dCl'/dp'"],
+        cy_p=st["dCY/dp'"],
+        cn_p=st["dCn'/dp'"],
+        cl_r=st["dCl'/dr'"],
+        cn_r=st["dCn'/dr'"],
+        cy_r=st["dCY/dr'"],
+        cm_q=st["dCm/dq'"],
+        cl_q_rate=st["dCL/dq'"],
+        cm_alpha=st["dCm/dalpha"],
+        cl_alpha=cl_alpha,
+        cl_da=ctrl("Cl'", "aileron"),
+        cn_da=ctrl("Cn'", "aileron"),
+        cy_da=ctrl("CY", "aileron"),
+        cl_dr=ctrl("Cl'", "rudder"),
+        cn_dr=ctrl("Cn'", "rudder"),
+        cy_dr=ctrl("CY", "rudder"),
+        max_deflection_deg=MAX_DEFLECTION_DEG,
+    )
+    return AeroAnalysis(
+        data=data,
+        alpha_trim_deg=r["alpha_trim"],
+        elevator_trim_deg=r["de_trim"],
+        cl_max=cl_max,
+        static_margin=st["static margin"],
+        neutral_point_x_ft=st["neutral point"],
+        cd0_breakdown=breakdown,
+        mach=r["mach"],
+        span_efficiency=float(r["trim_forces"]["e"]),
+    )
+
+
+def aero_analysis(design: Design, mass: MassProperties | None = None) -> AeroAnalysis:
+    """Run the aerodynamics of ``design`` and return data plus diagnostics.
+
+    Parameters
+    ----------
+    design : Design
+    mass : MassProperties, optional
+        Gives the moment reference point (the gross c.g. at the start of the
+        scenario); ``mass_properties(design)`` if omitted.
+
+    Returns
+    -------
+    AeroAnalysis
+
+    Raises
+    ------
+    AeroError
+        If AVL cannot load the geometry, fails to trim or returns non-finite
+        values.
+
+    Notes
+    -----
+    Results are cached per (design, mass) in the process (both are frozen
+    and hashable), so repeated calls are free. AVL runs are serialised by a
+    lock (optvl's Fortran state is per instance, but its loader is not
+    thread-safe).
+    """
+    if not isinstance(design, Design):
+        raise AeroError(f"expected a Design, got {type(design)!r}")
+    if mass is not None and not isinstance(mass, MassProperties):
+        raise AeroError(f"expected MassProperties or None, got {type(mass)!r}")
+    return _aero_cached(design, mass)
+
+
+def aero_data(design: Design, mass: MassProperties | None = None) -> AeroData:
+    """Aerodynamic hand-over data of ``design`` (AVL + parasite build-up + stall).
+
+    See the module docstring for the flight condition, the drag build-up,
+    the stall model and the sign conventions [Agte2010]_ [AVL]_ [Raymer]_.
+
+    Parameters
+    ----------
+    design : Design
+    mass : MassProperties, optional
+        Moment reference (gross c.g.); ``mass_properties(design)`` if omitted.
+
+    Returns
+    -------
+    AeroData
+
+    Raises
+    ------
+    AeroError
+
+    Examples
+    --------
+    >>> from behavior.kingair.design import Design
+    >>> a = aero_data(Design.baseline())
+    >>> a.cl_da > 0 and a.cn_dr < 0 and a.cm_alpha < 0
+    True
+    """
+    return aero_analysis(design, mass).data

@@ -1,0 +1,247 @@
+"""AVL (optvl) input of a King Air 200 design [Agte2010]_.
+
+Builds the ``optvl.OVLSolver(input_dict=...)`` dictionary from the derived
+:class:`~behavior.kingair.geometry.Geometry`: wing with dihedral, incidence
+and washout, T-tail horizontal surface on top of the fin, fin, fuselage and
+two nacelles as slender bodies, and four controls. The geometry conventions
+are AVL's ([AVL]_ section "Geometry input"): x aft, y right, z up, lengths in
+ft here, so the frame is the model's own.
+
+Sections
+--------
+AVL's own NACA input is 4-digit only (optvl 2.5 ``set_section_naca``), so the
+wing's NACA 23018 (root) -> 23012 (tip) sections are handed over as
+coordinates: the NACA 230 mean line (design lift coefficient 0.3, maximum
+camber at 15 % chord; constants m = 0.2025, k1 = 15.957 from Abbott & von
+Doenhoff, "Theory of Wing Sections", section 6.6) with the 4-digit thickness
+distribution at the local t/c. AVL itself uses only the camber line of a
+section; the thickness matters to the parasite-drag build-up in
+:mod:`behavior.kingair.aero`. The tails are symmetric NACA 00xx sections.
+
+Controls and sign conventions
+-----------------------------
+AVL deflects a control by right-hand rotation about its hinge vector, which
+by default runs along the hinge line from the lower- to the higher-index
+section: for the wing and h.tail (sections running to +y) a positive angle
+puts the trailing edge down; for the fin (sections running to +z) it moves
+the trailing edge to +y (right). The gains below map AVL's deflection to the
+conventions of :mod:`behavior.kingair.data`:
+
+* ``flap``: gain +1, symmetric (``refld`` +1); positive = trailing edge down.
+* ``elevator``: gain +1, symmetric; positive = trailing edge down.
+* ``aileron``: gain -1 on the right wing, antisymmetric (``refld`` -1):
+  positive = right aileron up, left down = right roll command (Cl > 0).
+* ``rudder``: gain -1: positive = trailing edge left = nose left (Cn < 0).
+
+References
+----------
+.. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.
+.. [AVL] M. Drela, H. Youngren, "AVL 3.x User Primer" (avl_doc.txt),
+   geometry input file format, CONTROL and BODY keywords.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .design import Design
+from .geometry import Geometry, Section, fuselage_section
+
+__all__ = ["CONTROL_NAMES", "naca230_coordinates", "avl_input"]
+
+#: Control variables in AVL order.
+CONTROL_NAMES: tuple[str, ...] = ("aileron", "elevator", "rudder", "flap")
+
+# NACA 230 mean line constants (Abbott & von Doenhoff, section 6.6).
+_NACA230_M = 0.2025
+_NACA230_K1 = 15.957
+
+
+def naca230_coordinates(tc: float, n: int = 41) -> tuple[np.ndarray, np.ndarray]:
+    """Unit-chord coordinates of a NACA 230xx section with thickness ratio ``tc``.
+
+    Ordered trailing edge -> upper surface -> leading edge -> lower surface ->
+    trailing edge (the airfoil-file order AVL expects). Thickness is applied
+    normal to the chord (a simplification that does not change the camber
+    line AVL extracts).
+
+    Returns
+    -------
+    x, z : ndarray
+    """
+    beta = np.linspace(0.0, math.pi, n)
+    x = 0.5 * (1.0 - np.cos(beta))
+    m, k1 = _NACA230_M, _NACA230_K1
+    zc = np.where(
+        x < m,
+        k1 / 6.0 * (x**3 - 3.0 * m * x**2 + m * m * (3.0 - m) * x),
+        k1 * m**3 / 6.0 * (1.0 - x),
+    )
+    zt = 5.0 * tc * (0.2969 * np.sqrt(x) - 0.1260 * x - 0.3516 * x**2 + 0.2843 * x**3 - 0.1015 * x**4)
+    xs = np.concatenate([x[::-1], x[1:]])
+    zs = np.concatenate([(zc + zt)[::-1], (zc - zt)[1:]])
+    return xs, zs
+
+
+def _naca00(tc: float) -> str:
+    return f"00{int(round(100.0 * tc)):02d}"
+
+
+def _nspans(sections: tuple[Section, ...], total: int, along: str = "y") -> np.ndarray:
+    """Spanwise vortex counts per section interval, proportional to interval length (>= 1)."""
+    coord = np.array([getattr(s, f"{along}_le_ft") for s in sections])
+    lengths = np.diff(coord)
+    counts = np.maximum(1, np.round(total * lengths / lengths.sum())).astype(np.int32)
+    return np.concatenate([counts, [0]]).astype(np.int32)
+
+
+def _surface(sections, *, nchord: int, nspan_total: int, along: str = "y") -> dict:
+    ns = len(sections)
+    return {
+        "num_sections": ns,
+        "nchordwise": nchord,
+        "cspace": 1.0,
+        "nspans": _nspans(sections, nspan_total, along),
+        "sspaces": np.ones(ns),
+        "xles": np.array([s.x_le_ft for s in sections]),
+        "yles": np.array([s.y_le_ft for s in sections]),
+        "zles": np.array([s.z_le_ft for s in sections]),
+        "chords": np.array([s.chord_ft for s in sections]),
+        "aincs": np.array([s.incidence_deg for s in sections]),
+    }
+
+
+def _control(indices, hinge_frac: float, gain: float, refl: float) -> dict:
+    return {
+        "assignment": np.array(indices, dtype=np.int32),
+        "xhinged": 1.0 - hinge_frac,
+        "vhinged": np.zeros(3),
+        "gaind": gain,
+        "refld": refl,
+    }
+
+
+def _section_index(sections: tuple[Section, ...], eta: float) -> int:
+    for i, s in enumerate(sections):
+        if abs(s.span_frac - eta) < 1e-9:
+            return i
+    raise ValueError(f"no section at span fraction {eta}")
+
+
+def _body_oml(x: np.ndarray, radius: np.ndarray, zc: np.ndarray) -> np.ndarray:
+    """Body side profile in airfoil order (aft end -> top -> nose -> bottom -> aft end)."""
+    top = zc + radius
+    bot = zc - radius
+    xs = np.concatenate([x[::-1], x[1:]])
+    zs = np.concatenate([top[::-1], bot[1:]])
+    return np.vstack([xs, zs])
+
+
+def avl_input(
+    design: Design,
+    geom: Geometry,
+    ref_point_ft: tuple[float, float, float],
+    mach: float,
+    *,
+    nchord: int = 6,
+    nspan_wing: int = 20,
+    with_fin: bool = True,
+) -> dict:
+    """The optvl input dictionary of ``design``.
+
+    Parameters
+    ----------
+    design : Design
+    geom : Geometry
+        ``geometry(design)``.
+    ref_point_ft : (x, y, z)
+        Moment reference point (the c.g.), ft, model frame.
+    mach : float
+        Prandtl-Glauert Mach number of the run.
+    nchord, nspan_wing : int
+        Chordwise vortices per strip; spanwise vortices per wing half. The
+        defaults change CL and the main derivatives by less than 1 % against
+        8 x 26 while running three times faster.
+    with_fin : bool
+        False leaves the fin out (the rudder control stays defined, with no
+        surface); used to isolate the fin's contribution.
+
+    Returns
+    -------
+    dict
+        Ready for ``optvl.OVLSolver(input_dict=...)``; controls in the order
+        of :data:`CONTROL_NAMES`.
+    """
+    d, g = design, geom
+
+    ws = g.wing_sections
+    wing = _surface(ws, nchord=nchord, nspan_total=nspan_wing)
+    wing["yduplicate"] = 0.0
+    wing["airfoils"] = [naca230_coordinates(s.tc) for s in ws]
+    i_side = 1
+    i_flap = _section_index(ws, d.flap_span_frac)
+    i_a0 = _section_index(ws, d.aileron_span_start_frac)
+    i_a1 = _section_index(ws, d.aileron_span_end_frac)
+    wing["control_assignments"] = {
+        "flap": _control(list(range(i_side, i_flap + 1)), d.flap_chord_frac, 1.0, 1.0),
+        "aileron": _control(list(range(i_a0, i_a1 + 1)), d.aileron_chord_frac, -1.0, -1.0),
+    }
+
+    hs = g.htail_sections
+    htail = _surface(hs, nchord=nchord, nspan_total=8)
+    htail["yduplicate"] = 0.0
+    htail["naca"] = np.array([_naca00(s.tc) for s in hs])
+    htail["control_assignments"] = {"elevator": _control([0, 1], d.elevator_chord_frac, 1.0, 1.0)}
+
+    vs = g.vtail_sections
+    fin = _surface(vs, nchord=nchord, nspan_total=7, along="z")
+    fin["naca"] = np.array([_naca00(s.tc) for s in vs])
+    fin["control_assignments"] = {"rudder": _control([0, 1], d.rudder_chord_frac, -1.0, 1.0)}
+
+    # fuselage: axisymmetric equivalent of the elliptic sections, r = sqrt(w h)/2
+    xf = np.linspace(0.0, d.fuselage_length_ft, 41)
+    wf, hf, zf = fuselage_section(d, xf)
+    rf = 0.5 * np.sqrt(wf * hf)
+    fuselage = {
+        "nvb": 28,
+        "bspace": 1.0,
+        "scale": np.ones(3),
+        "translate": np.zeros(3),
+        "body_oml": _body_oml(xf, rf, zf),
+    }
+    # nacelle: ellipsoidal nose over 1.5 radii, cylinder, conical aft third
+    ln, rn = g.nacelle_length_ft, 0.5 * g.nacelle_diameter_ft
+    xn = np.linspace(0.0, ln, 25)
+    nose_len, tail_start = 1.5 * rn, 0.65 * ln
+    rr = np.where(
+        xn < nose_len,
+        rn * np.sqrt(np.clip(1.0 - (1.0 - xn / nose_len) ** 2, 0.0, 1.0)),
+        np.where(xn > tail_start, rn * (1.0 - 0.8 * (xn - tail_start) / (ln - tail_start)), rn),
+    )
+    nacelle = {
+        "nvb": 14,
+        "bspace": 1.0,
+        "scale": np.ones(3),
+        "translate": np.array([g.nacelle_nose_x_ft, g.nacelle_y_ft, g.nacelle_z_ft]),
+        "yduplicate": 0.0,
+        "body_oml": _body_oml(xn, rr, np.zeros_like(xn)),
+    }
+
+    return {
+        "title": f"King Air 200 {d.design_hash()[:12]}",
+        "mach": float(mach),
+        "iysym": 0,
+        "izsym": 0,
+        "zsym": 0.0,
+        "Sref": float(d.wing_area_ft2),
+        "Cref": float(g.wing.mac_ft),
+        "Bref": float(d.wing_span_ft),
+        "XYZref": np.array(ref_point_ft, dtype=float),
+        "CDp": 0.0,
+        "surfaces": {"Wing": wing, "Htail": htail, "Fin": fin} if with_fin
+        else {"Wing": wing, "Htail": htail},
+        "bodies": {"Fuselage": fuselage, "Nacelle": nacelle},
+        "dname": list(CONTROL_NAMES),
+    }
