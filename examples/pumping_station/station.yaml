@@ -5,18 +5,19 @@ name: pumping-station
 description: >
   Three centrifugal pumps in parallel lift water through a 2 km pipeline into a
   reservoir. A bus failure stops every pump (a cascade); a stuck valve throttles
-  the flow. Pumps and bus are repaired; the valve is not.
+  the flow. No repair during the period (as in Agte et al.): the question is
+  how the station degrades over a year of unattended operation.
 time_unit: h
 components:
   - name: pump
     count: 3
     description: centrifugal pump with its motor
     modes:
-      - {name: failed, mtbf: 8000, repair_rate: 0.02}     # repaired in 50 h on average
+      - {name: failed, mtbf: 8000}
   - name: bus
     description: the 400 V bus that feeds every pump motor
     modes:
-      - {name: failed, mtbf: 50000, repair_rate: 0.1}
+      - {name: failed, mtbf: 50000}
   - name: valve
     description: discharge control valve; when stuck it is jammed part-closed
     modes:
@@ -25,10 +26,10 @@ cascades:
   - on: bus.failed
     then: [pump.failed*all]
 state_space:
-  max_events: 3
+  max_events: 3                 # four failure events go to 'truncated'
   order: aggregated
 mission:
-  times: [24, 720, 8760, 43800]          # a day, a month, a year, five years
+  times: [24, 720, 4380, 8760]           # a day, a month, half a year, a year
   intervals:                              # one year: winter and summer demand
     - {name: winter, duration: 4380, metric: flow_m3_per_h, at_least: 250}
     - {name: summer, duration: 4380, metric: flow_m3_per_h, at_least: 350}
