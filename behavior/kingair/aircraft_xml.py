@@ -14,7 +14,8 @@ layout JSBSim expects for a root directory (JSBSim Reference Manual,
     <root>/manifest.json   (file list, stall angle of attack, written last)
 
 Caching: the folder name is a hash of (design mapping, mass properties, aero
-data, engine location, writer version). An existing complete folder (its
+data, engine location, controller gains, writer version and the source text
+of the writer modules, so editing them never reuses a stale folder). An existing complete folder (its
 ``manifest.json`` is written last) is reused. A new folder is written into a
 temporary sibling directory and renamed into place, so parallel processes
 building the same design never see a half-written folder; the loser of a
@@ -112,6 +113,14 @@ def _jsonable(obj):
     return obj
 
 
+def _writer_fingerprint() -> str:
+    """Hash of the source of the modules that write the XML (stale-cache guard)."""
+    h = hashlib.sha256(WRITER_VERSION.encode())
+    for mod in (__file__, _fcs.__file__, _prop.__file__):
+        h.update(Path(mod).read_bytes())
+    return h.hexdigest()[:16]
+
+
 def aircraft_key(
     design: Mapping[str, float],
     mass: MassProperties,
@@ -148,6 +157,7 @@ def aircraft_key(
     payload = json.dumps(
         {
             "writer": WRITER_VERSION,
+            "writer_source": _writer_fingerprint(),
             "design": _jsonable(dict(design)),
             "mass": _jsonable(mass),
             "aero": _jsonable(aero),
@@ -218,8 +228,12 @@ def _aero_xml(aero: AeroData) -> str:
     drag = "\n".join([
         _coef("aero/force/kingair/CD-alpha", "Clean polar drag, CD(alpha)", qs,
               _table1("aero/alpha-deg", a.alpha_deg, a.cd)),
-        _coef("aero/force/kingair/CD-elevator", "Elevator drag |dCD/dde| |de|", qs,
-              f"<value>{abs(a.cd_de):.6g}</value><abs>{de}</abs>"),
+        _coef("aero/force/kingair/CD-elevator",
+              "Elevator drag |dCD/dde| (sqrt(de^2 + 0.02^2) - 0.02): |de| rounded "
+              "within 0.02 rad of neutral so the trim Jacobian stays smooth", qs,
+              f"<value>{abs(a.cd_de):.6g}</value><difference><pow><sum>"
+              f"<product>{de}{de}</product><value>0.0004</value></sum><value>0.5</value>"
+              "</pow><value>0.02</value></difference>"),
         _coef("aero/force/kingair/CD-beta", "Sideslip drag 0.3 beta^2 (assumed)", qs,
               f"<value>0.3</value>{beta}{beta}"),
         _coef("aero/force/kingair/CD-feathered", "Feathered propeller and nacelle", qs,

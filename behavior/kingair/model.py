@@ -16,8 +16,8 @@ metrics the engine classifies; :func:`simulate` returns the full
 
 Caching: building an aircraft runs AVL (about a second). The built folder is
 remembered per process and, on disk, in ``<cache>/index/<key>.txt`` where the
-key hashes the design, the writer version and the source of the upstream
-discipline modules (so editing ``aero.py`` invalidates it). Delete the cache
+key hashes the design and the source of the discipline and writer modules
+(so editing ``aero.py`` or ``fcs.py`` invalidates it). Delete the cache
 folder to force a rebuild.
 
 ``source="reference"`` builds from :mod:`behavior.kingair.reference`
@@ -62,7 +62,8 @@ __all__ = [
 METRIC_NAMES = ("ps_ft_min", "bank_deg", "ps_raw_ft_min", "bank_raw_deg", "lost")
 """Keys of the mapping :func:`evaluate` returns."""
 
-_UPSTREAM = ("design.py", "geometry.py", "weights.py", "aero.py", "avl_geometry.py", "data.py")
+_UPSTREAM = ("design.py", "geometry.py", "weights.py", "aero.py", "avl_geometry.py", "data.py",
+             "aircraft_xml.py", "fcs.py", "propulsion.py")
 _BUILT: dict[tuple, Path] = {}
 
 

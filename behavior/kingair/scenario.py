@@ -400,6 +400,8 @@ def _spin_up(sim: _Sim, pitch_deg: float) -> None:
 
 
 _TRIM_CACHE: dict[tuple, TrimResult] = {}
+_TRIM_MAX_ITER = 25
+_TRIM_TOL = 1e-5
 
 
 def _solve_trim(sim: _Sim, s: ScenarioSettings, x0=None) -> TrimResult:
@@ -413,10 +415,12 @@ def _solve_trim(sim: _Sim, s: ScenarioSettings, x0=None) -> TrimResult:
     _spin_up(sim, pitch)
     steps = np.array([0.01, 0.01, 0.01, 1e-3, 1e-3, 1e-3])
     scale = np.array([1.0, 1.0, 1.0, 10.0, 10.0, 10.0])  # rad/s^2 weigh like 0.1 ft/s^2
+    lim = np.array([3.0, 3.0, 3.0, 0.2, 0.2, 0.2])
     f = _residual(sim, s, x)
     it = 0
-    for it in range(1, 16):
-        if np.max(np.abs(f * scale)) < 1e-4:
+    for it in range(1, _TRIM_MAX_ITER + 1):
+        norm = float(np.max(np.abs(f * scale)))
+        if norm < _TRIM_TOL:
             break
         jac = np.empty((6, 6))
         for k in range(6):
@@ -424,17 +428,22 @@ def _solve_trim(sim: _Sim, s: ScenarioSettings, x0=None) -> TrimResult:
             xk[k] += steps[k]
             jac[:, k] = (_residual(sim, s, xk) - f) / steps[k]
         try:
-            dx = np.linalg.solve(jac * scale[:, None], -f * scale)
+            dx = np.linalg.lstsq(jac * scale[:, None], -f * scale, rcond=None)[0]
         except np.linalg.LinAlgError as exc:
             raise TrimError(f"singular trim Jacobian at x={x.tolist()}") from exc
-        lim = np.array([3.0, 3.0, 3.0, 0.2, 0.2, 0.2])
-        dx = np.clip(dx, -lim, lim)
-        x = x + dx
-        f = _residual(sim, s, x)
+        dx *= min(1.0, float(np.min(lim / np.maximum(np.abs(dx), 1e-12))))
+        # backtracking: halve the step until the residual decreases
+        for _ in range(6):
+            x_new = x + dx
+            f_new = _residual(sim, s, x_new)
+            if np.all(np.isfinite(f_new)) and np.max(np.abs(f_new * scale)) < norm:
+                break
+            dx *= 0.5
+        x, f = x_new, f_new
         if not np.all(np.isfinite(f)):
             raise TrimError(f"non-finite accelerations while trimming at x={x.tolist()}")
     resid = float(np.max(np.abs(f)))
-    if not (resid < 1e-2 and np.all(np.abs(x[3:]) <= 1.0) and abs(x[1]) < 10.0):
+    if not (resid < 1e-3 and np.all(np.abs(x[3:]) <= 1.0) and abs(x[1]) < 10.0):
         raise TrimError(
             f"steady climbing turn did not trim: residual {resid:.3g}, state "
             f"alpha={x[0]:.2f} beta={x[1]:.2f} gamma={x[2]:.2f} deg, commands "

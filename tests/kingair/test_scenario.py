@@ -1,0 +1,235 @@
+"""Tests of the climbing-turn scenario, the aircraft writer and the model [Agte2010]_.
+
+Two aircraft are flown: the published-data reference aircraft
+(:mod:`behavior.kingair.reference`) and the baseline design through the real
+chain (weights, AVL, XML). Both are built once per session into a temporary
+cache. Expected bands and their derivations are written in the tests.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import pytest
+
+from behavior.kingair import model
+from behavior.kingair import scenario as sc
+from behavior.kingair.aircraft_xml import (
+    AircraftXMLError,
+    aircraft_key,
+    is_complete,
+    write_aircraft,
+)
+from behavior.kingair.errors import KingAirError
+from behavior.kingair.reference import (
+    REFERENCE_ENGINE_LOCATION_IN,
+    reference_aero_data,
+    reference_mass_properties,
+)
+
+ALL_STATES = {
+    "N": (),
+    "1": ("left_engine.failed",),
+    "2": ("rudder.stuck",),
+    "3": ("ailerons.stuck",),
+    "4": ("left_engine.failed", "ailerons.stuck"),
+    "5": ("left_engine.failed", "rudder.stuck"),
+    "6": ("rudder.stuck", "ailerons.stuck"),
+    "7": ("left_engine.failed", "rudder.stuck", "ailerons.stuck"),
+}
+
+
+@pytest.fixture(scope="session")
+def cache_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp("kingair_cache")
+
+
+@pytest.fixture(scope="session")
+def reference_aircraft(cache_dir):
+    return write_aircraft({}, reference_mass_properties(), reference_aero_data(),
+                          REFERENCE_ENGINE_LOCATION_IN, cache_dir)
+
+
+@pytest.fixture(scope="session")
+def baseline_aircraft(cache_dir):
+    pytest.importorskip("optvl")
+    return model.build_aircraft(None, cache_dir)
+
+
+@pytest.fixture(scope="session", params=["reference", "baseline"])
+def aircraft(request):
+    return request.getfixturevalue(f"{request.param}_aircraft")
+
+
+@pytest.fixture(scope="session")
+def results(aircraft):
+    """All eight states of one aircraft, flown once per session (~0.15 s each)."""
+    return {k: sc.run_scenario(aircraft, modes) for k, modes in ALL_STATES.items()}
+
+
+class TestValidateFailedModes:
+    def test_empty_is_nominal(self):
+        assert sc.validate_failed_modes([]) == ()
+
+    def test_sorted_and_deduplicated(self):
+        got = sc.validate_failed_modes(["rudder.stuck", "left_engine.failed", "rudder.stuck"])
+        assert got == ("left_engine.failed", "rudder.stuck")
+
+    def test_unknown_name_raises(self, reference_aircraft):
+        with pytest.raises(sc.UnknownFailureModeError, match="rudder.jammed"):
+            sc.run_scenario(reference_aircraft, ["rudder.jammed"])
+
+    def test_unknown_name_is_a_kingair_error(self):
+        with pytest.raises(KingAirError):
+            model.evaluate(["left_engine.fire"], source="reference")
+
+    def test_bare_string_raises(self):
+        with pytest.raises(sc.UnknownFailureModeError, match="collection"):
+            sc.validate_failed_modes("rudder.stuck")
+
+
+class TestAircraftFolder:
+    def test_cache_reuses_complete_folder(self, reference_aircraft, cache_dir):
+        manifest = reference_aircraft / "manifest.json"
+        before = manifest.stat().st_mtime_ns
+        again = write_aircraft({}, reference_mass_properties(), reference_aero_data(),
+                               REFERENCE_ENGINE_LOCATION_IN, cache_dir)
+        assert again == reference_aircraft
+        assert manifest.stat().st_mtime_ns == before
+
+    def test_incomplete_folder_is_rewritten(self, tmp_path):
+        args = ({}, reference_mass_properties(), reference_aero_data(),
+                REFERENCE_ENGINE_LOCATION_IN)
+        stale = tmp_path / f"kingair-{aircraft_key(*args)}"
+        (stale / "aircraft").mkdir(parents=True)  # a crashed writer left this
+        folder = write_aircraft(*args, tmp_path)
+        assert folder == stale and is_complete(folder)
+        assert not [p for p in os.listdir(tmp_path) if p.startswith(".kingair-")]
+
+    def test_jsbsim_layout(self, reference_aircraft):
+        for rel in ("aircraft/kingair/kingair.xml", "engine/PT6A-41.xml",
+                    "engine/prop_kingair_3blade.xml", "systems/kingair_autopilot.xml"):
+            assert (reference_aircraft / rel).is_file()
+
+    def test_inconsistent_tables_raise(self, tmp_path):
+        import dataclasses
+
+        bad = dataclasses.replace(reference_aero_data(), cl=(0.1, 0.2))
+        with pytest.raises(AircraftXMLError, match="equal lengths"):
+            write_aircraft({}, reference_mass_properties(), bad,
+                           REFERENCE_ENGINE_LOCATION_IN, tmp_path)
+
+
+class TestPropertyWrites:
+    def test_typo_raises(self, reference_aircraft):
+        # regression guard: FGFDMExec.__setitem__ silently creates a new property
+        sim = sc._Sim(reference_aircraft, 120.0)
+        with pytest.raises(sc.ScenarioError, match="does not exist"):
+            sim.set("fcs/kingair/rudder-faild", 1.0)
+
+
+class TestTrim:
+    def test_reference_trims(self, reference_aircraft):
+        t = sc.trim_aircraft(reference_aircraft)
+        assert t.max_residual < 1e-3
+        assert t.phi_deg == 15.0
+        # full throttle: a climb, flight-path angle a few degrees (2,500 ft/min at
+        # 250 ft/s is 9.6 deg)
+        assert 3.0 < t.gamma_deg < 14.0
+        assert abs(t.beta_deg) < 3.0 and 0.0 < t.alpha_deg < 10.0
+
+    @pytest.mark.parametrize("name", list(__import__(
+        "behavior.kingair.design", fromlist=["table1_designs"]).table1_designs()))
+    def test_table1_design_trims(self, name, cache_dir):
+        # only XML + trim here (AVL ~1 s per design); flying is tested on the baseline
+        pytest.importorskip("optvl")
+        from behavior.kingair.design import table1_designs
+
+        folder = model.build_aircraft(table1_designs()[name], cache_dir)
+        t = sc.trim_aircraft(folder)
+        assert t.max_residual < 1e-3
+        assert 3.0 < t.gamma_deg < 14.0
+        assert all(abs(v) < 0.5 for v in (t.elevator_cmd_norm, t.aileron_cmd_norm,
+                                          t.rudder_cmd_norm))
+
+
+class TestScenario:
+    def test_two_engine_climb(self, results):
+        """Two engines, state N: Ps in [1,200, 2,700] ft/min.
+
+        Published: 2,520 ft/min initial climb at sea level and 12,500 lb
+        (aeropedia); about 2,000 ft/min average climbing to 5,000 ft at
+        145 KIAS (SKYbrary, a climb-power figure). At 5,000 ft the flat-rated
+        PT6A-41 still gives 850 shp, but at the same calibrated speed the true
+        speed is 7.7 % higher, so the power required (D V) is 7.7 % higher,
+        and the 15 deg bank adds 1/cos^2(15) - 1 = 7 % induced drag: the
+        sea-level figure is an upper bound (2,520 plus 7 % modelling
+        tolerance = 2,700). The lower bound allows the climb-power average
+        (2,000) minus 40 % for model error (drag build-up, propeller).
+        """
+        r = results["N"]
+        assert not r.lost
+        assert 1200.0 <= r.ps_ft_min <= 2700.0
+        assert r.bank_deg == pytest.approx(15.0, abs=1.0)
+
+    def test_one_engine_out(self, results):
+        """State 1: Ps in [-300, 900] ft/min.
+
+        Published single-engine climb at sea level is about 740 ft/min
+        (unverified). At 5,000 ft the power required is 7.7 % higher (about
+        30 hp, i.e. -80 ft/min) and the bank and the rudder-held zero sideslip
+        add drag; the band is wide because the figure itself is unverified.
+        """
+        r = results["1"]
+        assert not r.lost
+        assert -300.0 <= r.ps_ft_min <= 900.0
+        assert r.ps_ft_min < results["N"].ps_ft_min - 1000.0
+
+    def test_no_bank_control_is_lost_or_sinking(self, results):
+        """State 7 (all three failed): loss of aircraft or Ps well negative."""
+        r = results["7"]
+        assert r.lost or r.ps_ft_min <= -500.0
+        if r.lost:
+            assert r.ps_ft_min == sc.LOST_PS_FT_MIN and r.bank_deg == 0.0
+            assert r.loss_reason
+
+    def test_every_state_gives_finite_filtered_metrics(self, results):
+        for r in results.values():
+            assert math.isfinite(r.ps_ft_min) and math.isfinite(r.bank_deg)
+            assert r.lost == (r.loss_reason is not None)
+
+    def test_two_engine_states_climb(self, results):
+        # states N, 2, 3 keep both engines and bank control: at least 1,000 ft/min
+        for k in ("N", "2", "3"):
+            assert results[k].ps_ft_min > 1000.0, k
+
+    def test_time_series_at_10_hz(self, results):
+        r = results["N"]
+        assert len(r.time_s) == 901
+        assert r.time_s[1] == pytest.approx(0.1)
+        assert r.altitude_ft[0] == pytest.approx(5000.0, abs=1.0)
+        assert r.airspeed_kcas[0] == pytest.approx(140.0, abs=0.5)
+        assert r.bank_series_deg[0] == pytest.approx(15.0, abs=0.1)
+        assert len(r.sideslip_deg) == len(r.bank_series_deg) == 901
+
+    def test_deterministic(self, aircraft, results):
+        again = sc.run_scenario(aircraft, ALL_STATES["1"])
+        assert again.ps_raw_ft_min == results["1"].ps_raw_ft_min
+
+
+class TestModel:
+    def test_evaluate_keys(self, cache_dir):
+        m = model.evaluate([], source="reference", cache_dir=cache_dir)
+        assert set(m) == set(model.METRIC_NAMES)
+        assert m["lost"] in (0.0, 1.0)
+
+    def test_plugin_protocol(self, cache_dir):
+        from markovsys.plugins import check_model
+
+        p = check_model(model.KingAirClimbingTurn())
+        assert p.name == "kingair-climbing-turn" and p.version == "1"
+        assert set(p.reacts_to) == set(sc.FAILURE_MODES)
+        out = p.evaluate({"left_engine.failed": 1}, {},
+                         {"source": "reference", "cache_dir": str(cache_dir)})
+        assert out["ps_ft_min"] < 1500.0
