@@ -9,12 +9,15 @@ caps the lift.
 
 Flight condition
 ----------------
-Derivatives are taken at the scenario's start, 140 kt at 5,000 ft ISA
-(Mach 0.215), trimmed to CL = :data:`TRIM_CL` (0.45, the cruise-climb lift
-coefficient at 12,500 lb: W / (q S) = 12,500 / (66.4 x 303) = 0.62 in level
-flight at 140 KTAS; 0.45 is the brief's value, the mid-climb weight and the
-15 deg bank hardly matter for the linear derivatives) with the elevator
-trimming Cm = 0, about the mission c.g. from :mod:`behavior.kingair.weights`.
+Derivatives are taken at the scenario's start ([Agte2010]_ section 4 and
+:mod:`behavior.kingair.scenario`): 140 KCAS at 5,000 ft ISA (150.6 KTAS,
+Mach 0.231, q = 66.3 lb/ft^2 taking EAS = CAS), in the 15 deg banked turn at
+the mission gross weight, i.e. trimmed to the lift coefficient
+``W / (q S cos 15 deg)`` (:func:`trim_cl`; 0.644 for the baseline at
+12,500 lb; the climb angle is ignored) with the elevator trimming Cm = 0,
+about the mission c.g. from :mod:`behavior.kingair.weights`. (A brief
+suggested CL ~ 0.45; that is the level-flight value near 170 KCAS, not at
+140 KCAS, and the AVL derivatives change little between the two.)
 
 Polar (``alpha_deg``, ``cl``, ``cd``, ``cm``)
 ---------------------------------------------
@@ -54,7 +57,7 @@ clean nacelle drag already in ``cd0``: a drag coefficient of 0.02 based on
 the propeller disc area (estimate; feathered blades are nearly edge-on,
 published values lie around 0.01-0.03 of disc area) plus 25 % of that
 nacelle's own parasite drag for inlet spillage and the lost cowl/cooling
-flow. About 0.0045 at the baseline.
+flow. About 0.0039 at the baseline.
 
 Fin effectiveness (``K_FIN``)
 -----------------------------
@@ -70,7 +73,7 @@ the factor: the fuselage end-plate alone (effective fin aspect ratio about
 1.5x geometric, Helmbold lift slope ratio about 1.5) and the full DATCOM /
 Raymer side-force slope with sidewash (0.724 + 3.06 (Sv/S)/(1 + cos L) +
 0.4 zw/d + 0.009 A, about 1.9x AVL's fin). 1.7 is the middle; it gives
-Cnbeta = +0.046 and |Cnbeta/Clbeta| = 0.27, below the 0.33 rule of thumb,
+Cnbeta = +0.044 and |Cnbeta/Clbeta| = 0.25, below the 0.33 rule of thumb,
 as [Agte2010]_ report for the King Air 200. This is a calibration and the
 least certain number in the module.
 
@@ -118,9 +121,10 @@ from .geometry import Geometry, geometry
 from .weights import gross_properties, mass_properties
 
 __all__ = [
-    "TRIM_CL",
-    "TRIM_SPEED_KT",
+    "TRIM_SPEED_KCAS",
     "TRIM_ALTITUDE_FT",
+    "TRIM_BANK_DEG",
+    "trim_cl",
     "CLMAX_CLEAN",
     "ALPHA_DEG",
     "MAX_DEFLECTION_DEG",
@@ -130,11 +134,10 @@ __all__ = [
     "parasite_drag",
 ]
 
-#: Trim lift coefficient of the derivative run (cruise climb, the brief's ~0.45).
-TRIM_CL = 0.45
-#: Scenario start speed and altitude ([Agte2010]_ section 4).
-TRIM_SPEED_KT = 140.0
+#: Scenario start: calibrated airspeed, altitude and bank ([Agte2010]_ section 4).
+TRIM_SPEED_KCAS = 140.0
 TRIM_ALTITUDE_FT = 5000.0
+TRIM_BANK_DEG = 15.0
 #: Clean CLmax of the baseline (4 deg sweep); estimate, the brief's ~1.6.
 CLMAX_CLEAN = 1.6
 #: Angle-of-attack breakpoints of the polar tables, degrees.
@@ -166,8 +169,10 @@ class AeroAnalysis:
     ----------
     data : AeroData
         The hand-over object (what :func:`aero_data` returns).
+    trim_cl : float
+        Lift coefficient of the derivative run (:func:`trim_cl`).
     alpha_trim_deg, elevator_trim_deg : float
-        Trim at ``TRIM_CL`` about the reference point (AVL's elevator angle,
+        Trim at ``trim_cl`` about the reference point (AVL's elevator angle,
         trailing edge down positive).
     cl_max : float
         Clean CLmax of the stall model.
@@ -181,6 +186,7 @@ class AeroAnalysis:
     """
 
     data: AeroData
+    trim_cl: float
     alpha_trim_deg: float
     elevator_trim_deg: float
     cl_max: float
@@ -206,10 +212,34 @@ def _isa(h_ft: float) -> tuple[float, float, float]:
 
 
 def _flight_condition() -> tuple[float, float, float]:
-    """Mach, Reynolds number per ft and dynamic pressure (lb/ft^2) of the trim point."""
+    """Mach, Reynolds number per ft and dynamic pressure (lb/ft^2) of the trim point.
+
+    EAS is taken equal to CAS (compressibility correction ~0.3 % at M 0.23).
+    """
     rho, a, mu = _isa(TRIM_ALTITUDE_FT)
-    v = TRIM_SPEED_KT * 1.687810
-    return v / a, rho * v / mu, 0.5 * rho * v * v
+    rho0 = _isa(0.0)[0]
+    v_eas = TRIM_SPEED_KCAS * 1.687810
+    v = v_eas * math.sqrt(rho0 / rho)
+    return v / a, rho * v / mu, 0.5 * rho0 * v_eas * v_eas
+
+
+def trim_cl(design: Design, weight_lb: float) -> float:
+    """Lift coefficient of the scenario's banked turn: W / (q S cos(bank)).
+
+    Parameters
+    ----------
+    design : Design
+    weight_lb : float
+        Gross weight.
+
+    Examples
+    --------
+    >>> from behavior.kingair.design import Design
+    >>> round(trim_cl(Design.baseline(), 12500.0), 3)
+    0.644
+    """
+    _, _, q = _flight_condition()
+    return weight_lb / (q * design.wing_area_ft2 * math.cos(math.radians(TRIM_BANK_DEG)))
 
 
 def _cf_turbulent(re: float, mach: float) -> float:
@@ -222,7 +252,9 @@ def _ff_surface(tc: float, sweep_max_t_deg: float, mach: float) -> float:
     )
 
 
-def parasite_drag(design: Design, geom: Geometry | None = None) -> tuple[float, tuple[tuple[str, float], ...]]:
+def parasite_drag(
+    design: Design, geom: Geometry | None = None
+) -> tuple[float, tuple[tuple[str, float], ...]]:
     """Parasite drag coefficient from Raymer's component build-up (module notes).
 
     Parameters
@@ -372,7 +404,8 @@ def _finite(name: str, v: float) -> float:
     return v
 
 
-def _run_avl(design: Design, geom: Geometry, ref_ft: tuple[float, float, float]) -> dict:
+def _run_avl(design: Design, geom: Geometry, ref_ft: tuple[float, float, float],
+             cl_trim: float) -> dict:
     try:
         from optvl import OVLSolver
     except ImportError as exc:  # pragma: no cover - dependency missing
@@ -407,11 +440,11 @@ def _run_avl(design: Design, geom: Geometry, ref_ft: tuple[float, float, float])
         out["cl_lin"], out["cdi"], out["cm"] = np.array(cl), np.array(cdi), np.array(cm)
 
         # 2. trim: alpha -> CL, elevator -> Cm = 0
-        solver.set_constraint("alpha", "CL", TRIM_CL)
+        solver.set_constraint("alpha", "CL", float(cl_trim))
         solver.set_constraint("elevator", "Cm", 0.0)
         solver.execute_run()
         f = solver.get_total_forces()
-        if abs(f["CL"] - TRIM_CL) > 1e-3 or abs(f["Cm"]) > 1e-3:
+        if abs(f["CL"] - cl_trim) > 1e-3 or abs(f["Cm"]) > 1e-3:
             raise AeroError(f"AVL trim did not converge: CL={f['CL']}, Cm={f['Cm']}")
         out["alpha_trim"] = _finite("alpha", solver.get_variable("alpha"))
         out["de_trim"] = _finite("elevator", solver.get_control_deflection("elevator"))
@@ -463,18 +496,21 @@ def _fin_corrected(full: dict, nofin: dict, keys, k_fin: float) -> dict:
     return out
 
 
-def _ref_point_ft(design: Design, mass: MassProperties | None) -> tuple[float, float, float]:
+def _ref_point_ft(design: Design, mass: MassProperties | None
+                  ) -> tuple[tuple[float, float, float], float]:
+    """Gross c.g. (ft) and gross weight (lb) of the scenario start."""
     m = mass if mass is not None else mass_properties(design)
     gp = gross_properties(m)
-    return (gp.cg_x_in / 12.0, 0.0, gp.cg_z_in / 12.0)
+    return (gp.cg_x_in / 12.0, 0.0, gp.cg_z_in / 12.0), gp.weight_lb
 
 
 @functools.lru_cache(maxsize=64)
 def _aero_cached(design: Design, mass: MassProperties | None) -> AeroAnalysis:
     d = design
     g = geometry(d)
-    ref = _ref_point_ft(d, mass)
-    r = _run_avl(d, g, ref)
+    ref, weight_lb = _ref_point_ft(d, mass)
+    cl_trim = trim_cl(d, weight_lb)
+    r = _run_avl(d, g, ref, cl_trim)
     st = _fin_corrected(r["stab"], r["stab_nofin"], _FIN_STAB_KEYS, K_FIN)
     rudder_keys = tuple(k for k in r["ctrl"] if k.endswith("/drudder"))
     # without the fin the rudder has no surface: its derivatives are entirely the fin's
@@ -550,6 +586,7 @@ def _aero_cached(design: Design, mass: MassProperties | None) -> AeroAnalysis:
     )
     return AeroAnalysis(
         data=data,
+        trim_cl=cl_trim,
         alpha_trim_deg=r["alpha_trim"],
         elevator_trim_deg=r["de_trim"],
         cl_max=cl_max,

@@ -79,7 +79,9 @@ def naca230_coordinates(tc: float, n: int = 41) -> tuple[np.ndarray, np.ndarray]
         k1 / 6.0 * (x**3 - 3.0 * m * x**2 + m * m * (3.0 - m) * x),
         k1 * m**3 / 6.0 * (1.0 - x),
     )
-    zt = 5.0 * tc * (0.2969 * np.sqrt(x) - 0.1260 * x - 0.3516 * x**2 + 0.2843 * x**3 - 0.1015 * x**4)
+    zt = 5.0 * tc * (
+        0.2969 * np.sqrt(x) - 0.1260 * x - 0.3516 * x**2 + 0.2843 * x**3 - 0.1015 * x**4
+    )
     xs = np.concatenate([x[::-1], x[1:]])
     zs = np.concatenate([(zc + zt)[::-1], (zc - zt)[1:]])
     return xs, zs

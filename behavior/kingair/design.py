@@ -116,7 +116,7 @@ class Design:
     vtail_taper: float = 0.5  # estimate
     vtail_sweep_deg: float = 28.0  # estimate (quarter chord; LE ~45 deg incl. dorsal)
     vtail_tc: float = 0.12  # estimate
-    vtail_root_z_ft: float = 1.5  # estimate: fin root on the raised tail cone (height 14 ft 10 in check)
+    vtail_root_z_ft: float = 1.5  # estimate: fin root on the tail cone (overall height check)
     vtail_root_le_x_ft: float = 24.6  # estimate: fin root LE incl. dorsal (rudder TE ~43.3 ft)
 
     # --- fuselage ---------------------------------------------------------------
@@ -152,7 +152,7 @@ class Design:
     fuel_integral_frac: float = 0.55  # estimate: wing integral tanks vs nacelle/bladder cells
     fuel_tank_count: int = 4  # estimate: nacelle + 3 wing cells per side counted as Raymer N_t
     design_gross_weight_lb: float = 12500.0  # MTOW, SP-468 / aeropedia
-    landing_weight_lb: float = 12500.0  # King Air 200 max landing weight 12,500 lb (POH, unverified)
+    landing_weight_lb: float = 12500.0  # max landing weight 12,500 lb (POH, unverified)
     ultimate_load_factor: float = 4.75  # FAR 23.337: 3.17 limit x 1.5 at 12,500 lb
     cruise_speed_kt: float = 289.0  # max cruise at 15,000 ft (aeropedia)
     cruise_altitude_ft: float = 15000.0  # aeropedia
@@ -273,7 +273,9 @@ def _validate(d: Design) -> None:
     for name, lo, hi in _RANGES:
         v = getattr(d, name)
         if not lo <= v <= hi:
-            raise DesignError(f"design variable {name!r} = {v!r} outside its valid range [{lo}, {hi}]")
+            raise DesignError(
+                f"design variable {name!r} = {v!r} outside its valid range [{lo}, {hi}]"
+            )
     if not 0.0 < d.flap_span_frac <= d.aileron_span_start_frac < d.aileron_span_end_frac <= 1.0:
         raise DesignError(
             "need 0 < flap_span_frac <= aileron_span_start_frac < aileron_span_end_frac <= 1, got "
@@ -286,7 +288,8 @@ def _validate(d: Design) -> None:
     if d.engine_y_ft - 0.5 * d.nacelle_diameter_ft < 0.5 * d.fuselage_width_ft:
         raise DesignError(
             f"nacelle at engine_y_ft = {d.engine_y_ft} would intersect the fuselage "
-            f"(half width {0.5 * d.fuselage_width_ft} ft, nacelle radius {0.5 * d.nacelle_diameter_ft} ft)"
+            f"(half width {0.5 * d.fuselage_width_ft} ft, "
+            f"nacelle radius {0.5 * d.nacelle_diameter_ft} ft)"
         )
 
 

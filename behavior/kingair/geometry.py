@@ -239,7 +239,9 @@ def _planform(
     )
 
 
-def fuselage_section(design: Design, x_ft: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def fuselage_section(
+    design: Design, x_ft: np.ndarray | float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Width, height and centreline z of the fuselage at stations ``x_ft``.
 
     Elliptic nose of length ``fuselage_nose_length_ft``, constant section to
@@ -346,7 +348,9 @@ def geometry(design: Design) -> Geometry:
     vt_tip_le_x = vtail.root_le_x_ft + d.vtail_height_ft * vt_tan_le
     vt_tip_z = d.vtail_root_z_ft + d.vtail_height_ft
     vtail_sections = (
-        Section(vtail.root_le_x_ft, 0.0, d.vtail_root_z_ft, vtail.root_chord_ft, 0.0, d.vtail_tc, 0.0),
+        Section(
+            vtail.root_le_x_ft, 0.0, d.vtail_root_z_ft, vtail.root_chord_ft, 0.0, d.vtail_tc, 0.0
+        ),
         Section(vt_tip_le_x, 0.0, vt_tip_z, vtail.tip_chord_ft, 0.0, d.vtail_tc, 1.0),
     )
 
@@ -360,7 +364,10 @@ def geometry(design: Design) -> Geometry:
     ht_tan_le = math.tan(math.radians(htail.sweep_le_deg))
     ht_semi = 0.5 * d.htail_span_ft
     htail_sections = (
-        Section(ht_root_le_x, 0.0, vt_tip_z, htail.root_chord_ft, d.htail_incidence_deg, d.htail_tc, 0.0),
+        Section(
+            ht_root_le_x, 0.0, vt_tip_z, htail.root_chord_ft, d.htail_incidence_deg, d.htail_tc,
+            0.0,
+        ),
         Section(
             ht_root_le_x + ht_semi * ht_tan_le,
             ht_semi,

@@ -10,7 +10,8 @@ inertia tensor of the empty airframe.
 Build-up and calibration
 ------------------------
 The raw Raymer build-up of the baseline is 6,909 lb, 5.5 % below the low
-end and 7.7 % below the middle of the published empty weight of 7,315-7,650 lb ([SP468]_; aeropedia):
+end and 7.7 % below the middle of the published empty weight of
+7,315-7,650 lb ([SP468]_; aeropedia):
 Raymer's general-aviation set has no item for engine oil, unusable fuel,
 paint, de-ice plumbing details or the C-12 mission equipment. ONE
 calibration is applied: a constant *miscellaneous residual* (lb) that brings
@@ -350,7 +351,7 @@ class _Pieces:
 
     def add(self, name: str, w: float, x: float, y: float, z: float,
             kxx: float = 0.0, kyy: float = 0.0, kzz: float = 0.0) -> None:
-        """Add a piece of weight ``w`` at (x, y, z); k.. are own squared radii of gyration (ft^2)."""
+        """Add a piece of weight ``w`` at (x, y, z); k.. are its own squared radii of gyration."""
         self.rows.append((name, w, x, y, z, kxx, kyy, kzz))
 
     def add_distributed(self, name: str, w: float, xs, ys, zs, shares,
@@ -401,7 +402,8 @@ def _tank_layout(d: Design, g: Geometry) -> list[tuple[str, float, float, float,
         tc = d.wing_tc_root + (y / semi) * (d.wing_tc_tip - d.wing_tc_root)
         wgt = c * c * tc
         yc = float(np.sum(wgt * y) / np.sum(wgt))
-        xc = float(np.sum(wgt * (np.array([g.wing_le_x_ft(v) for v in y]) + 0.35 * c)) / np.sum(wgt))
+        x_le = np.array([g.wing_le_x_ft(v) for v in y])
+        xc = float(np.sum(wgt * (x_le + 0.35 * c)) / np.sum(wgt))
         zc = g.wing.root_le_z_ft + yc * math.tan(math.radians(d.wing_dihedral_deg))
         return xc, yc, zc
 
@@ -563,14 +565,16 @@ def _inertia(wt: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray,
 def _payload_points(mission: Mission, d: Design) -> list[tuple[str, float, float, float, float]]:
     pts = [
         ("pilot", mission.crew_weight_lb, mission.crew_x_ft, -mission.seat_y_ft, mission.crew_z_ft),
-        ("copilot", mission.crew_weight_lb, mission.crew_x_ft, mission.seat_y_ft, mission.crew_z_ft),
+        ("copilot", mission.crew_weight_lb, mission.crew_x_ft, mission.seat_y_ft,
+         mission.crew_z_ft),
     ][: d.crew_count]
     if d.crew_count > 2:
         raise WeightsError(f"the cabin layout has two crew seats, got crew_count={d.crew_count}")
     seats = [(x, s) for x in mission.passenger_rows_x_ft for s in (-1.0, 1.0)]
     if d.passenger_count > len(seats):
         raise WeightsError(
-            f"the cabin layout has {len(seats)} passenger seats, got passenger_count={d.passenger_count}"
+            f"the cabin layout has {len(seats)} passenger seats, "
+            f"got passenger_count={d.passenger_count}"
         )
     for i, (x, s) in enumerate(seats[: d.passenger_count]):
         pts.append((f"passenger_{i + 1}", mission.passenger_weight_lb, x, s * mission.seat_y_ft,

@@ -106,7 +106,7 @@ class TestDerivatives:
 
     def test_cn_beta_weak_but_stable(self, base):
         # Wider band than the others: with Table 1's very low aspect-ratio fin and
-        # AVL's slender-body fuselage the model gives a weak Cnbeta (about 0.046,
+        # AVL's slender-body fuselage the model gives a weak Cnbeta (about 0.044,
         # below the Beech 99's 0.08) and [Agte2010] report |Cnb/Clb| < 0.33 for the
         # King Air 200. Positive (stable) and at most the Cessna 310 value.
         a = base.data
