@@ -25,11 +25,11 @@ and scales the empty-airframe inertias by the same factor as the weight.
 
 Inertias
 --------
-The empty airframe of the baseline has Ixx 17,161, Iyy 18,210, Izz 32,718,
-Ixz 2,439 slug ft^2 (about its own c.g., 29.6 % MAC). At the 12,500 lb
-mission weight (airframe + crew and passengers + fuel as JSBSim point masses,
-:func:`gross_properties`; c.g. at 21.8 % MAC) the totals are Ixx 30,420,
-Iyy 19,920, Izz 47,603 slug ft^2: +25 %, -10 % and +4 % against the
+The empty airframe of the baseline has Ixx 17,161, Iyy 18,207, Izz 32,715,
+textbook Ixz +2,438 slug ft^2 (about its own c.g., 29.6 % MAC). At the
+12,500 lb mission weight (airframe + crew and passengers + fuel as JSBSim
+point masses, :func:`gross_properties`; c.g. at 21.8 % MAC) the totals are
+Ixx 30,420, Iyy 19,917, Izz 47,601 slug ft^2: +25 %, -10 % and +4 % against the
 radii-of-gyration estimate (Ixx ~ 24,300, Iyy ~ 22,200, Izz ~ 45,700 with
 the Beech 99's R-bar 0.29/0.345/0.44, :func:`radii_of_gyration_inertias`).
 Roll is high because the 3,400 lb of fuel sits in the wing and nacelles out
@@ -48,11 +48,14 @@ Frames and conventions
 ----------------------
 Hand-over values (:class:`~behavior.kingair.data.MassProperties`) are in the
 JSBSim structural frame in inches (x aft from the nose, y right, z up);
-inertias in slug ft^2 about the c.g. ``ixz`` is the product
-``sum m (x - x_cg)(z - z_cg)``, which equals the body-axis product
-``integral x_b z_b dm`` (both x and z flip between the structural and body
-frames), i.e. the positive-for-a-normal-aircraft value JSBSim expects in
-``<ixz>`` with its default ``negated_crossproduct_inertia="true"``.
+inertias in slug ft^2 about the c.g. ``ixz`` is **minus** the product
+``sum m (x - x_cg)(z - z_cg)`` (the structural-frame product equals the
+body-axis one, as x and z both flip between the frames): JSBSim's default
+``<mass_balance negated_crossproduct_inertia="true">`` expects
+``ixz = -integral(x z dm)`` (JSBSim's FGMassBalance documentation; its
+``f16.xml`` carries -982 for the F-16's textbook body-axis Ixz of +982). The
+baseline's textbook Ixz is positive (fin up and aft, engines low and
+forward), so ``ixz_slugft2`` is negative.
 
 References
 ----------
@@ -138,7 +141,7 @@ class GrossProperties:
         Structural frame, inches.
     ixx_slugft2, iyy_slugft2, izz_slugft2, ixz_slugft2 : float
         About the gross c.g.; point masses and tank contents as points (as
-        JSBSim treats them).
+        JSBSim treats them). ``ixz`` with JSBSim's default sign (module notes).
     """
 
     weight_lb: float
@@ -550,7 +553,7 @@ def _build_pieces(d: Design, g: Geometry, w: dict[str, float]) -> _Pieces:
 
 def _inertia(wt: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray,
              kxx: np.ndarray, kyy: np.ndarray, kzz: np.ndarray):
-    """c.g. (ft) and Ixx, Iyy, Izz, Ixz (slug ft^2) about it from weighted points."""
+    """c.g. (ft) and Ixx, Iyy, Izz, ixz (slug ft^2, JSBSim sign) about it from weighted points."""
     total = float(wt.sum())
     cg = np.array([np.dot(wt, x), np.dot(wt, y), np.dot(wt, z)]) / total
     m = wt / G_FT_S2
@@ -558,7 +561,7 @@ def _inertia(wt: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray,
     ixx = float(np.sum(m * (dy**2 + dz**2 + kxx)))
     iyy = float(np.sum(m * (dx**2 + dz**2 + kyy)))
     izz = float(np.sum(m * (dx**2 + dy**2 + kzz)))
-    ixz = float(np.sum(m * dx * dz))
+    ixz = -float(np.sum(m * dx * dz))  # JSBSim <ixz> with negated_crossproduct_inertia="true"
     return total, cg, ixx, iyy, izz, ixz
 
 

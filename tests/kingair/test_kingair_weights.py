@@ -78,7 +78,10 @@ class TestMassProperties:
         x_mac = (gp.cg_x_in / 12.0 - g.wing.mac_le_x_ft) / g.wing.mac_ft
         assert 0.10 < x_mac < 0.35  # c.g. range of a conventional twin, fraction of MAC
         assert abs(m.ixz_slugft2) < 0.2 * m.ixx_slugft2
-        assert m.ixz_slugft2 > 0.0  # tail up-and-aft, engines low-and-forward
+        # textbook Ixz > 0 (tail up-and-aft, engines low-and-forward); JSBSim's default
+        # negated_crossproduct_inertia="true" wants its negative in <ixz>
+        assert m.ixz_slugft2 < 0.0
+        assert gross_properties(m).ixz_slugft2 < 0.0
 
     def test_gross_inertias_vs_radii_of_gyration(self):
         # Cross-check only: Beech 99 radii applied to the King Air; band +-35 %.
