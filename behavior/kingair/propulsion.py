@@ -60,6 +60,7 @@ __all__ = [
     "HARTZELL_3_BLADE",
     "propeller_tables",
     "governed_pitch_deg",
+    "read_propeller_tables",
     "engine_xml",
     "propeller_xml",
     "ENGINE_FILE",
@@ -256,12 +257,40 @@ def _bem_tables(prop: PropellerSpec, stations: int):
     return _ADVANCE_RATIOS.copy(), _PITCHES_DEG.copy(), thrust, cp
 
 
+def read_propeller_tables(path):
+    """Read ``C_THRUST`` and ``C_POWER`` back from a propeller XML file.
+
+    Parameters
+    ----------
+    path : path
+        A file written by :func:`propeller_xml`.
+
+    Returns
+    -------
+    advance_ratio, pitch_deg, ct, cp : ndarray
+        As :func:`propeller_tables`, exactly the numbers JSBSim reads.
+    """
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(path).getroot()
+    out = {}
+    for table in root.iter("table"):
+        rows = [r.split() for r in table.findtext("tableData").strip().splitlines()]
+        cols = np.array([float(v) for v in rows[0]])
+        body = np.array([[float(v) for v in r] for r in rows[1:]])
+        out[table.get("name")] = (body[:, 0], cols, body[:, 1:])
+    j, pitch, ct = out["C_THRUST"]
+    _j, _p, cp = out["C_POWER"]
+    return j, pitch, ct, cp
+
+
 def governed_pitch_deg(
     axial_speed_fps: float,
     density_slug_ft3: float,
     power_hp: float,
     rpm: float,
     prop: PropellerSpec = HARTZELL_3_BLADE,
+    tables=None,
 ) -> float:
     """Blade angle at which the propeller absorbs ``power_hp`` at ``rpm``.
 
@@ -281,6 +310,9 @@ def governed_pitch_deg(
         Propeller speed [rpm].
     prop : PropellerSpec
         Propeller.
+    tables : tuple, optional
+        ``(J, pitch, ct, cp)`` to use instead of :func:`propeller_tables`
+        (e.g. from :func:`read_propeller_tables`).
 
     Returns
     -------
@@ -292,7 +324,7 @@ def governed_pitch_deg(
     >>> 20.0 < governed_pitch_deg(254.0, 0.002048, 850.0, 2000.0) < 45.0
     True
     """
-    j_tab, pitch, _ct, cp = propeller_tables(prop)
+    j_tab, pitch, _ct, cp = propeller_tables(prop) if tables is None else tables
     n = rpm / 60.0
     d = prop.diameter_in / 12.0
     j = axial_speed_fps / (n * d)

@@ -268,6 +268,7 @@ class _Sim:
             raise ScenarioError(f"JSBSim cannot load the aircraft in {aircraft_dir}")
         self.fdm.set_dt(1.0 / rate_hz)
         self.rate_hz = rate_hz
+        self.root = Path(aircraft_dir)
         self.pm = self.fdm.get_property_manager()
         self._nodes: dict[str, object] = {}
 
@@ -410,8 +411,11 @@ def _solve_trim(sim: _Sim, s: ScenarioSettings, x0=None) -> TrimResult:
     _set_state(sim, s, x)
     sim.fdm.run_ic()
     rho = sim.get("atmosphere/rho-slugs_ft3")
+    tables = _prop.read_propeller_tables(
+        sim.root / "engine" / f"{_prop.PROPELLER_FILE}.xml")
     pitch = _prop.governed_pitch_deg(sim.get("velocities/u-aero-fps"), rho,
-                                     _prop.PT6A_41.max_power_hp, _prop.HARTZELL_3_BLADE.max_rpm)
+                                     _prop.PT6A_41.max_power_hp, _prop.HARTZELL_3_BLADE.max_rpm,
+                                     tables=tables)
     _spin_up(sim, pitch)
     steps = np.array([0.01, 0.01, 0.01, 1e-3, 1e-3, 1e-3])
     scale = np.array([1.0, 1.0, 1.0, 10.0, 10.0, 10.0])  # rad/s^2 weigh like 0.1 ft/s^2
