@@ -1,7 +1,9 @@
 """Numerical solution of the chain: transient, interval-averaged and steady state.
 
 The transient distribution is ``p(t) = p(0) exp(Q t)`` [Agte2010]_. Small chains
-use the dense scaling-and-squaring Padé ``expm`` of Al-Mohy & Higham (2009);
+use dense scaling and squaring (the Padé ``expm`` of Al-Mohy & Higham (2009) for
+the scaled step, each square projected back onto the stochastic matrices, which
+keeps stiff chains accurate);
 large ones use ``expm_multiply`` (Al-Mohy & Higham, 2011), which never forms
 ``exp(Q t)``. Interval averages use the augmented-matrix identity
 
@@ -23,6 +25,7 @@ References
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -35,7 +38,8 @@ from scipy.sparse.csgraph import connected_components
 from .chain import Chain
 from .errors import SolverError
 
-__all__ = ["Solution", "solve", "interval_averages", "steady_state", "DENSE_MAX_STATES"]
+__all__ = ["Solution", "solve", "interval_averages", "steady_state", "expm_generator",
+           "expm_and_integral", "DENSE_MAX_STATES"]
 
 #: Chains up to this many states are solved with dense ``expm``.
 DENSE_MAX_STATES = 1200
@@ -91,6 +95,66 @@ class Solution:
             })
         return {"times": list(self.times), "time_unit": self.chain.spec.time_unit,
                 "method": self.method, "states": states}
+
+
+def _doublings(q: np.ndarray, t: float) -> int:
+    """Number of squarings that bring ``||Q t / 2^s||_1`` to at most 1/2."""
+    norm = float(np.abs(q).sum(axis=1).max()) * t
+    return max(0, math.ceil(math.log2(norm)) + 1) if norm > 0.5 else 0
+
+
+def _renormalize(e: np.ndarray, row_sum: float = 1.0) -> np.ndarray:
+    e = np.maximum(e, 0.0)
+    e *= row_sum / e.sum(axis=1, keepdims=True)
+    return e
+
+
+def expm_generator(q: np.ndarray, t: float) -> np.ndarray:
+    """``exp(Q t)`` for a dense generator ``Q``, stable for stiff chains.
+
+    Scaling and squaring in which the scaled exponential (scipy's Padé ``expm``
+    [AlMohy2009]_ of ``Q t / 2^s``) and every square are projected back onto
+    the stochastic matrices (entries >= 0, rows summing to 1). ``exp(Q t)`` is
+    stochastic, so the projection only removes rounding; without it the
+    rounding error in the row sums doubles with every squaring, which for
+    ``||Q|| t = 1e8`` loses about 1e-8 of probability mass.
+
+    Examples
+    --------
+    >>> q = np.array([[-1.0, 1.0], [0.0, 0.0]])
+    >>> bool(abs(expm_generator(q, 2.0)[0, 0] - np.exp(-2.0)) < 1e-15)
+    True
+    """
+    s = _doublings(q, t)
+    e = _renormalize(sla.expm(q * (t / 2.0**s)))
+    for _ in range(s):
+        e = _renormalize(e @ e)
+    return e
+
+
+def expm_and_integral(q: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
+    """``exp(Q t)`` and ``∫_0^t exp(Q s) ds`` for a dense generator, stable for stiff chains.
+
+    The pair for the scaled step ``h = t / 2^s`` comes from the augmented
+    exponential ``exp([[Q, I], [0, 0]] h)`` [VanLoan1978]_; doubling uses
+    ``E(2h) = E(h)^2`` and ``F(2h) = F(h) + E(h) F(h)``, projecting ``E`` onto
+    the stochastic matrices and ``F`` onto the non-negative matrices with rows
+    summing to the interval length (both hold exactly).
+    """
+    n = q.shape[0]
+    s = _doublings(q, t)
+    h = t / 2.0**s
+    aug = np.zeros((2 * n, 2 * n))
+    aug[:n, :n] = q
+    aug[:n, n:] = np.eye(n)
+    big = sla.expm(aug * h)
+    e = _renormalize(big[:n, :n])
+    f = _renormalize(big[:n, n:], h)
+    for _ in range(s):
+        h *= 2.0
+        f = _renormalize(f + e @ f, h)
+        e = _renormalize(e @ e)
+    return e, f
 
 
 def _check_times(times) -> np.ndarray:
@@ -163,7 +227,7 @@ def solve(chain: Chain, times: Sequence[float] | None = None, method: str = "aut
     if how == "dense":
         q = chain.generator.toarray()
         for i, ti in enumerate(t):
-            out[i] = chain.initial @ sla.expm(q * ti) if ti > 0 else chain.initial
+            out[i] = chain.initial @ expm_generator(q, ti) if ti > 0 else chain.initial
     else:
         qt = chain.generator.T.tocsr()
         order = np.argsort(t, kind="stable")
@@ -221,13 +285,10 @@ def interval_averages(chain: Chain, durations: Sequence[float], method: str = "a
     out = np.empty((d.size, n))
     if how == "dense":
         q = chain.generator.toarray()
-        aug = np.zeros((2 * n, 2 * n))
-        aug[:n, :n] = q
-        aug[:n, n:] = np.eye(n)
         for m, T in enumerate(d):
-            e = sla.expm(aug * T)
-            out[m] = p @ e[:n, n:] / T
-            p = p @ e[:n, :n]
+            e, f = expm_and_integral(q, T)
+            out[m] = p @ f / T
+            p = p @ e
     else:
         qt = chain.generator.T.tocsr()
         aug = sp.bmat([[qt, None], [sp.identity(n, format="csr"), sp.csr_matrix((n, n))]],

@@ -284,22 +284,29 @@ _VALIDATOR = None
 
 
 class _SpecLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` with YAML 1.2 booleans.
+    """``yaml.SafeLoader`` with YAML 1.2 booleans and floats.
 
     PyYAML follows YAML 1.1, where ``on``, ``off``, ``yes`` and ``no`` are
-    booleans; the spec's cascade key ``on`` must stay a string. Only ``true``
-    and ``false`` are booleans here. It constructs plain data only, exactly as
-    ``yaml.safe_load`` does.
+    booleans (the spec's cascade key ``on`` must stay a string) and ``1e-5``
+    or ``1.0e3`` are strings (rates are written that way). Here only ``true``
+    and ``false`` are booleans and every YAML 1.2 number is a number. It
+    constructs plain data only, exactly as ``yaml.safe_load`` does.
     """
 
 
 _SpecLoader.yaml_implicit_resolvers = {
-    ch: [(tag, rx) for tag, rx in resolvers if tag != "tag:yaml.org,2002:bool"]
+    ch: [(tag, rx) for tag, rx in resolvers
+         if tag not in ("tag:yaml.org,2002:bool", "tag:yaml.org,2002:float")]
     for ch, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
 }
 _SpecLoader.add_implicit_resolver(
     "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
     list("tTfF"))
+_SpecLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?
+                  |[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$""", re.X),
+    list("-+0123456789."))
 
 
 def _validator():

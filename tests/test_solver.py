@@ -1,0 +1,228 @@
+"""Tests of markovsys.solver against closed forms, quadrature and each other."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+from scipy.stats import binom
+
+import markovsys as ms
+
+
+def chain_of(text):
+    return ms.build_chain(ms.loads_spec("markovsys: 1\nname: t\n" + text))
+
+
+def product_form(chain, t, lam, mu=None):
+    """Closed form for independent single-unit components (optionally repairable)."""
+    mu = mu or {}
+    out = np.empty(chain.n_states)
+    for i in range(chain.n_states):
+        failed = chain.state(i).failed
+        p = 1.0
+        for key, lk in lam.items():
+            mk = mu.get(key, 0.0)
+            s = lk + mk
+            p_fail = lk / s * (1 - math.exp(-s * t))
+            p *= p_fail if key in failed else 1 - p_fail
+        out[i] = p
+    return out
+
+
+INDEPENDENT = """
+components:
+  - {name: a, modes: [{name: failed, rate: 1.0e-3}]}
+  - {name: b, modes: [{name: failed, rate: 3.0e-4}]}
+  - {name: c, modes: [{name: stuck, rate: 2.0e-5}]}
+  - {name: d, modes: [{name: failed, rate: 7.0e-3}]}
+"""
+LAM = {"a.failed": 1e-3, "b.failed": 3e-4, "c.stuck": 2e-5, "d.failed": 7e-3}
+
+
+class TestSolveClosedForms:
+    @pytest.mark.parametrize("method", ["dense", "sparse"])
+    def test_independent_components_are_products_of_exponentials(self, method):
+        chain = chain_of(INDEPENDENT)
+        times = [0.0, 8.0, 1000.0, 20000.0, 43800.0]
+        sol = ms.solve(chain, times, method=method)
+        for i, t in enumerate(times):
+            np.testing.assert_allclose(sol.probabilities[i], product_form(chain, t, LAM),
+                                       rtol=0, atol=1e-12)
+
+    @pytest.mark.parametrize("method", ["dense", "sparse"])
+    def test_two_state_repairable_unit(self, method):
+        lam, mu = 0.01, 0.25
+        chain = chain_of(f"components: [{{name: u, modes: [{{name: failed, rate: {lam}, "
+                         f"repair_rate: {mu}}}]}}]\n")
+        for t in [0.5, 3.0, 40.0, 1e4]:
+            p = ms.solve(chain, [t], method=method).at(t)
+            assert p["u.failed"] == pytest.approx(lam / (lam + mu) * (1 - math.exp(-(lam + mu) * t)),
+                                                  abs=1e-13)
+            assert p["nominal"] + p["u.failed"] == pytest.approx(1.0, abs=1e-14)
+
+    @pytest.mark.parametrize("n", [1, 3, 6])
+    def test_k_out_of_n_identical_units(self, n):
+        lam = 2e-3
+        chain = chain_of(f"components: [{{name: pump, count: {n}, modes: [{{name: failed, "
+                         f"rate: {lam}}}]}}]\n")
+        assert chain.n_states == n + 1
+        t = 300.0
+        p = ms.solve(chain, [t]).probabilities[0]
+        q = 1 - math.exp(-lam * t)
+        for i in range(chain.n_states):
+            j = chain.state(i).failed.get("pump.failed", 0)
+            assert p[i] == pytest.approx(binom.pmf(j, n, q), abs=1e-13)
+        # reliability of a 2-out-of-n system: at most n-2 failed
+        if n >= 2:
+            up = sum(p[i] for i in range(chain.n_states)
+                     if chain.state(i).failed.get("pump.failed", 0) <= n - 2)
+            assert up == pytest.approx(binom.cdf(n - 2, n, q), abs=1e-13)
+
+    def test_truncated_bounds_the_error_exactly(self):
+        text = INDEPENDENT + "state_space: {max_events: 2}\n"
+        chain = chain_of(text)
+        full = chain_of(INDEPENDENT)
+        t = 20000.0
+        p = ms.solve(chain, [t]).at(t)
+        pf = ms.solve(full, [t]).at(t)
+        beyond = sum(v for k, v in pf.items() if k != "nominal" and k.count("+") >= 2)
+        assert p["truncated"] == pytest.approx(beyond, abs=1e-13)
+        for k, v in p.items():
+            if k != "truncated":
+                assert v == pytest.approx(pf[k], abs=1e-13)
+
+    def test_cascade_closed_form(self):
+        lb, lp = 1e-3, 4e-3
+        chain = chain_of(f"""
+components:
+  - {{name: bus, modes: [{{name: failed, rate: {lb}}}]}}
+  - {{name: pump, modes: [{{name: failed, rate: {lp}}}]}}
+cascades: [{{on: bus.failed, then: [pump.failed]}}]
+""")
+        assert set(chain.labels) == {"nominal", "pump.failed", "bus.failed+pump.failed"}
+        t = 250.0
+        p = ms.solve(chain, [t]).at(t)
+        assert p["nominal"] == pytest.approx(math.exp(-(lb + lp) * t), abs=1e-14)
+        assert p["pump.failed"] == pytest.approx(math.exp(-lb * t) * (1 - math.exp(-lp * t)),
+                                                 abs=1e-14)
+        assert p["bus.failed+pump.failed"] == pytest.approx(1 - math.exp(-lb * t), abs=1e-14)
+
+    def test_stiff_rates_from_1e9_to_1e3(self):
+        lam = {"fast.failed": 1e3, "slow.failed": 1e-9, "mid.failed": 1e-2, "rare.failed": 1e-6}
+        mu = {"fast.failed": 5e2, "mid.failed": 1.0}
+        text = """
+components:
+  - {name: fast, modes: [{name: failed, rate: 1.0e3, repair_rate: 5.0e2}]}
+  - {name: slow, modes: [{name: failed, rate: 1.0e-9}]}
+  - {name: mid, modes: [{name: failed, rate: 1.0e-2, repair_rate: 1.0}]}
+  - {name: rare, modes: [{name: failed, rate: 1.0e-6}]}
+"""
+        chain = chain_of(text)
+        # the sparse method's cost grows with ||Q|| t, so it is checked on the shorter times
+        for method, times in (("dense", [1e-4, 8.0, 43800.0]), ("sparse", [1e-4, 8.0])):
+            sol = ms.solve(chain, times, method=method)
+            for i, t in enumerate(times):
+                np.testing.assert_allclose(sol.probabilities[i], product_form(chain, t, lam, mu),
+                                           rtol=0, atol=1e-10)
+                assert abs(sol.probabilities[i].sum() - 1) < 1e-12
+
+
+class TestSolveInputs:
+    def test_default_times_are_the_mission_times(self):
+        chain = chain_of(INDEPENDENT + "mission: {times: [8, 20]}\n")
+        assert ms.solve(chain).times == (8.0, 20.0)
+
+    def test_no_times(self):
+        with pytest.raises(ms.SolverError, match="no times"):
+            ms.solve(chain_of(INDEPENDENT))
+
+    @pytest.mark.parametrize("bad", [[-1.0], [float("nan")], [float("inf")]])
+    def test_bad_times(self, bad):
+        with pytest.raises(ms.SolverError, match="finite and >= 0"):
+            ms.solve(chain_of(INDEPENDENT), bad)
+
+    def test_bad_method(self):
+        with pytest.raises(ms.SolverError, match="unknown method"):
+            ms.solve(chain_of(INDEPENDENT), [1.0], method="magic")
+
+    def test_unsolved_time_lookup(self):
+        sol = ms.solve(chain_of(INDEPENDENT), [1.0])
+        with pytest.raises(KeyError, match="solved times"):
+            sol.at(2.0)
+
+    def test_unsorted_times_sparse(self):
+        chain = chain_of(INDEPENDENT)
+        a = ms.solve(chain, [100.0, 5.0, 50.0], method="sparse").probabilities
+        b = ms.solve(chain, [100.0, 5.0, 50.0], method="dense").probabilities
+        np.testing.assert_allclose(a, b, atol=1e-13)
+
+
+class TestIntervalAverages:
+    @pytest.mark.parametrize("method", ["dense", "sparse"])
+    def test_two_state_closed_form(self, method):
+        lam, mu = 0.02, 0.3
+        chain = chain_of(f"components: [{{name: u, modes: [{{name: failed, rate: {lam}, "
+                         f"repair_rate: {mu}}}]}}]\n")
+        s = lam + mu
+        avg = ms.interval_averages(chain, [10.0, 30.0], method=method)
+        assert avg.shape == (2, 2)
+
+        def integral(a, b):
+            return lam / s * ((b - a) + (math.exp(-s * b) - math.exp(-s * a)) / s)
+
+        assert avg[0, 1] == pytest.approx(integral(0, 10) / 10, abs=1e-13)
+        assert avg[1, 1] == pytest.approx(integral(10, 40) / 30, abs=1e-13)
+        np.testing.assert_allclose(avg.sum(axis=1), 1.0, atol=1e-12)
+
+    def test_against_quadrature(self):
+        chain = chain_of(INDEPENDENT)
+        durations = [8.0, 2000.0]
+        avg = ms.interval_averages(chain, durations)
+        edges = [0.0, 8.0, 2008.0]
+        for m in range(2):
+            for i in range(chain.n_states):
+                ref = quad(lambda t: product_form(chain, t, LAM)[i], edges[m], edges[m + 1],
+                           epsabs=1e-14, epsrel=1e-12)[0] / durations[m]
+                assert avg[m, i] == pytest.approx(ref, abs=1e-12)
+
+    def test_stiff_interval_average(self):
+        lam, mu = 1e3, 5e2
+        chain = chain_of(f"components: [{{name: u, modes: [{{name: failed, rate: {lam}, "
+                         f"repair_rate: {mu}}}]}}]\n")
+        s = lam + mu
+        T = 43800.0
+        avg = ms.interval_averages(chain, [T])
+        exact = lam / s * (1 - (1 - math.exp(-s * T)) / (s * T))
+        assert avg[0, 1] == pytest.approx(exact, abs=1e-13)
+        assert abs(avg[0].sum() - 1) < 1e-13
+
+    def test_bad_durations(self):
+        with pytest.raises(ms.SolverError, match="> 0"):
+            ms.interval_averages(chain_of(INDEPENDENT), [1.0, 0.0])
+
+
+class TestSteadyState:
+    def test_k_repairable_units(self):
+        lam, mu = 0.1, 0.4
+        chain = chain_of(f"components: [{{name: pump, count: 2, modes: [{{name: failed, "
+                         f"rate: {lam}, repair_rate: {mu}}}]}}]\n")
+        pi = ms.steady_state(chain)
+        a = lam / (lam + mu)
+        assert pi["pump.failed*2"] == pytest.approx(a * a, abs=1e-14)
+        assert pi["pump.failed"] == pytest.approx(2 * a * (1 - a), abs=1e-14)
+        # the transient solution converges to it
+        far = ms.solve(chain, [1e3]).at(1e3)
+        for k in pi:
+            assert far[k] == pytest.approx(pi[k], abs=1e-12)
+
+    def test_several_absorbing_states_is_an_error(self):
+        with pytest.raises(ms.SolverError, match="closed classes"):
+            ms.steady_state(chain_of("""
+components:
+  - {name: a, modes: [{name: x, rate: 1.0}, {name: y, rate: 2.0}]}
+"""))
+
+    def test_single_absorbing_state(self):
+        pi = ms.steady_state(chain_of(INDEPENDENT))
+        assert pi["a.failed+b.failed+c.stuck+d.failed"] == 1.0
