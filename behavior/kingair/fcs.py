@@ -130,8 +130,8 @@ class ControllerGains:
     aileron_ki: float = 0.3
     roll_rate_rad_per_rad_s: float = 0.5
     sideslip_bank_kp: float = 0.5
-    sideslip_bank_ki: float = 0.1
-    sideslip_roll_rate: float = 0.5
+    sideslip_bank_ki: float = 0.05
+    sideslip_roll_rate: float = 0.0
     sideslip_cmd_max_rad: float = 0.15
     beta_rudder_kp: float = 1.5
     beta_rudder_ki: float = 1.0
