@@ -623,7 +623,9 @@ def aero_analysis(design: Design, mass: MassProperties | None = None) -> AeroAna
     Results are cached per (design, mass) in the process (both are frozen
     and hashable), so repeated calls are free. AVL runs are serialised by a
     lock (optvl's Fortran state is per instance, but its loader is not
-    thread-safe).
+    thread-safe). The Fortran layer's console output is silenced by pointing
+    file descriptor 1 at /dev/null for the duration of a run (about 1 s), which
+    also silences other threads' stdout meanwhile.
     """
     if not isinstance(design, Design):
         raise AeroError(f"expected a Design, got {type(design)!r}")
