@@ -127,7 +127,6 @@ class TestMalformedCorpus:
 
 class TestSchema:
     def test_schema_is_shipped_and_documents_every_key(self):
-        schema = ms.spec.spec_schema() if hasattr(ms, "spec") else None
         from markovsys.spec import spec_schema
 
         schema = spec_schema()

@@ -1,0 +1,283 @@
+"""Tests of markovsys.evaluation and markovsys.executors: jobs, executors, fault isolation,
+resume after SIGKILL, progress."""
+
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import markovsys as ms
+from markovsys.cache import ResultCache
+from markovsys.evaluation import Job, evaluate, plan_jobs
+from markovsys.executors import (DaskExecutor, ProcessExecutor, SerialExecutor, Task,
+                                 make_executor)
+from markovsys.errors import EvaluationError
+from markovsys.plugins import load_model
+from markovsys.progress import Progress, format_duration
+from markovsys.run import run
+
+MODELS = Path(__file__).parent / "models"
+
+
+@pytest.fixture(autouse=True)
+def models_on_path(monkeypatch):
+    monkeypatch.syspath_prepend(str(MODELS))
+
+
+@pytest.fixture(scope="module")
+def processes():
+    with ProcessExecutor(2) as ex:
+        yield ex
+
+
+def spec_of(names="abcde", max_events=1, model="faulty:Faulty", options=None, order=None,
+            timeout_s=None):
+    ss = {"max_events": max_events}
+    if order:
+        ss["order"] = order
+    behavior = {"model": model, "design": {"g0": 100.0}, "options": dict(options or {})}
+    if timeout_s:
+        behavior["timeout_s"] = timeout_s
+    return {"markovsys": 1, "name": "eval-test",
+            "components": [{"name": n, "modes": [{"name": "failed", "rate": 0.01 * (i + 1)}]}
+                           for i, n in enumerate(names)],
+            "state_space": ss, "mission": {"times": [10.0, 100.0]}, "behavior": behavior}
+
+
+def chain_of(**kw):
+    return ms.build_chain(ms.spec_from_mapping(spec_of(**kw)))
+
+
+def expected_g(label):
+    return 100.0 - 10.0 * (0 if label == "nominal" else len(label.split("+")))
+
+
+class TestPlanJobs:
+    def test_one_job_per_state(self):
+        chain = chain_of(names="ab", max_events=None)
+        jobs = plan_jobs(chain, load_model("faulty:Faulty"))
+        assert [j.label for j in jobs] == list(chain.labels)
+        assert len({j.key for j in jobs}) == 4
+
+    def test_reacts_to_shares_jobs_and_truncated_is_skipped(self):
+        chain = chain_of(names="abc", max_events=1)
+        jobs = plan_jobs(chain, load_model("faulty:Picky"))  # reacts only to a.failed
+        assert chain.truncated is not None
+        assert [(j.label, [chain.labels[i] for i in j.states]) for j in jobs] == [
+            ("nominal", ["nominal", "b.failed", "c.failed"]), ("a.failed", ["a.failed"])]
+
+    def test_sequences_share_the_job_of_their_set(self):
+        chain = chain_of(names="ab", max_events=None, order="sequence")
+        jobs = plan_jobs(chain, load_model("faulty:Faulty"))
+        assert len(chain.labels) == 5 and len(jobs) == 4
+        assert sorted(len(j.states) for j in jobs) == [1, 1, 1, 2]
+
+    def test_empty_design_and_options(self):
+        assert isinstance(plan_jobs(chain_of(names="a"), load_model("table"), {}, {})[0], Job)
+
+
+def _summary(res):
+    return [(s.label, s.status, dict(s.metrics), s.failure) for s in res.states]
+
+
+class TestExecutorsAgree:
+    """serial, processes and Dask (local cluster) give the same results."""
+
+    def test_same_results(self, processes):
+        chain = chain_of(names="abcd", max_events=2, options={"raise_for": ["b.failed"]})
+        serial = evaluate(chain, executor="serial")
+        proc = evaluate(chain, executor=processes)
+        with DaskExecutor(workers=2, processes=False) as dask:
+            assert dask.describe().startswith("dask (local cluster")
+            dsk = evaluate(chain, executor=dask)
+        assert _summary(serial) == _summary(proc) == _summary(dsk)
+        assert serial.n_failed == 1 and serial.n_evaluated == 11
+        for s in serial.states:
+            if s.label == "b.failed":
+                assert s.status == "failed" and "model blew up" in s.message
+            elif s.status == "ok":
+                assert s.metrics["g"] == expected_g(s.label)
+
+    def test_unknown_executor(self):
+        with pytest.raises(EvaluationError, match="unknown executor 'threads'"):
+            make_executor("threads")
+
+    def test_bad_worker_count(self):
+        with pytest.raises(EvaluationError, match="workers must be >= 1"):
+            ProcessExecutor(0)
+
+
+class TestFaultIsolation:
+    """Raise, hang (timeout), NaN and a crashed worker each fail one job; the rest go on."""
+
+    def test_run_completes(self, tmp_path, processes):
+        log = tmp_path / "log"
+        opts = {"raise_for": ["a.failed"], "hang_for": ["b.failed"], "nan_for": ["c.failed"],
+                "crash_for": ["d.failed"], "log": str(log)}
+        spec = ms.spec_from_mapping(spec_of(names="abcdef", options=opts, timeout_s=2.0))
+        t0 = time.monotonic()
+        res = run(spec, write=False, executor=processes, cache=tmp_path / "c.sqlite")
+        took = time.monotonic() - t0
+        assert took < 15
+        by = {s.label: s for s in res.evaluation.states}
+        classes = dict(zip(res.chain.labels, res.state_classes))
+        assert by["a.failed"].failure == "error" and "RuntimeError" in by["a.failed"].message
+        assert by["a.failed"].message.endswith("in evaluate)")
+        assert by["b.failed"].failure == "timeout" and "timed out after 2 s" in by["b.failed"].message
+        assert by["c.failed"].failure == "invalid" and "'g' is nan" in by["c.failed"].message
+        assert by["d.failed"].failure == "crash" and "died" in by["d.failed"].message
+        for label in ("a.failed", "b.failed", "c.failed", "d.failed"):
+            assert classes[label] == "unknown"
+        for label in ("nominal", "e.failed", "f.failed"):
+            assert classes[label] == "evaluated" and by[label].metrics["g"] == expected_g(label)
+        # unknown probability is exactly the mass of the four failed states
+        p = res.solution.probabilities
+        idx = [res.chain.index(lab) for lab in ("a.failed", "b.failed", "c.failed", "d.failed")]
+        assert res.unknown_probability == pytest.approx(p[:, idx].sum(axis=1), rel=1e-12)
+        # EG leaves the unknown states out and says how much it left out
+        assert res.performance_unknown_probability["g"] == pytest.approx(
+            res.unknown_probability + res.truncated_probability, rel=1e-12)
+        # the hung evaluation's process was really killed
+        hung = [int(line.split()[1]) for line in log.read_text().splitlines()
+                if line.startswith("b.failed")]
+        assert hung
+        time.sleep(0.2)
+        for pid in hung:
+            with pytest.raises(ProcessLookupError):
+                os.kill(pid, 0)
+        # failures are in the cache with their message
+        with ResultCache(tmp_path / "c.sqlite") as c:
+            stored = c.get(by["b.failed"].job)
+            assert stored.status == "failed" and stored.failure == "timeout"
+
+    def test_longer_timeout_retries_a_timed_out_job(self, tmp_path, processes):
+        opts = {"hang_for": ["a.failed"], "sleep_s": 0.0}
+        chain = ms.build_chain(ms.spec_from_mapping(spec_of(names="a", options=opts)))
+        cache = tmp_path / "c.sqlite"
+        r1 = evaluate(chain, executor=processes, cache=cache, timeout_s=0.5)
+        assert r1.n_failed == 1
+        assert evaluate(chain, executor=processes, cache=cache, timeout_s=0.5).n_evaluated == 0
+        r3 = evaluate(chain, executor=processes, cache=cache, timeout_s=1.0)
+        assert r3.n_evaluated == 1 and "after 1 s" in r3.states[1].message
+
+
+def _write_spec(path, log, sleep_s):
+    import yaml
+
+    data = spec_of(names="abcde", max_events=2,
+                   options={"log": str(log), "sleep_s": sleep_s})
+    data["classes"] = [{"name": "low", "when": {"metric": "g", "below": 85}}, {"name": "high"}]
+    data["mission"]["intervals"] = [{"duration": 50, "metric": "g", "at_least": 95}]
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def _labels(log):
+    return [line.split()[0] for line in Path(log).read_text().splitlines()] \
+        if Path(log).exists() else []
+
+
+def _comparable(doc):
+    keep = ("classes", "unknown_probability", "truncated_probability", "expected_performance",
+            "expected_availability", "times")
+    out = {k: doc[k] for k in keep}
+    out["states"] = [{k: s[k] for k in ("label", "class", "status", "metrics", "probability")}
+                     for s in doc["states"]]
+    return out
+
+
+class TestResume:
+    """A run killed with SIGKILL halfway and started again evaluates only what was missing."""
+
+    def test_sigkill_then_rerun(self, tmp_path, processes):
+        log = tmp_path / "log"
+        spec = _write_spec(tmp_path / "spec.yaml", log, sleep_s=0.25)
+        cache, out = tmp_path / "c.sqlite", tmp_path / "out"
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+            [str(MODELS)] + [p for p in [os.environ.get("PYTHONPATH")] if p])}
+        cmd = [sys.executable, "-m", "markovsys", "run", str(spec), "--out", str(out),
+               "--cache", str(cache), "--workers", "2", "--no-progress", "-q"]
+        first = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL,
+                                 stderr=subprocess.PIPE)
+        deadline = time.monotonic() + 60
+        while len(_labels(log)) < 6 and time.monotonic() < deadline:
+            time.sleep(0.02)
+        first.send_signal(signal.SIGKILL)
+        first.wait(10)
+        assert first.returncode == -signal.SIGKILL
+        time.sleep(0.5)  # the orphaned workers die with their parent (PR_SET_PDEATHSIG)
+        started_first = _labels(log)
+        with ResultCache(cache) as c:
+            done = {"+".join(k if n == 1 else f"{k}*{n}" for k, n in sorted(
+                c.get(key).failed_modes.items())) or "nominal" for key in c.keys()}
+        n_jobs = 16
+        assert 0 < len(done) < n_jobs
+        assert len(_labels(log)) == len(started_first)  # nothing ran on after the kill
+
+        second = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120)
+        assert second.returncode == 0, second.stderr
+        rerun = _labels(log)[len(started_first):]
+        assert not set(rerun) & done            # no finished job evaluated again
+        assert sorted(rerun + sorted(done)) == sorted(set(rerun) | done)
+        assert len(set(rerun) | done) == n_jobs and len(rerun) == n_jobs - len(done)
+        resumed = json.loads((out / "results.json").read_text())
+        assert resumed["evaluation"]["cached"] == len(done)
+
+        # the same answer as a run that was never interrupted
+        spec2 = _write_spec(tmp_path / "spec2.yaml", tmp_path / "log2", sleep_s=0.0)
+        run(spec2, out_dir=tmp_path / "out2", executor=processes, cache=tmp_path / "c2.sqlite")
+        fresh = json.loads((tmp_path / "out2" / "results.json").read_text())
+        assert _comparable(resumed) == _comparable(fresh)
+        print(f"resume: {len(started_first)} started before SIGKILL, {len(done)} committed, "
+              f"{len(rerun)} evaluated on rerun, {n_jobs} jobs")
+
+
+class TestWorkerProtocol:
+    def test_model_prints_do_not_break_the_protocol(self, tmp_path):
+        (tmp_path / "noisy_model_q.py").write_text(
+            "import sys\nclass M:\n    name = 'noisy'\n    version = '1'\n"
+            "    def evaluate(self, f, d, o):\n        print('hello from the model')\n"
+            "        sys.stdout.write('x' * 100000)\n        return {'g': 1.0}\n")
+        spec = spec_of(names="a", model="noisy_model_q:M")
+        path = tmp_path / "s.yaml"
+        import yaml
+
+        path.write_text(yaml.safe_dump(spec))
+        err = tmp_path / "err.log"
+        with open(err, "w") as fh, SerialExecutor(stderr=fh) as ex:
+            res = evaluate(ms.build_chain(ms.load_spec(path)), executor=ex)
+        assert [s.metrics for s in res.states] == [{"g": 1.0}] * 2
+        assert "hello from the model" in err.read_text()
+
+    def test_task_outcome_in_process(self):
+        from markovsys.executors import run_task
+
+        out = run_task(load_model("faulty:Faulty"), Task(7, {"a.failed": 1}, {}, {}))
+        assert (out.job_id, out.ok, out.metrics["g"]) == (7, True, 90.0)
+
+
+class TestProgress:
+    def test_line_has_count_rate_eta(self):
+        out = io.StringIO()
+        bar = Progress(4, stream=out, enabled=True, min_interval_s=0.0)
+        bar.update()
+        bar.update(failed=True)
+        line = bar.line()
+        assert "2/4" in line and "/s" in line and "ETA" in line and "1 failed" in line
+        bar.close()
+        assert out.getvalue().endswith("\n")
+
+    def test_quiet_when_not_a_tty(self):
+        out = io.StringIO()
+        with Progress(2, stream=out) as bar:
+            bar.update(2)
+        assert out.getvalue() == ""
+
+    def test_format_duration(self):
+        assert format_duration(0) == "0:00" and format_duration(3600) == "1:00:00"

@@ -1,0 +1,154 @@
+"""Tests of the state-space generation: labels, truncation, cascades, orders."""
+
+import numpy as np
+import scipy.sparse
+import pytest
+from hypothesis import HealthCheck, given, settings
+
+import markovsys as ms
+from specgen import spec_mappings
+
+
+def chain_of(text):
+    return ms.build_chain(ms.loads_spec("markovsys: 1\nname: t\n" + text))
+
+
+class TestLabels:
+    def test_aggregated_labels_are_sorted_with_counts(self):
+        chain = chain_of("""
+components:
+  - {name: z, modes: [{name: failed, rate: 1.0}]}
+  - {name: pump, count: 2, modes: [{name: failed, rate: 1.0}]}
+""")
+        assert set(chain.labels) == {"nominal", "z.failed", "pump.failed", "pump.failed*2",
+                                     "pump.failed+z.failed", "pump.failed*2+z.failed"}
+        assert chain.labels[0] == "nominal"
+
+    def test_sequence_labels_follow_occurrence(self):
+        chain = chain_of("""
+components:
+  - {name: a, modes: [{name: x, rate: 1.0}]}
+  - {name: b, modes: [{name: y, rate: 1.0}]}
+state_space: {order: sequence}
+""")
+        assert set(chain.labels) == {"nominal", "a.x", "b.y", "a.x>b.y", "b.y>a.x"}
+
+    def test_king_air_has_the_papers_eight_states(self):
+        import pathlib
+
+        spec = ms.load_spec(pathlib.Path(__file__).parent.parent / "specs" / "king-air-200.yaml")
+        chain = ms.build_chain(spec)
+        assert chain.n_states == 8
+        assert chain.truncated is None
+        assert "ailerons.stuck+left_engine.failed+rudder.stuck" in chain.labels
+
+
+class TestExclusiveModes:
+    def test_a_unit_is_in_at_most_one_mode(self):
+        chain = chain_of("components: [{name: a, modes: [{name: x, rate: 1.0}, "
+                         "{name: y, rate: 2.0}]}]\n")
+        assert set(chain.labels) == {"nominal", "a.x", "a.y"}
+
+
+class TestTruncation:
+    def test_truncated_state_collects_transitions_beyond_max_events(self):
+        chain = chain_of("""
+components:
+  - {name: a, modes: [{name: f, rate: 1.0}]}
+  - {name: b, modes: [{name: f, rate: 2.0}]}
+  - {name: c, modes: [{name: f, rate: 3.0}]}
+state_space: {max_events: 1}
+""")
+        assert chain.labels == ("nominal", "a.f", "b.f", "c.f", "truncated")
+        q = chain.generator.toarray()
+        t = chain.truncated
+        assert q[t].sum() == 0 and q[t, t] == 0  # absorbing
+        assert q[chain.index("a.f"), t] == pytest.approx(5.0)
+
+    def test_max_events_zero(self):
+        chain = chain_of("components: [{name: a, modes: [{name: f, rate: 1.0}]}]\n"
+                         "state_space: {max_events: 0}\n")
+        assert chain.labels == ("nominal", "truncated")
+
+    def test_cascade_is_part_of_its_event(self):
+        chain = chain_of("""
+components:
+  - {name: bus, modes: [{name: failed, rate: 1.0}]}
+  - {name: pump, count: 3, modes: [{name: failed, rate: 1.0}]}
+cascades: [{on: bus.failed, then: ['pump.failed*all']}]
+state_space: {max_events: 1}
+""")
+        assert "bus.failed+pump.failed*3" in chain.labels
+        assert chain.state(chain.index("bus.failed+pump.failed*3")).events == 1
+
+    def test_state_space_limit(self):
+        with pytest.raises(ms.ChainError, match="max_states"):
+            chain_of("components: [{name: a, count: 50, modes: [{name: f, rate: 1.0}]}]\n"
+                     "state_space: {max_states: 10}\n")
+
+
+class TestCascades:
+    def test_probability_splits_the_rate(self):
+        chain = chain_of("""
+components:
+  - {name: bus, modes: [{name: failed, rate: 2.0}]}
+  - {name: pump, modes: [{name: failed, rate: 1.0}]}
+cascades: [{on: bus.failed, then: [pump.failed], probability: 0.25}]
+""")
+        q = chain.generator.toarray()
+        n = chain.index("nominal")
+        assert q[n, chain.index("bus.failed+pump.failed")] == pytest.approx(0.5)
+        assert q[n, chain.index("bus.failed")] == pytest.approx(1.5)
+
+    def test_chained_and_cyclic_cascades_terminate(self):
+        chain = chain_of("""
+components:
+  - {name: a, modes: [{name: f, rate: 1.0}]}
+  - {name: b, modes: [{name: f, rate: 1.0}]}
+  - {name: c, modes: [{name: f, rate: 1.0}]}
+cascades:
+  - {on: a.f, then: [b.f]}
+  - {on: b.f, then: [c.f]}
+  - {on: c.f, then: [a.f]}
+""")
+        assert set(chain.labels) == {"nominal", "a.f+b.f+c.f"}
+
+
+class TestGraph:
+    def test_graph_mirrors_the_generator(self):
+        chain = chain_of("components: [{name: u, modes: [{name: f, rate: 1.0, "
+                         "repair_rate: 3.0}]}]\n")
+        g = chain.graph
+        assert g["nominal"]["u.f"] == {"rate": 1.0, "kind": "failure"}
+        assert g["u.f"]["nominal"] == {"rate": 3.0, "kind": "repair"}
+
+
+class TestProperties:
+    @settings(max_examples=40, deadline=None,
+              suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+    @given(spec_mappings())
+    def test_generator_rows_sum_to_zero_and_mass_is_conserved(self, mapping):
+        chain = ms.build_chain(ms.spec_from_mapping(mapping))
+        q = chain.generator
+        assert np.abs(np.asarray(q.sum(axis=1))).max() <= 1e-12 * max(1.0, abs(q).max())
+        off = q - scipy.sparse.diags(q.diagonal())
+        assert off.min() >= 0
+        sol = ms.solve(chain, [0.7, 15.0])
+        assert np.all(sol.probabilities >= 0)
+        assert np.abs(sol.probabilities.sum(axis=1) - 1).max() <= 1e-12
+
+    @settings(max_examples=30, deadline=None,
+              suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+    @given(spec_mappings(order="sequence"))
+    def test_sequence_states_sum_to_aggregated_states(self, mapping):
+        seq = ms.build_chain(ms.spec_from_mapping(mapping))
+        agg_map = dict(mapping, state_space=dict(mapping["state_space"], order="aggregated"))
+        agg = ms.build_chain(ms.spec_from_mapping(agg_map))
+        times = [0.4, 6.0]
+        ps = ms.solve(seq, times).probabilities
+        pa = ms.solve(agg, times).probabilities
+        lumped = np.zeros_like(pa)
+        index = {tuple(r): i for i, r in enumerate(agg.space.counts)}
+        for i, row in enumerate(seq.space.counts):
+            lumped[:, index[tuple(row)]] += ps[:, i]
+        assert np.abs(lumped - pa).max() <= 1e-10

@@ -1,0 +1,65 @@
+"""markovsys against Storm (stormpy) on generated specs: the same probabilities to 1e-9."""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+
+import markovsys as ms
+from specgen import spec_mappings
+
+stormpy = pytest.importorskip("stormpy")
+from storm_peer import storm_transient  # noqa: E402
+
+FIXED = {
+    "king-air": None,
+    "repairable-counts": """
+components:
+  - {name: a, modes: [{name: failed, rate: 1.0e-2, repair_rate: 0.5}]}
+  - {name: pump, count: 3, modes: [{name: failed, rate: 2.0e-2}, {name: leak, rate: 1.0e-3, repair_rate: 0.1}]}
+state_space: {max_events: 2}
+""",
+    "cascades-sequence": """
+components:
+  - {name: bus, modes: [{name: failed, rate: 1.0e-3, repair_rate: 0.1}]}
+  - {name: pump, count: 3, modes: [{name: failed, rate: 1.0e-2, repair_rate: 0.2}, {name: leak, rate: 1.0e-3}]}
+cascades:
+  - {on: bus.failed, then: ['pump.failed*all'], probability: 0.7}
+state_space: {max_events: 2, order: sequence}
+""",
+}
+
+
+def load(name):
+    import pathlib
+
+    if FIXED[name] is None:
+        return ms.load_spec(pathlib.Path(__file__).parent.parent / "specs" / "king-air-200.yaml")
+    return ms.loads_spec("markovsys: 1\nname: t\n" + FIXED[name])
+
+
+class TestAgainstStorm:
+    @pytest.mark.parametrize("name", sorted(FIXED))
+    def test_fixed_specs(self, name):
+        chain = ms.build_chain(load(name))
+        times = [8.0, 20000.0] if name == "king-air" else [0.5, 20.0, 300.0]
+        ours = ms.solve(chain, times).probabilities
+        theirs = storm_transient(chain, times)
+        assert np.abs(ours - theirs).max() <= 1e-9
+
+    def test_explicit_and_structured_forms_agree(self):
+        chain = ms.build_chain(load("repairable-counts"))
+        a = storm_transient(chain, [7.0], form="structured")
+        b = storm_transient(chain, [7.0], form="explicit")
+        np.testing.assert_allclose(a, b, atol=1e-12)
+
+    @settings(max_examples=25, deadline=None,
+              suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+    @given(spec_mappings(max_components=3))
+    def test_generated_specs(self, mapping):
+        chain = ms.build_chain(ms.spec_from_mapping(mapping))
+        if chain.n_states > 150:
+            return  # each state is one Storm query: keep the test quick
+        times = [0.3, 4.0]
+        ours = ms.solve(chain, times).probabilities
+        theirs = storm_transient(chain, times)
+        assert np.abs(ours - theirs).max() <= 1e-9
