@@ -40,9 +40,11 @@ Metrics
 * Loss of aircraft, checked at 10 Hz: ``|bank| > 75 deg``, angle of attack
   above the stall angle (the alpha of maximum CL, from the aircraft
   manifest) plus 5 deg or below the polar's lowest alpha, ``|sideslip| >
-  25 deg``, or a non-finite state. The run stops there; the raw metrics are
-  computed over the 10 s before the loss, the filtered metrics are
-  Ps = -1000 ft/min and bank 0, as in [Agte2010]_.
+  25 deg``, or a non-finite state. The run goes on after the loss (the paper
+  reports that every lost run *ended* with Ps below -1000 ft/min) until 90 s,
+  a non-finite state or 500 ft altitude, whichever comes first; the raw
+  metrics are over the last 10 s flown. The filtered metrics of a lost
+  aircraft are Ps = -1000 ft/min and bank 0, as in [Agte2010]_.
 
 Performance: the loop is ``fdm.run()`` only; every 12th step reads a handful
 of pre-fetched property nodes (time series at 10 Hz, loss check).
@@ -90,6 +92,7 @@ LOST_PS_FT_MIN = -1000.0
 """Filtered Ps reported for a lost aircraft [ft/min] [Agte2010]_."""
 
 _G_FT_S2 = 32.174
+_FLOOR_FT = 500.0  # a lost aircraft's run ends here (terrain is not modelled)
 
 
 class ScenarioError(KingAirError):
@@ -575,6 +578,7 @@ def run_scenario(
     data = np.full((n_samples, 6), np.nan)
     run = sim.fdm.run
     lost_reason = None
+    loss_time = None
     k = 0
     for k in range(n_samples):
         if k:
@@ -583,8 +587,10 @@ def run_scenario(
         row = (n_beta.get_double_value(), n_phi.get_double_value(), n_h.get_double_value(),
                n_vc.get_double_value(), n_vt.get_double_value(), n_alpha.get_double_value())
         data[k] = row
-        b, p, _h, _v, _vt, a = row
-        if not (abs(p) <= phi_lim and abs(b) <= beta_lim and alpha_lo <= a <= alpha_hi):
+        b, p, h, _v, _vt, a = row
+        if lost_reason is None and not (
+                abs(p) <= phi_lim and abs(b) <= beta_lim and alpha_lo <= a <= alpha_hi):
+            loss_time = k * dt_sample
             if not all(math.isfinite(v) for v in row):
                 lost_reason = "non-finite state"
             elif abs(p) > phi_lim:
@@ -594,6 +600,12 @@ def run_scenario(
             else:
                 lost_reason = (f"angle of attack {a:.1f} deg outside "
                                f"[{alpha_lo:g}, {alpha_hi:g}] deg")
+        # after a loss the run goes on (raw metrics over the real last 10 s)
+        # unless the state is no longer finite or the aircraft reaches the ground
+        if lost_reason is not None and not (math.isfinite(b + p + h + a) and h > _FLOOR_FT):
+            if not math.isfinite(b + p + h + a):
+                data[k] = np.nan
+                k -= 1
             break
     data = data[: k + 1]
     t = np.arange(k + 1) * dt_sample
@@ -619,7 +631,8 @@ def run_scenario(
         bank_raw_deg=bank_raw,
         lost=lost,
         loss_reason=lost_reason,
-        loss_time_s=float(t_end) if lost else None,
+        loss_time_s=(float(loss_time) if loss_time is not None else float(t_end))
+        if lost else None,
         time_s=tuple(float(v) for v in t),
         sideslip_deg=tuple(float(v) for v in data[:, 0]),
         bank_series_deg=tuple(float(v) for v in data[:, 1]),
