@@ -392,6 +392,9 @@ class Executor:
 class ProcessExecutor(Executor):
     """``workers`` local worker processes (default: one per core).
 
+    Idle workers are kept between calls of :meth:`imap` (so one executor can
+    serve many evaluations, e.g. one per design of a study) until :meth:`close`.
+
     Parameters
     ----------
     workers : int, optional
@@ -408,15 +411,23 @@ class ProcessExecutor(Executor):
             raise EvaluationError(f"workers must be >= 1, got {workers!r}")
         self.workers = n
         self._stderr = stderr
+        self._idle: list[_Worker] = []
+
+    def _take(self) -> _Worker:
+        while self._idle:
+            w = self._idle.pop()
+            if w.alive():
+                return w
+            w.kill()
+        return _Worker(self._stderr)
 
     def imap(self, ref, tasks, timeout_s=None):
         pending = deque(tasks)
-        idle: list[_Worker] = []
         busy: list[_Worker] = []
         try:
             while pending or busy:
                 while pending and len(busy) < self.workers:
-                    w = idle.pop() if idle else _Worker(self._stderr)
+                    w = self._take()
                     task = pending.popleft()
                     if w.submit(ref, task, timeout_s):
                         busy.append(w)
@@ -435,7 +446,7 @@ class ProcessExecutor(Executor):
                     elif msg[0] == "done":
                         busy.remove(w)
                         w.task = None
-                        idle.append(w)
+                        self._idle.append(w)
                         yield msg[1]
                 now = time.monotonic()
                 for w in [w for w in busy if w not in ready and w.deadline is not None
@@ -443,10 +454,19 @@ class ProcessExecutor(Executor):
                     busy.remove(w)
                     yield w.timed_out()
         finally:
+            # a worker still busy (the caller stopped early) is killed; idle ones are kept
             for w in busy:
                 w.kill()
-            for w in idle:
-                w.close()
+
+    def close(self):
+        idle, self._idle = self._idle, []
+        for w in idle:
+            try:
+                w.proc.stdin.close()
+            except OSError:
+                pass
+        for w in idle:
+            w.close()
 
 
 class SerialExecutor(ProcessExecutor):

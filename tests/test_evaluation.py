@@ -197,7 +197,7 @@ class TestResume:
 
     def test_sigkill_then_rerun(self, tmp_path, processes):
         log = tmp_path / "log"
-        spec = _write_spec(tmp_path / "spec.yaml", log, sleep_s=0.25)
+        spec = _write_spec(tmp_path / "spec.yaml", log, sleep_s=0.12)
         cache, out = tmp_path / "c.sqlite", tmp_path / "out"
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(
             [str(MODELS)] + [p for p in [os.environ.get("PYTHONPATH")] if p])}
@@ -206,7 +206,7 @@ class TestResume:
         first = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL,
                                  stderr=subprocess.PIPE)
         deadline = time.monotonic() + 60
-        while len(_labels(log)) < 6 and time.monotonic() < deadline:
+        while len(_labels(log)) < 5 and time.monotonic() < deadline:
             time.sleep(0.02)
         first.send_signal(signal.SIGKILL)
         first.wait(10)
