@@ -15,11 +15,11 @@ layout JSBSim expects for a root directory (JSBSim Reference Manual,
 
 Caching: the folder name is a hash of (design mapping, mass properties, aero
 data, engine location, controller gains, writer version and the source text
-of the writer modules, so editing them never reuses a stale folder). An existing complete folder (its
-``manifest.json`` is written last) is reused. A new folder is written into a
-temporary sibling directory and renamed into place, so parallel processes
-building the same design never see a half-written folder; the loser of a
-rename race discards its copy.
+of the writer modules, so editing them never reuses a stale folder). An
+existing complete folder (its ``manifest.json`` is written last) is reused.
+A new folder is written into a temporary sibling directory and renamed into
+place, so parallel processes building the same design never see a
+half-written folder; the loser of a rename race discards its copy.
 
 Aerodynamic model
 -----------------
@@ -193,9 +193,11 @@ def _aero_xml(aero: AeroData) -> str:
     qs = ["aero/qbar-psf", "metrics/Sw-sqft"]
     qsb = qs + ["metrics/bw-ft"]
     qsc = qs + ["metrics/cbarw-ft"]
-    phat = "<product><property>aero/bi2vel</property><property>velocities/p-aero-rad_sec</property></product>"
-    rhat = "<product><property>aero/bi2vel</property><property>velocities/r-aero-rad_sec</property></product>"
-    qhat = "<product><property>aero/ci2vel</property><property>velocities/q-aero-rad_sec</property></product>"
+    def rate(ref, name):
+        return (f"<product><property>aero/{ref}</property>"
+                f"<property>velocities/{name}-aero-rad_sec</property></product>")
+
+    phat, rhat, qhat = rate("bi2vel", "p"), rate("bi2vel", "r"), rate("ci2vel", "q")
     da = "<property>fcs/left-aileron-pos-rad</property>"
     dr = "<property>fcs/rudder-pos-rad</property>"
     de = "<property>fcs/elevator-pos-rad</property>"

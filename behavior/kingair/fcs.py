@@ -162,7 +162,8 @@ def _gain(name, inp, k, output=None):
 
 def _summer(name, inputs, clip=None):
     body = "\n".join(f"      <input>{i}</input>" for i in inputs)
-    c = "" if clip is None else f"\n      <clipto><min>{clip[0]:.6g}</min><max>{clip[1]:.6g}</max></clipto>"
+    c = "" if clip is None else (
+        f"\n      <clipto><min>{clip[0]:.6g}</min><max>{clip[1]:.6g}</max></clipto>")
     return f'    <summer name="{name}">\n{body}{c}\n    </summer>'
 
 

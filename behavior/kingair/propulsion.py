@@ -440,7 +440,8 @@ def engine_xml(engine: EngineSpec = PT6A_41) -> str:
         "    </product>",
         "  </function>",
         '  <table name="EnginePowerRPM_N1" type="internal">',
-        "    <description>Sea-level static shaft power [hp], rows rpm, columns N1 [%]</description>",
+        "    <description>Sea-level static shaft power [hp], rows rpm, columns N1 [%]"
+        "</description>",
         "    <tableData>",
         *rows,
         "    </tableData>",

@@ -13,22 +13,36 @@ speed" is an indicated speed.
 Trim
 ----
 JSBSim's own trim (``simulation/do_simple_trim``) cannot trim this aircraft:
-its propulsion steady-state iteration steps 0.5 s, which makes the constant
-speed governor diverge, and its turn mode trims the throttle while we want
-full throttle with a free climb angle. :func:`trim_aircraft` therefore
-solves the steady coordinated turn itself, with JSBSim's equations of
-motion: unknowns angle of attack, sideslip, flight-path angle and the
-elevator, aileron and rudder commands; residuals the six body accelerations
-``udot, vdot, wdot, pdot, qdot, rdot`` computed by ``run_ic`` with the body
-rates of the steady turn ``p = -w sin(theta)``, ``q = w sin(phi) cos(theta)``,
-``r = w cos(phi) cos(theta)``, ``w = g tan(phi) / (V cos(gamma))``;
-Newton's method with a finite-difference Jacobian. Throttle is 1. The
-propellers are held at the fixed blade angle that absorbs the rated power at
-2,000 rpm (:func:`~behavior.kingair.propulsion.governed_pitch_deg`), JSBSim's
-propulsion steady state is run at that pitch, and the governor is switched
-back on when the run starts. The trim is done with all systems working; a
-failed surface then jumps to neutral at t = 0 (the trim values are small in
-a steady turn).
+JSBSim starts propellers at 0 rpm, its propulsion steady-state iteration
+steps 0.5 s and diverges from there (and makes the constant-speed governor
+diverge in any case), and its turn mode trims the throttle while the
+scenario wants full throttle with a free climb angle. :func:`trim_aircraft`
+therefore solves the steady coordinated turn itself, with JSBSim's equations
+of motion:
+
+1. engines running, throttle 1, propellers at the fixed blade angle that
+   absorbs the rated power at 2,000 rpm
+   (:func:`~behavior.kingair.propulsion.governed_pitch_deg`, from the
+   propeller tables JSBSim reads);
+2. spin-up: 4 s of normal stepping with the equations of motion frozen
+   (``simulation/models/FGPropagate/enabled`` = 0), so N1 and rpm settle at
+   the flight condition (``run_ic`` later resets the airframe, not the rpm);
+3. Newton's method (finite-difference Jacobian, step limits, backtracking)
+   on the six body accelerations ``udot, vdot, wdot, pdot, qdot, rdot``
+   computed by ``run_ic``; unknowns: angle of attack, sideslip, flight-path
+   angle, and the pitch-trim, aileron and rudder commands; the body rates
+   are those of the steady turn, ``p = -w sin(theta)``,
+   ``q = w sin(phi) cos(theta)``, ``r = w cos(phi) cos(theta)`` with
+   ``w = g tan(phi) / (V cos(gamma))``.
+
+A run starts from the trim: the same spin-up, ``run_ic`` at the trimmed
+state, JSBSim's propulsion steady state (now converging, at fixed pitch;
+it also leaves the engines in their running phase, so N1 is not reset to
+idle on the first step), then the governor and the controllers are switched
+on. The trim is done with all systems working; in states with a failed
+surface, that surface jumps to neutral at t = 0 (the trim deflections of a
+steady turn are below 1 deg). The trim is cached per process per aircraft
+folder.
 
 Metrics
 -------
@@ -239,10 +253,10 @@ def validate_failed_modes(failed_modes: Iterable[str]) -> tuple[str, ...]:
     --------
     >>> validate_failed_modes(["rudder.stuck", "left_engine.failed"])
     ('left_engine.failed', 'rudder.stuck')
-    >>> validate_failed_modes(["rudder.broken"])
+    >>> validate_failed_modes(["rudder.broken"])  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    behavior.kingair.scenario.UnknownFailureModeError: unknown failed mode(s) ['rudder.broken']; known: left_engine.failed, rudder.stuck, ailerons.stuck
+    behavior.kingair.scenario.UnknownFailureModeError: unknown failed mode(s) ['rudder.broken']...
     """
     if isinstance(failed_modes, str):
         raise UnknownFailureModeError(
