@@ -40,6 +40,11 @@ ALL_STATES = {
 }
 
 
+def _write_reference(parent):
+    return write_aircraft({}, reference_mass_properties(), reference_aero_data(),
+                          REFERENCE_ENGINE_LOCATION_IN, parent)
+
+
 @pytest.fixture(scope="session")
 def cache_dir(tmp_path_factory):
     return tmp_path_factory.mktemp("kingair_cache")
@@ -105,6 +110,16 @@ class TestAircraftFolder:
         (stale / "aircraft").mkdir(parents=True)  # a crashed writer left this
         folder = write_aircraft(*args, tmp_path)
         assert folder == stale and is_complete(folder)
+        assert not [p for p in os.listdir(tmp_path) if p.startswith(".kingair-")]
+
+    def test_parallel_writers_agree(self, tmp_path):
+        # four processes build the same folder at once: one wins the rename,
+        # the others reuse it; nobody sees a half-written folder
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(4) as pool:
+            paths = list(pool.map(_write_reference, [str(tmp_path)] * 4))
+        assert len(set(paths)) == 1 and is_complete(paths[0])
         assert not [p for p in os.listdir(tmp_path) if p.startswith(".kingair-")]
 
     def test_jsbsim_layout(self, reference_aircraft):
