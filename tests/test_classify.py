@@ -9,6 +9,7 @@ import markovsys as ms
 from markovsys.classify import (check_metrics, class_names, classify, rule_holds,
                                 rule_metrics)
 from markovsys.errors import SpecError
+from markovsys.executors import SerialExecutor
 from markovsys.run import run
 from markovsys.spec import ClassSpec
 
@@ -107,12 +108,18 @@ def _hand(t):
     return {"nominal": ea * eb, "a": (1 - ea) * eb, "b": ea * (1 - eb), "ab": (1 - ea) * (1 - eb)}
 
 
+@pytest.fixture(scope="module")
+def serial():
+    with SerialExecutor() as ex:
+        yield ex
+
+
 class TestHandComputed:
     """Classification, EG (eq. 2) and EA (eq. 1) of [Agte2010] against values by hand."""
 
     @pytest.fixture(params=["null", "1"], ids=["full", "truncated"])
-    def result(self, request):
-        return run(ms.loads_spec(SMALL % request.param), write=False, executor="serial",
+    def result(self, request, serial):
+        return run(ms.loads_spec(SMALL % request.param), write=False, executor=serial,
                    cache=None), request.param
 
     def test_classes_eg_ea(self, result):
