@@ -20,6 +20,7 @@ __all__ = [
     "MetricsError",
     "BehaviorError",
     "EvaluationError",
+    "ModelSpecError",
 ]
 
 
@@ -79,3 +80,11 @@ class BehaviorError(MarkovsysError):
 
 class EvaluationError(MarkovsysError):
     """The evaluation of behavioural models failed as a whole."""
+
+
+class ModelSpecError(BehaviorError, SpecError):
+    """The behavioural model named in a spec cannot be loaded.
+
+    Both a :class:`BehaviorError` and a :class:`SpecError`: the message names the
+    model and what is wrong, and points at ``behavior.model`` in the spec file.
+    """

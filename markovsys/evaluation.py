@@ -44,12 +44,13 @@ import numpy as np
 
 from .cache import CachedResult, ResultCache, job_key
 from .chain import Chain
-from .errors import BehaviorError, EvaluationError
+from .errors import BehaviorError, EvaluationError, ModelSpecError
 from .executors import Executor, Task, make_executor
 from .plugins import BehaviorModel, ModelRef, check_model, load_model, relevant_modes
 from .progress import Progress
 
-__all__ = ["Job", "StateResult", "EvaluationResult", "plan_jobs", "evaluate", "model_ref"]
+__all__ = ["Job", "StateResult", "EvaluationResult", "plan_jobs", "evaluate", "model_ref",
+           "spec_model"]
 
 
 @dataclass(frozen=True)
@@ -261,6 +262,27 @@ def model_ref(name_or_model, spec=None) -> tuple[BehaviorModel, ModelRef]:
     return model, ModelRef(f"{cls.__module__}:{cls.__qualname__}", search, extra)
 
 
+def spec_model(spec) -> tuple[BehaviorModel, ModelRef]:
+    """The model named by ``spec.behavior.model`` (see :func:`model_ref`).
+
+    Raises
+    ------
+    ModelSpecError
+        If it cannot be loaded; the error points at ``behavior.model`` in the spec.
+    SpecError
+        If the spec has no ``behavior`` section.
+    """
+    if spec.behavior is None:
+        raise spec.error("behavior", "evaluating states needs a 'behavior' section naming "
+                                     "the model")
+    try:
+        return model_ref(spec.behavior.model, spec)
+    except BehaviorError as exc:
+        line, column = spec.locate("behavior.model")
+        raise ModelSpecError(str(exc), file=spec.source, line=line, column=column,
+                             key_path="behavior.model") from None
+
+
 def _retry(res: CachedResult, timeout_s: float | None, retry_failed: bool) -> bool:
     if res.ok:
         return False
@@ -306,21 +328,18 @@ def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
     Raises
     ------
     BehaviorError
-        If the model cannot be loaded (here or in a worker).
+        If the model cannot be loaded (here or in a worker); a
+        :class:`~markovsys.errors.ModelSpecError` pointing at ``behavior.model``
+        when the model comes from the spec.
     SpecError
         If the spec has no ``behavior`` section and no model is given.
     """
     spec = chain.spec
-    if model is None:
-        if spec.behavior is None:
-            raise spec.error("behavior", "evaluating states needs a 'behavior' section naming "
-                                         "the model")
-        model = spec.behavior.model
     if timeout_s is None and spec.behavior is not None:
         timeout_s = spec.behavior.timeout_s
     if timeout_s is not None and not timeout_s > 0:
         raise EvaluationError(f"the timeout must be > 0 s, got {timeout_s!r}")
-    m, ref = model_ref(model, spec)
+    m, ref = spec_model(spec) if model is None else model_ref(model, spec)
     options, design = _options(chain)
     jobs = plan_jobs(chain, m, options, design)
     start = time.monotonic()

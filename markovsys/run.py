@@ -52,7 +52,7 @@ import numpy as np
 from .chain import Chain, build_chain
 from .classify import (TRUNCATED, UNKNOWN, check_metrics, class_names, classify)
 from .errors import MarkovsysError, SpecError
-from .evaluation import EvaluationResult, evaluate, model_ref
+from .evaluation import EvaluationResult, evaluate, spec_model
 from .metrics import class_probabilities, expected_availability, expected_performance
 from .solver import Solution, interval_averages, solve
 from .spec import Spec, load_spec
@@ -213,8 +213,9 @@ def run(spec_or_path: Spec | str | os.PathLike, *, out_dir: str | os.PathLike | 
     SpecError
         If the spec has no ``behavior`` or no times, or a class rule or a
         mission interval tests a metric the model does not return.
-    BehaviorError
-        If the model is missing or broken.
+    ModelSpecError
+        If the model is missing or broken (a BehaviorError and a SpecError, at
+        ``behavior.model``).
     """
     start = time.monotonic()
     spec = spec_or_path if isinstance(spec_or_path, Spec) else load_spec(spec_or_path)
@@ -226,7 +227,7 @@ def run(spec_or_path: Spec | str | os.PathLike, *, out_dir: str | os.PathLike | 
     if not times:
         raise spec.error("mission", "markovsys run needs report times: set mission.times "
                                     "(or pass times)")
-    model, _ = model_ref(spec.behavior.model, spec)
+    model, _ = spec_model(spec)
     from .table_model import TableModel, check_table_options
 
     if isinstance(model, TableModel):
@@ -245,7 +246,7 @@ def run(spec_or_path: Spec | str | os.PathLike, *, out_dir: str | os.PathLike | 
         except OSError as exc:
             raise MarkovsysError(f"cannot write to {out}: {exc.strerror or exc}") from None
     try:
-        ev = evaluate(chain, spec.behavior.model, executor=executor, workers=workers,
+        ev = evaluate(chain, executor=executor, workers=workers,
                       scheduler=scheduler, cache=cache, timeout_s=timeout_s,
                       retry_failed=retry_failed, progress=progress, stderr=log)
     finally:

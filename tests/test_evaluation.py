@@ -17,7 +17,7 @@ from markovsys.cache import ResultCache
 from markovsys.evaluation import Job, evaluate, plan_jobs
 from markovsys.executors import (DaskExecutor, ProcessExecutor, SerialExecutor, Task,
                                  make_executor)
-from markovsys.errors import EvaluationError
+from markovsys.errors import BehaviorError, EvaluationError
 from markovsys.plugins import load_model
 from markovsys.progress import Progress, format_duration
 from markovsys.run import run
@@ -155,6 +155,17 @@ class TestFaultIsolation:
         with ResultCache(tmp_path / "c.sqlite") as c:
             stored = c.get(by["b.failed"].job)
             assert stored.status == "failed" and stored.failure == "timeout"
+
+    def test_model_that_cannot_load_in_a_worker_stops_the_run(self, tmp_path, monkeypatch):
+        chain = chain_of(names="ab", model="worker_broken:Model")
+        load_model("worker_broken:Model")  # fine here
+        monkeypatch.setenv("MARKOVSYS_TEST_BREAK_WORKER", "1")
+        cache = tmp_path / "c.sqlite"
+        with pytest.raises(BehaviorError, match="a worker process cannot load the model.*"
+                                                "simulator library is missing"):
+            evaluate(chain, executor="serial", cache=cache)
+        with ResultCache(cache) as c:
+            assert len(c) == 0  # such failures are never cached
 
     def test_longer_timeout_retries_a_timed_out_job(self, tmp_path, processes):
         opts = {"hang_for": ["a.failed"], "sleep_s": 0.0}

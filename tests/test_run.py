@@ -99,9 +99,11 @@ class TestRun:
         with pytest.raises(SpecError, match="needs a 'behavior' section"):
             run(spec, write=False)
 
-    def test_missing_model(self, tmp_path):
-        with pytest.raises(BehaviorError, match="no behavioural model 'nosuch-model'"):
+    def test_missing_model_points_at_behavior_model(self, tmp_path):
+        with pytest.raises(BehaviorError, match="no behavioural model 'nosuch-model'") as e:
             run(write(tmp_path, model="nosuch-model"), write=False)
+        assert isinstance(e.value, SpecError)
+        assert (e.value.key_path, e.value.line) == ("behavior.model", 13)
 
 
 def _cli(capsys, *argv):
