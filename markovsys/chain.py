@@ -180,13 +180,21 @@ class Chain:
                 for i, j, k in zip(s.rows, s.cols, s.kinds)}
 
 
-def build_chain(spec: Spec) -> Chain:
+def build_chain(spec: Spec, enumeration: str = "auto") -> Chain:
     """Generate the CTMC of a spec.
+
+    The aggregated state space is enumerated with numpy, level by level (see
+    :mod:`markovsys.statespace`); the generator is assembled once as CSR
+    (float64 values, int32 indices when they fit, sorted column indices).
+    Labels and the networkx graph are built on first use only.
 
     Parameters
     ----------
     spec : Spec
         A spec from :func:`markovsys.load_spec`.
+    enumeration : {"auto", "vectorized", "reference"}
+        Passed to :func:`markovsys.statespace.enumerate_states`
+        (``reference`` is the slow breadth-first Python oracle).
 
     Returns
     -------
@@ -195,7 +203,8 @@ def build_chain(spec: Spec) -> Chain:
     Raises
     ------
     ChainError
-        If the state space is larger than ``state_space.max_states``.
+        If the state space is larger than ``state_space.max_states``, or for
+        an unknown ``enumeration``.
 
     Examples
     --------
@@ -213,7 +222,7 @@ def build_chain(spec: Spec) -> Chain:
     >>> float(abs(chain.generator.sum(axis=1)).max())
     0.0
     """
-    space = enumerate_states(spec)
+    space = enumerate_states(spec, method=enumeration)
     n = space.counts.shape[0]
     off = sp.coo_matrix((space.rates, (space.rows, space.cols)), shape=(n, n)).tocsr()
     off.sum_duplicates()

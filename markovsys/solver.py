@@ -1,11 +1,37 @@
 """Numerical solution of the chain: transient, interval-averaged and steady state.
 
-The transient distribution is ``p(t) = p(0) exp(Q t)`` [Agte2010]_. Small chains
-use dense scaling and squaring (the Padé ``expm`` of Al-Mohy & Higham (2009) for
-the scaled step, each square projected back onto the stochastic matrices, which
-keeps stiff chains accurate);
-large ones use ``expm_multiply`` (Al-Mohy & Higham, 2011), which never forms
-``exp(Q t)``. Interval averages use the augmented-matrix identity
+The transient distribution is ``p(t) = p(0) exp(Q t)`` [Agte2010]_. :func:`solve`
+is the one entry point and picks a method (``method="auto"``):
+
+``dense``
+    Chains of at most :data:`DENSE_MAX_STATES` states: dense scaling and
+    squaring (the Padé ``expm`` of [AlMohy2009]_ for the scaled step, each
+    square projected back onto the stochastic matrices, which keeps stiff
+    chains accurate at any ``||Q|| t``).
+``product``
+    Larger chains that split into independent groups of components (no
+    cascade links two groups) and lose nothing to truncation (no
+    ``truncated`` state, ``aggregated`` order, start in ``nominal``): the
+    transient distribution of independent sub-chains is the product of their
+    marginals (the generator is the Kronecker sum of the groups' generators,
+    so ``exp(Q t)`` is the Kronecker product of theirs). Each group is solved
+    on its own (recursively, with ``auto``) and the probabilities multiplied
+    per state; exact up to rounding.
+``uniformization``
+    Every other large chain: uniformization (Jensen 1953) with Poisson
+    weights computed from the mode outwards as in Fox & Glynn (1988), every
+    requested time accumulated in one pass over the powers ``p(0) P^k`` of the
+    uniformized matrix ``P = I + Q / Λ`` (``Λ`` the largest exit rate), and
+    steady-state detection (once ``||p P^{k+1} - p P^k||_1`` times the
+    remaining number of steps is below :data:`UNIFORMIZATION_TOLERANCE`, the
+    remaining Poisson weight goes to the current vector; Malhotra, Muppala &
+    Trivedi 1994). All terms are non-negative, so it is accurate for stiff
+    chains too; its cost grows with ``Λ t`` unless the chain settles.
+``sparse``
+    On request only: ``expm_multiply`` [AlMohy2011]_, which never forms
+    ``exp(Q t)``.
+
+Interval averages use the augmented-matrix identity
 
     exp([[Q, I], [0, 0]] T) = [[exp(Q T), ∫_0^T exp(Q s) ds], [0, I]]
 
@@ -21,12 +47,22 @@ References
    exponential", SIAM J. Sci. Comput. 33 (2011).
 .. [VanLoan1978] C. F. Van Loan, "Computing integrals involving the matrix
    exponential", IEEE Trans. Autom. Control 23 (1978).
+.. [Jensen1953] A. Jensen, "Markoff chains as an aid in the study of Markoff
+   processes", Skand. Aktuarietidskr. 36 (1953).
+.. [FoxGlynn1988] B. L. Fox, P. W. Glynn, "Computing Poisson probabilities",
+   Commun. ACM 31 (1988).
+.. [Malhotra1994] M. Malhotra, J. K. Muppala, K. S. Trivedi, "Stiffness-tolerant
+   methods for transient analysis of stiff Markov chains", Microelectron.
+   Reliab. 34 (1994).
+.. [Plateau1985] B. Plateau, "On the stochastic structure of parallelism and
+   synchronization models for distributed algorithms", SIGMETRICS 1985
+   (the generator of independent sub-chains is the Kronecker sum of theirs).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
@@ -35,14 +71,24 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components
 
-from .chain import Chain
+from .chain import Chain, build_chain
 from .errors import SolverError
+from .spec import Mission
+from .statespace import state_codes
 
 __all__ = ["Solution", "solve", "interval_averages", "steady_state", "expm_generator",
-           "expm_and_integral", "DENSE_MAX_STATES"]
+           "expm_and_integral", "poisson_weights", "independent_groups", "DENSE_MAX_STATES",
+           "SOLVE_METHODS", "UNIFORMIZATION_TOLERANCE"]
 
 #: Chains up to this many states are solved with dense ``expm``.
 DENSE_MAX_STATES = 1200
+
+#: Values of ``method`` for :func:`solve`.
+SOLVE_METHODS = ("auto", "dense", "sparse", "uniformization", "product")
+
+#: Probability mass uniformization may leave out per time: the Poisson tails
+#: beyond the truncation points, and the bound on the steady-state error.
+UNIFORMIZATION_TOLERANCE = 1e-14
 
 # Rounding in expm leaves probabilities of truly zero states at about -1e-17;
 # anything below this is a numerical failure, not rounding.
@@ -60,7 +106,8 @@ class Solution:
         In the spec's time unit.
     probabilities : ndarray, shape (n_times, n_states)
     method : str
-        ``"dense"`` or ``"sparse"``.
+        The method used: ``"dense"``, ``"sparse"``, ``"uniformization"`` or
+        ``"product"`` (see the module docstring).
     """
 
     chain: Chain
@@ -168,11 +215,251 @@ def _check_times(times) -> np.ndarray:
 
 
 def _pick(chain: Chain, method: str) -> str:
+    # interval averages: dense or expm_multiply on the augmented matrix
     if method not in ("auto", "dense", "sparse"):
         raise SolverError(f"unknown method {method!r}; expected 'auto', 'dense' or 'sparse'")
     if method == "auto":
         return "dense" if chain.n_states <= DENSE_MAX_STATES else "sparse"
     return method
+
+
+def poisson_weights(rate_time: float, tolerance: float = UNIFORMIZATION_TOLERANCE
+                    ) -> tuple[int, np.ndarray]:
+    """Poisson probabilities ``e^{-a} a^k / k!`` over the window that holds all but ``tolerance``.
+
+    The weights are computed as in Fox & Glynn [FoxGlynn1988]_: start from 1 at
+    the mode ``m = floor(a)``, apply the recurrences ``w_{k+1} = w_k a / (k + 1)``
+    and ``w_{k-1} = w_k k / a`` outwards (no factorials, no overflow, no
+    underflow of the weights that matter), stop on each side once a geometric
+    bound on the rest of the tail (``w_R q / (1 - q)`` with ``q = a / (R + 1)``
+    on the right, ``w_L r / (1 - r)`` with ``r = L / a`` on the left) is below
+    ``tolerance / 2`` of the mode's weight, and normalise by the sum.
+
+    Parameters
+    ----------
+    rate_time : float
+        ``a = Λ t >= 0``.
+    tolerance : float
+        Bound on the Poisson mass outside the window.
+
+    Returns
+    -------
+    left : int
+        First ``k`` of the window.
+    weights : ndarray
+        Normalised weights for ``k = left, left + 1, ...``.
+
+    Examples
+    --------
+    >>> left, w = poisson_weights(3.0)
+    >>> left, bool(abs(w[3 - left] - math.exp(-3.0) * 27 / 6) < 1e-15)
+    (0, True)
+    """
+    a = float(rate_time)
+    if not (a >= 0 and math.isfinite(a)):
+        raise SolverError(f"the Poisson rate must be finite and >= 0, got {rate_time!r}")
+    if a == 0.0:
+        return 0, np.ones(1)
+    m = int(math.floor(a))
+    half = tolerance / 2.0
+    right = [1.0]
+    k, w = m, 1.0
+    while True:
+        q = a / (k + 1)
+        if q < 1.0 and w * q / (1.0 - q) <= half:
+            break
+        w *= q
+        k += 1
+        right.append(w)
+    left = []
+    k, w = m, 1.0
+    while k > 0:
+        r = k / a
+        if r < 1.0 and w * r / (1.0 - r) <= half:
+            break
+        w *= r
+        k -= 1
+        left.append(w)
+    weights = np.array(left[::-1] + right)
+    return k, weights / weights.sum()
+
+
+def independent_groups(spec) -> list[tuple[int, ...]]:
+    """Groups of components that no cascade links (indices into ``spec.components``).
+
+    Two components are in one group when a cascade on a mode of one has a mode
+    of the other among its targets (transitively). Without truncation the
+    groups evolve independently, so their transient distributions multiply.
+
+    Examples
+    --------
+    >>> import markovsys as ms
+    >>> spec = ms.loads_spec('''
+    ... markovsys: 1
+    ... name: three
+    ... components:
+    ...   - {name: bus, modes: [{name: failed, rate: 1.0e-3}]}
+    ...   - {name: pump, modes: [{name: failed, rate: 1.0e-3}]}
+    ...   - {name: valve, modes: [{name: stuck, rate: 1.0e-3}]}
+    ... cascades: [{on: bus.failed, then: [pump.failed]}]
+    ... ''')
+    >>> independent_groups(spec)
+    [(0, 1), (2,)]
+    """
+    names = {c.name: i for i, c in enumerate(spec.components)}
+    parent = list(range(len(spec.components)))
+
+    def root(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for k in spec.cascades:
+        a = root(names[k.on.split(".")[0]])
+        for t in k.then:
+            b = root(names[t.mode.split(".")[0]])
+            if a != b:
+                parent[max(a, b)] = min(a, b)
+    groups: dict[int, list[int]] = {}
+    for i in range(len(parent)):
+        groups.setdefault(root(i), []).append(i)
+    return [tuple(g) for g in groups.values()]
+
+
+def _product_obstacle(chain: Chain) -> str | None:
+    """Why the product form does not apply to ``chain`` (``None`` if it does)."""
+    spec = chain.spec
+    if spec.state_space.order != "aggregated":
+        return "it is in the 'sequence' order"
+    if chain.truncated is not None:
+        return "truncation couples the components (the chain has a 'truncated' state)"
+    if chain.initial[0] != 1.0:
+        return "the chain does not start in 'nominal'"
+    if len(independent_groups(spec)) < 2:
+        return "cascades link all components into one group"
+    return None
+
+
+def _pick_transient(chain: Chain, method: str) -> str:
+    if method not in SOLVE_METHODS:
+        raise SolverError(f"unknown method {method!r}; expected one of "
+                          f"{', '.join(repr(m) for m in SOLVE_METHODS)}")
+    if method == "product":
+        why = _product_obstacle(chain)
+        if why is not None:
+            raise SolverError(f"method='product' needs independent groups of components and "
+                              f"no truncation, but for {chain.spec.name!r} {why}; use 'auto'")
+    if method != "auto":
+        return method
+    if chain.n_states <= DENSE_MAX_STATES:
+        return "dense"
+    if _product_obstacle(chain) is None:
+        return "product"
+    return "uniformization"
+
+
+def _solve_dense(chain: Chain, t: np.ndarray) -> np.ndarray:
+    q = chain.generator.toarray()
+    out = np.empty((t.size, chain.n_states))
+    for i, ti in enumerate(t):
+        out[i] = chain.initial @ expm_generator(q, ti) if ti > 0 else chain.initial
+    return out
+
+
+def _solve_sparse(chain: Chain, t: np.ndarray) -> np.ndarray:
+    out = np.empty((t.size, chain.n_states))
+    qt = chain.generator.T.tocsr()
+    order = np.argsort(t, kind="stable")
+    v = chain.initial.copy()
+    last = 0.0
+    for i in order:
+        dt = t[i] - last
+        if dt > 0:
+            v = spla.expm_multiply(qt * dt, v, traceA=float(qt.diagonal().sum() * dt))
+            last = t[i]
+        out[i] = v
+    return out
+
+
+def _uniformized_transpose(q: sp.csr_matrix) -> tuple[sp.csr_matrix, float]:
+    """``P^T = I + Q^T / Λ`` as CSR (float64, sorted indices) and ``Λ`` (the largest exit rate)."""
+    exit_rates = -q.diagonal()
+    lam = float(exit_rates.max()) if exit_rates.size else 0.0
+    if lam <= 0.0:
+        return sp.identity(q.shape[0], format="csr"), 0.0
+    qt = q.T.tocsr()
+    qt.data = qt.data / lam
+    pt = (qt + sp.diags(np.ones(q.shape[0]), format="csr")).tocsr()
+    # the diagonal as 1 - e_i / Λ, which is >= 0 exactly (instead of 1 + (-e_i / Λ))
+    pt.setdiag(1.0 - exit_rates / lam)
+    pt.sort_indices()
+    return pt, lam
+
+
+def _solve_uniformization(chain: Chain, t: np.ndarray,
+                          tolerance: float = UNIFORMIZATION_TOLERANCE) -> np.ndarray:
+    """Uniformization [Jensen1953]_ for all times in one pass (see the module docstring)."""
+    n = chain.n_states
+    out = np.zeros((t.size, n))
+    pt, lam = _uniformized_transpose(chain.generator)
+    if lam == 0.0:
+        out[:] = chain.initial
+        return out
+    windows = []
+    for ti in t:
+        left, w = poisson_weights(lam * ti, tolerance)
+        windows.append((left, left + w.size - 1, w))
+    last = max(r for _, r, _ in windows)
+    v = chain.initial.astype(np.float64, copy=True)
+    for k in range(last + 1):
+        for j, (left, right, w) in enumerate(windows):
+            if left <= k <= right:
+                out[j] += w[k - left] * v
+        if k == last:
+            break
+        nxt = pt @ v
+        # P is stochastic, so every iterate sums to 1: projecting back removes the
+        # drift of rounding over many steps (as in expm_generator)
+        nxt *= 1.0 / nxt.sum()
+        # steady-state detection: ||v_{k+1} - v_k||_1 never grows, so every later
+        # iterate is within (steps) * delta of v_{k+1} in 1-norm
+        delta = float(np.abs(nxt - v).sum())
+        v = nxt
+        if delta * (last - k) <= tolerance:
+            for j, (left, right, w) in enumerate(windows):
+                if right > k:
+                    rest = w[max(k + 1 - left, 0):].sum()
+                    out[j] += rest * v
+            break
+    return out
+
+
+def _solve_product(chain: Chain, t: np.ndarray) -> np.ndarray:
+    """Product of the groups' marginals [Plateau1985]_ (see the module docstring)."""
+    spec = chain.spec
+    counts = chain.space.counts
+    first_col, col = [], 0
+    for c in spec.components:
+        first_col.append(col)
+        col += len(c.modes)
+    out = np.ones((t.size, chain.n_states))
+    for group in independent_groups(spec):
+        comps = tuple(spec.components[i] for i in group)
+        names = {c.name for c in comps}
+        sub = replace(spec, name=f"{spec.name}[{','.join(c.name for c in comps)}]",
+                      components=comps,
+                      cascades=tuple(k for k in spec.cascades if k.on.split(".")[0] in names),
+                      state_space=replace(spec.state_space, max_events=None),
+                      mission=Mission())
+        sub_chain = build_chain(sub)
+        sub_p = solve(sub_chain, t).probabilities
+        cols = [first_col[i] + j for i in group for j in range(len(spec.components[i].modes))]
+        sub_codes = state_codes(sub, sub_chain.space.counts)
+        order = np.argsort(sub_codes, kind="stable")
+        pos = np.searchsorted(sub_codes[order], state_codes(sub, counts[:, cols]))
+        out *= sub_p[:, order[pos]]
+    return out
 
 
 def _clean(p: np.ndarray, what: str) -> np.ndarray:
@@ -191,18 +478,23 @@ def solve(chain: Chain, times: Sequence[float] | None = None, method: str = "aut
     chain : Chain
     times : sequence of float, optional
         Times in the spec's time unit; default: the spec's ``mission.times``.
-    method : {"auto", "dense", "sparse"}
-        ``auto`` uses dense ``expm`` up to :data:`DENSE_MAX_STATES` states and
-        ``expm_multiply`` beyond.
+    method : {"auto", "dense", "product", "uniformization", "sparse"}
+        ``auto`` uses ``dense`` up to :data:`DENSE_MAX_STATES` states; beyond,
+        ``product`` when the chain splits into independent groups of
+        components without truncation, else ``uniformization``. ``sparse``
+        (``expm_multiply``) is used only when asked for. See the module
+        docstring for each method.
 
     Returns
     -------
     Solution
+        ``Solution.method`` names the method used.
 
     Raises
     ------
     SolverError
-        For negative or non-finite times, an unknown method, or no times.
+        For negative or non-finite times, an unknown method, ``product`` on a
+        chain it does not apply to, or no times.
 
     Examples
     --------
@@ -221,24 +513,10 @@ def solve(chain: Chain, times: Sequence[float] | None = None, method: str = "aut
     t = _check_times(times)
     if t.size == 0:
         raise SolverError("no times to solve at: pass times or set mission.times in the spec")
-    how = _pick(chain, method)
-    n = chain.n_states
-    out = np.empty((t.size, n))
-    if how == "dense":
-        q = chain.generator.toarray()
-        for i, ti in enumerate(t):
-            out[i] = chain.initial @ expm_generator(q, ti) if ti > 0 else chain.initial
-    else:
-        qt = chain.generator.T.tocsr()
-        order = np.argsort(t, kind="stable")
-        v = chain.initial.copy()
-        last = 0.0
-        for i in order:
-            dt = t[i] - last
-            if dt > 0:
-                v = spla.expm_multiply(qt * dt, v, traceA=float(qt.diagonal().sum() * dt))
-                last = t[i]
-            out[i] = v
+    how = _pick_transient(chain, method)
+    worker = {"dense": _solve_dense, "sparse": _solve_sparse,
+              "uniformization": _solve_uniformization, "product": _solve_product}[how]
+    out = worker(chain, t)
     return Solution(chain, tuple(float(x) for x in t), _clean(out, "transient solution"), how)
 
 

@@ -26,6 +26,30 @@ the same instant on units still working (``*N`` for N units, ``*all`` for all
 working units), and may set off further cascades. A cascade fires at most once
 per event, so cycles end.
 
+State order
+-----------
+Index 0 is ``nominal`` and ``truncated`` (if any) is last. In the
+``aggregated`` order the states are sorted by their events, and states of
+equal events by their mixed-radix code ``sum_m counts[m] * stride[m]`` with
+``stride[0] = 1`` and ``stride[m + 1] = stride[m] * (count of mode m's
+component + 1)``, so mode 0 is the least significant digit (for single-unit
+components ``a, b, c`` the order is ``nominal, a, b, c, a+b, a+c, b+c,
+a+b+c``). The ``sequence`` order keeps breadth-first discovery order.
+
+Algorithm
+---------
+The ``aggregated`` space is generated level by level (a level is the states
+of ``d`` events) with numpy: for each mode, every state of the frontier
+fails at once (an array operation over the frontier), cascades are expanded
+for groups of states that share the same branch of the cascade tree (their
+number depends on the spec, not on the number of states), and new states are
+found with ``np.unique`` on their codes; transitions are collected as code
+pairs and turned into indices at the end (a lookup table when the code space
+is small, binary search otherwise). Codes are ``int64`` when the code space
+fits, Python integers (``object`` arrays, slower) beyond. The breadth-first
+Python enumeration it replaces is kept as
+:func:`_enumerate_aggregated_reference`, the oracle of the tests.
+
 References
 ----------
 .. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.
@@ -42,7 +66,13 @@ from .errors import ChainError
 from .spec import Spec
 
 __all__ = ["StateSpace", "enumerate_states", "aggregated_label", "sequence_label",
-           "NOMINAL", "TRUNCATED"]
+           "state_codes", "NOMINAL", "TRUNCATED", "ENUMERATION_METHODS"]
+
+#: Values of ``method`` for :func:`enumerate_states`.
+ENUMERATION_METHODS = ("auto", "vectorized", "reference")
+
+# Code spaces up to this size get a direct code -> index table (int64, 8 bytes each).
+_TABLE_MAX_CODES = 1 << 25
 
 NOMINAL = "nominal"
 TRUNCATED = "truncated"
@@ -143,6 +173,73 @@ class _Model:
                 return
         results.append((prob, tuple(added)))
 
+    def outcomes_vec(self, counts: np.ndarray, mode: int) -> list:
+        """:meth:`outcomes` for many states at once.
+
+        Parameters
+        ----------
+        counts : ndarray of int, shape (r, n_modes)
+            States in which ``mode`` has a working unit.
+        mode : int
+
+        Returns
+        -------
+        list of (rows, after, prob)
+            ``rows`` indexes ``counts``; ``after`` are the counts of those rows
+            once the failure and its cascades have happened; ``prob`` the
+            probability of this branch (a float shared by the rows). For each
+            row, its (prob, after) pairs are exactly those of :meth:`outcomes`,
+            computed with the same floating-point operations in the same order.
+        """
+        after = counts.copy()
+        after[:, mode] += 1
+        results: list = []
+        rows = np.arange(counts.shape[0])
+        self._expand_vec(rows, after, [mode], frozenset(), 1.0, results)
+        return results
+
+    def _expand_vec(self, rows, counts, queue, fired, prob, results):
+        # Mirrors _expand for a group of rows sharing the queue, the fired set
+        # and the probability; the group splits where rows differ in which
+        # cascade targets still had working units (and so enter the queue).
+        queue = list(queue)
+        while queue:
+            trig = queue.pop(0)
+            pending = [c for c in self.cascades_on.get(trig, ()) if c[0] not in fired]
+            if not pending:
+                continue
+            ci, p, targets = pending[0]
+            fired = fired | {ci}
+            queue.insert(0, trig)
+            if p < 1.0:
+                self._expand_vec(rows, counts.copy(), queue, fired, prob * (1.0 - p), results)
+            if p > 0.0:
+                if not targets:
+                    prob *= p
+                    continue
+                hit = np.zeros((rows.size, len(targets)), dtype=bool)
+                for j, (tm, units) in enumerate(targets):
+                    comp = self.comp_of[tm]
+                    w = self.comp_count[comp] - counts[:, self.comp_modes[comp]].sum(axis=1)
+                    n = w if units is None else np.minimum(units, w)
+                    n = np.maximum(n, 0)
+                    counts[:, tm] += n
+                    hit[:, j] = n > 0
+                prob *= p
+                patterns, which = np.unique(hit, axis=0, return_inverse=True)
+                which = np.asarray(which).ravel()
+                if patterns.shape[0] == 1:
+                    queue.extend(tm for (tm, _), h in zip(targets, patterns[0]) if h)
+                    continue
+                for g, pat in enumerate(patterns):
+                    sel = np.flatnonzero(which == g)
+                    sub = queue + [tm for (tm, _), h in zip(targets, pat) if h]
+                    self._expand_vec(rows[sel], counts[sel], sub, fired, prob, results)
+                return
+            else:
+                return
+        results.append((rows, counts, prob))
+
 
 def aggregated_label(counts, keys) -> str:
     """Label of an aggregated state: ``nominal`` or sorted ``comp.mode[*n]`` joined by ``+``.
@@ -169,12 +266,18 @@ def sequence_label(sequence, keys) -> str:
     return ">".join(keys[i] for i in sequence) if len(sequence) else NOMINAL
 
 
-def enumerate_states(spec: Spec) -> StateSpace:
+def enumerate_states(spec: Spec, method: str = "auto") -> StateSpace:
     """Enumerate the states and transitions of ``spec``.
 
     Parameters
     ----------
     spec : Spec
+    method : {"auto", "vectorized", "reference"}
+        How the aggregated space is generated: ``vectorized`` (numpy, level
+        by level; what ``auto`` uses) or ``reference`` (the breadth-first
+        Python enumeration, one transition at a time; kept as the oracle of
+        the tests). Both give the same states, events and generator; only the
+        state order differs (see the module docstring).
 
     Returns
     -------
@@ -183,10 +286,30 @@ def enumerate_states(spec: Spec) -> StateSpace:
     Raises
     ------
     ChainError
-        If more than ``spec.state_space.max_states`` states would be enumerated.
+        If more than ``spec.state_space.max_states`` states would be
+        enumerated, or for an unknown ``method``.
+
+    Examples
+    --------
+    >>> import markovsys as ms
+    >>> spec = ms.loads_spec('''
+    ... markovsys: 1
+    ... name: two
+    ... components:
+    ...   - {name: a, modes: [{name: failed, rate: 1.0e-3}]}
+    ...   - {name: pump, count: 2, modes: [{name: failed, rate: 2.0e-3}]}
+    ... ''')
+    >>> enumerate_states(spec).counts.tolist()
+    [[0, 0], [1, 0], [0, 1], [1, 1], [0, 2], [1, 2]]
     """
+    if method not in ENUMERATION_METHODS:
+        raise ChainError(f"unknown enumeration method {method!r}; expected one of "
+                         f"{', '.join(ENUMERATION_METHODS)}")
     model = _Model(spec)
-    agg = _enumerate_aggregated(spec, model)
+    if method == "reference":
+        agg = _enumerate_aggregated_reference(spec, model)
+    else:
+        agg = _enumerate_aggregated_vectorized(spec, model)
     if spec.state_space.order == "aggregated":
         return agg
     return _enumerate_sequences(spec, model, agg)
@@ -199,7 +322,8 @@ def _too_many(spec, n):
     )
 
 
-def _enumerate_aggregated(spec: Spec, model: _Model) -> StateSpace:
+def _enumerate_aggregated_reference(spec: Spec, model: _Model) -> StateSpace:
+    """Breadth-first Python enumeration of the aggregated space (the reference)."""
     nm = len(model.keys)
     kmax = spec.state_space.max_events
     limit = spec.state_space.max_states
@@ -234,6 +358,211 @@ def _enumerate_aggregated(spec: Spec, model: _Model) -> StateSpace:
                 pending.append((head, tuple(t), s[m] * model.repair[m], 1, m))
         head += 1
     return _assemble(states, None, events, pending, index, nm)
+
+
+class _Codec:
+    """Mixed-radix codes of count vectors: ``code = counts @ strides``, ``strides[0] = 1``."""
+
+    def __init__(self, radix):
+        strides, s = [], 1
+        for r in radix:
+            strides.append(s)
+            s *= int(r)
+        self.size = s  # number of codes (a Python int)
+        self.dtype = np.int64 if s < 2**62 else object
+        self.strides = np.array(strides, dtype=self.dtype)
+        self.radix = np.array(radix, dtype=self.dtype)
+
+    def encode(self, counts: np.ndarray) -> np.ndarray:
+        if self.dtype is object:
+            return counts.astype(object) @ self.strides
+        return counts @ self.strides
+
+    def decode(self, codes: np.ndarray) -> np.ndarray:
+        out = np.empty((codes.shape[0], self.strides.shape[0]), dtype=np.int64)
+        for m in range(self.strides.shape[0]):
+            s, r = int(self.strides[m]), int(self.radix[m])
+            if self.dtype is not object and s & (s - 1) == 0 and r & (r - 1) == 0:
+                out[:, m] = (codes >> (s.bit_length() - 1)) & (r - 1)  # powers of two
+            else:
+                out[:, m] = (codes // self.strides[m]) % self.radix[m]
+        return out
+
+
+def _codec(model: _Model) -> _Codec:
+    return _Codec([model.comp_count[c] + 1 for c in model.comp_of])
+
+
+def state_codes(spec: Spec, counts: np.ndarray) -> np.ndarray:
+    """Mixed-radix codes of count vectors, as used to order the aggregated states.
+
+    Parameters
+    ----------
+    spec : Spec
+    counts : ndarray of int, shape (n, n_modes)
+        Failed units per mode (rows of :attr:`StateSpace.counts`; the
+        ``truncated`` row, -1 everywhere, gets a negative code).
+
+    Returns
+    -------
+    ndarray of int64 (or of Python int when the code space exceeds 2**62)
+
+    Examples
+    --------
+    >>> import markovsys as ms
+    >>> spec = ms.loads_spec('''
+    ... markovsys: 1
+    ... name: two
+    ... components:
+    ...   - {name: a, modes: [{name: failed, rate: 1.0e-3}]}
+    ...   - {name: pump, count: 2, modes: [{name: failed, rate: 2.0e-3}]}
+    ... ''')
+    >>> state_codes(spec, np.array([[0, 0], [1, 2]])).tolist()
+    [0, 5]
+    """
+    return _codec(_Model(spec)).encode(np.asarray(counts))
+
+
+class _Lookup:
+    """Index of each code among sorted state codes; -1 where there is no such state."""
+
+    def __init__(self, codec: _Codec, codes: np.ndarray):
+        # codes: the code of each state, in index order
+        self.table = None
+        if codec.dtype is not object and codec.size <= max(_TABLE_MAX_CODES, 8 * codes.size):
+            self.table = np.full(codec.size, -1, dtype=np.int64)
+            self.table[codes] = np.arange(codes.size)
+        else:
+            self.order = np.argsort(codes, kind="stable")
+            self.codes = codes[self.order]
+
+    def __call__(self, codes: np.ndarray) -> np.ndarray:
+        if self.table is not None:
+            return self.table[codes]
+        pos = np.searchsorted(self.codes, codes)
+        pos = np.minimum(pos, self.codes.size - 1)
+        found = self.codes[pos] == codes
+        return np.where(found, self.order[pos], -1).astype(np.int64)
+
+
+def _enumerate_aggregated_vectorized(spec: Spec, model: _Model) -> StateSpace:
+    """Level-by-level numpy enumeration of the aggregated space (see the module docstring)."""
+    nm = len(model.keys)
+    ncomp = len(model.comp_count)
+    kmax = spec.state_space.max_events
+    limit = spec.state_space.max_states
+    codec = _codec(model)
+    dt = codec.dtype
+    comp_count = np.array(model.comp_count, dtype=np.int64)
+    # small code spaces: discovery with a mark array instead of np.unique
+    seen = np.zeros(codec.size, dtype=bool) if (dt is not object
+                                                and codec.size <= _TABLE_MAX_CODES) else None
+    if seen is not None:
+        seen[0] = True
+
+    frontier_codes = np.zeros(1, dtype=dt)
+    frontier = np.zeros((1, nm), dtype=np.int64)
+    known = frontier_codes.copy()  # sorted codes of every state found so far
+    level_codes, level_events = [frontier_codes], [np.zeros(1, dtype=np.int64)]
+    total = 1
+    src_parts, tgt_parts, rate_parts, kind_parts, mode_parts = [], [], [], [], []
+
+    def emit(src, tgt, rate, kind, m):
+        keep = rate > 0
+        if not keep.all():
+            src, tgt, rate = src[keep], tgt[keep], rate[keep]
+        src_parts.append(src)
+        tgt_parts.append(tgt)
+        rate_parts.append(rate)
+        kind_parts.append(np.full(rate.size, kind, dtype=np.int8))
+        mode_parts.append(np.full(rate.size, m, dtype=np.int64))
+
+    d = 0
+    while frontier.shape[0]:
+        discover = kmax is None or d + 1 <= kmax
+        working = np.empty((frontier.shape[0], ncomp), dtype=np.int64)
+        for c in range(ncomp):
+            working[:, c] = comp_count[c] - frontier[:, model.comp_modes[c]].sum(axis=1)
+        found = []
+        marks = np.zeros(codec.size, dtype=bool) if (seen is not None and discover) else None
+        for m in range(nm):
+            w = working[:, model.comp_of[m]]
+            sel = np.flatnonzero(w > 0)
+            if sel.size:
+                base = w[sel] * model.rate[m]
+                scodes = frontier_codes[sel]
+                if m in model.cascades_on:
+                    src_counts = frontier[sel]
+                    for rows, after, prob in model.outcomes_vec(src_counts, m):
+                        tcodes = scodes[rows] + codec.encode(after - src_counts[rows])
+                        emit(scodes[rows], tcodes, base[rows] * prob, 0, m)
+                        if marks is not None:
+                            marks[tcodes] = True
+                        elif discover:
+                            found.append(tcodes)
+                else:
+                    tcodes = scodes + codec.strides[m]
+                    emit(scodes, tcodes, base * 1.0, 0, m)
+                    if marks is not None:
+                        marks[tcodes] = True
+                    elif discover:
+                        found.append(tcodes)
+            if model.repair[m]:
+                sel = np.flatnonzero(frontier[:, m] > 0)
+                if sel.size:
+                    scodes = frontier_codes[sel]
+                    emit(scodes, scodes - codec.strides[m], frontier[sel, m] * model.repair[m],
+                         1, m)
+        d += 1
+        if marks is not None:
+            marks &= ~seen
+            new = np.flatnonzero(marks).astype(np.int64)
+            del marks
+            seen[new] = True
+        elif found:
+            cand = np.unique(np.concatenate(found))
+            pos = np.minimum(np.searchsorted(known, cand), known.size - 1)
+            new = cand[known[pos] != cand]
+            known = np.concatenate([known, new])
+            known.sort(kind="stable")
+        else:
+            break
+        if not new.size:
+            break
+        total += new.size
+        if total > limit:
+            _too_many(spec, total)
+        frontier_codes = new
+        frontier = codec.decode(new)
+        level_codes.append(new)
+        level_events.append(np.full(new.size, d, dtype=np.int64))
+
+    # each level is sorted by code already (np.unique / flatnonzero): events, then code
+    codes = np.concatenate(level_codes)
+    events = np.concatenate(level_events)
+    n = codes.size
+    lookup = _Lookup(codec, codes)
+
+    def joined(parts, dtype):
+        # concatenate and free the parts (this is the peak of memory use)
+        out = np.concatenate(parts) if parts else np.zeros(0, dtype=dtype)
+        parts.clear()
+        return out
+
+    rows = lookup(joined(src_parts, dt))
+    cols = lookup(joined(tgt_parts, dt))
+    rates = joined(rate_parts, np.float64)
+    kinds = joined(kind_parts, np.int8)
+    mode_of = joined(mode_parts, np.int64)
+    counts = codec.decode(codes)
+    truncated = None
+    missing = cols < 0
+    if missing.any():
+        truncated = n
+        cols[missing] = n
+        counts = np.vstack([counts, -np.ones((1, nm), dtype=np.int64)])
+        events = np.append(events, -1)
+    return StateSpace(counts, None, events, rows, cols, rates, kinds, mode_of, truncated)
 
 
 def _enumerate_sequences(spec: Spec, model: _Model, agg: StateSpace) -> StateSpace:
