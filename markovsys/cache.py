@@ -101,10 +101,18 @@ def job_key(model: str, version: str, options: Mapping[str, Any], design: Mappin
     -------
     str
         64 hexadecimal digits.
+
+    Raises
+    ------
+    EvaluationError
+        If an option or design value is not plain data (numbers, strings,
+        booleans, dates, lists, mappings), naming its key.
     """
-    text = canonical_json({"schema": SCHEMA_VERSION, "model": model, "version": version,
-                           "options": options, "design": design,
-                           "failed": {k: int(n) for k, n in failed.items() if n > 0}})
+    data = {"schema": SCHEMA_VERSION, "model": model, "version": version,
+            "options": _canonical(options, "behavior.options"),
+            "design": _canonical(design, "behavior.design"),
+            "failed": {k: int(n) for k, n in failed.items() if n > 0}}
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 

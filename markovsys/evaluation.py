@@ -50,7 +50,11 @@ from .plugins import BehaviorModel, ModelRef, check_model, load_model, relevant_
 from .progress import Progress
 
 __all__ = ["Job", "StateResult", "EvaluationResult", "plan_jobs", "evaluate", "model_ref",
-           "spec_model"]
+           "spec_model", "DEFAULT_TIMEOUT_S"]
+
+#: Per-job timeout when neither the caller nor ``behavior.timeout_s`` sets one, so that a
+#: hung model never hangs a run.
+DEFAULT_TIMEOUT_S = 3600.0
 
 
 @dataclass(frozen=True)
@@ -270,17 +274,23 @@ def spec_model(spec) -> tuple[BehaviorModel, ModelRef]:
     ModelSpecError
         If it cannot be loaded; the error points at ``behavior.model`` in the spec.
     SpecError
-        If the spec has no ``behavior`` section.
+        If the spec has no ``behavior`` section, or the options of the built-in
+        ``table`` model do not fit the spec.
     """
     if spec.behavior is None:
         raise spec.error("behavior", "evaluating states needs a 'behavior' section naming "
                                      "the model")
     try:
-        return model_ref(spec.behavior.model, spec)
+        model, ref = model_ref(spec.behavior.model, spec)
     except BehaviorError as exc:
         line, column = spec.locate("behavior.model")
         raise ModelSpecError(str(exc), file=spec.source, line=line, column=column,
                              key_path="behavior.model") from None
+    from .table_model import TableModel, check_table_options
+
+    if isinstance(model, TableModel):
+        check_table_options(spec.behavior.options, spec)
+    return model, ref
 
 
 def _retry(res: CachedResult, timeout_s: float | None, retry_failed: bool) -> bool:
@@ -313,7 +323,8 @@ def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
     cache : path or ResultCache, optional
         Where results are kept; ``None`` keeps nothing between runs.
     timeout_s : float, optional
-        Per-job timeout (default: the spec's ``behavior.timeout_s``; none if unset).
+        Per-job timeout in seconds (default: the spec's ``behavior.timeout_s``,
+        else :data:`DEFAULT_TIMEOUT_S`). A job past it is killed and fails.
     retry_failed : bool
         Evaluate again the jobs whose cached result is a failure.
     progress : bool, optional
@@ -337,6 +348,8 @@ def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
     spec = chain.spec
     if timeout_s is None and spec.behavior is not None:
         timeout_s = spec.behavior.timeout_s
+    if timeout_s is None:
+        timeout_s = DEFAULT_TIMEOUT_S
     if timeout_s is not None and not timeout_s > 0:
         raise EvaluationError(f"the timeout must be > 0 s, got {timeout_s!r}")
     m, ref = spec_model(spec) if model is None else model_ref(model, spec)

@@ -35,6 +35,9 @@ __all__ = ["to_dict", "write_report", "summary_text", "markdown", "html_report",
 #: States listed in the printed summary (the most probable ones beyond this).
 SUMMARY_MAX_STATES = 40
 
+#: States listed in report.md and report.html (every state is in states.csv and results.json).
+REPORT_MAX_STATES = 1000
+
 
 def _num(v) -> Any:
     if v is None:
@@ -221,10 +224,10 @@ def summary_text(result, limit: int | None = SUMMARY_MAX_STATES) -> str:
 
 
 def markdown(result) -> str:
-    """``report.md``: the summary as Markdown (every state listed)."""
+    """``report.md``: the summary as Markdown (up to :data:`REPORT_MAX_STATES` states)."""
     parts = [f"# markovsys run: {result.spec.name}", "\n".join(f"- {x}" for x in
                                                                 _header_lines(result))]
-    for title, headers, rows, note in _tables(result, None):
+    for title, headers, rows, note in _tables(result, REPORT_MAX_STATES):
         parts.append(f"## {title}\n\n{_md_table(headers, rows)}" + (f"\n\n_{note}_" if note
                                                                       else ""))
     parts.append("Method: behavioural-Markov modelling after J. S. Agte, N. K. Borer, "
@@ -354,11 +357,12 @@ def html_report(result) -> str:
     parts.append("<h2>Class probabilities over time</h2>"
                  f"<img alt='class probabilities over time (log scale)' "
                  f"src='data:image/png;base64,{png}'>")
-    for title_, headers, rows, note in _tables(result, None):
+    for title_, headers, rows, note in _tables(result, REPORT_MAX_STATES):
         parts.append(f"<h2>{html.escape(title_)}</h2>")
         classes = None
         if title_ == "States":
-            classes = [result.state_classes[i] for i in range(result.chain.n_states)]
+            classes = [result.state_classes[i]
+                       for i in _shown_states(result, REPORT_MAX_STATES)]
         parts.append(_html_table(headers, rows, classes))
         if note:
             parts.append(f"<p><em>{html.escape(note)}</em></p>")

@@ -194,7 +194,8 @@ def run(spec_or_path: Spec | str | os.PathLike, *, out_dir: str | os.PathLike | 
     cache : path, ResultCache or None
         The result cache (default: :func:`default_cache_path`); ``None`` for none.
     timeout_s : float, optional
-        Per-job timeout; default ``behavior.timeout_s`` of the spec.
+        Per-job timeout in seconds; default ``behavior.timeout_s`` of the spec,
+        else one hour (:data:`markovsys.evaluation.DEFAULT_TIMEOUT_S`).
     retry_failed : bool
         Evaluate again the jobs whose cached result is a failure.
     times : sequence of float, optional
@@ -227,11 +228,7 @@ def run(spec_or_path: Spec | str | os.PathLike, *, out_dir: str | os.PathLike | 
     if not times:
         raise spec.error("mission", "markovsys run needs report times: set mission.times "
                                     "(or pass times)")
-    model, _ = spec_model(spec)
-    from .table_model import TableModel, check_table_options
-
-    if isinstance(model, TableModel):
-        check_table_options(spec.behavior.options, spec)
+    spec_model(spec)  # fail early, before solving, if the model cannot be loaded
     chain = build_chain(spec)
     solution = solve(chain, times)
 
@@ -309,7 +306,7 @@ def _add(p) -> None:
                    help="SQLite result cache (default: <spec>.cache.sqlite beside the spec)")
     p.add_argument("--no-cache", action="store_true", help="keep no results between runs")
     p.add_argument("--timeout", type=float, metavar="S",
-                   help="per-job timeout in seconds (default: behavior.timeout_s)")
+                   help="per-job timeout in seconds (default: behavior.timeout_s, else 3600)")
     p.add_argument("--retry-failed", action="store_true",
                    help="evaluate again the jobs whose cached result is a failure")
     p.add_argument("--times", type=float, nargs="+", metavar="T",

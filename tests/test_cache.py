@@ -45,7 +45,11 @@ class TestJobKey:
     def test_zero_counts_ignored(self):
         assert job_key("m", "1", {}, {}, {"a.x": 0}) == job_key("m", "1", {}, {}, {})
 
-    def test_unserialisable_option(self):
+    def test_unserialisable_option_names_its_key(self):
+        with pytest.raises(EvaluationError, match=r"behavior\.options\.s is a set"):
+            job_key("m", "1", {"s": {1, 2}}, {}, {})
+
+    def test_unserialisable_value(self):
         with pytest.raises(EvaluationError, match=r"value\.f is a object"):
             canonical_json({"f": object()})
 

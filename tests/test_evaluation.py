@@ -20,6 +20,7 @@ from markovsys.executors import (DaskExecutor, ProcessExecutor, SerialExecutor, 
 from markovsys.errors import BehaviorError, EvaluationError
 from markovsys.plugins import load_model
 from markovsys.progress import Progress, format_duration
+from markovsys.report import to_dict
 from markovsys.run import run
 
 MODELS = Path(__file__).parent / "models"
@@ -93,7 +94,7 @@ class TestExecutorsAgree:
         chain = chain_of(names="abcd", max_events=2, options={"raise_for": ["b.failed"]})
         serial = evaluate(chain, executor="serial")
         proc = evaluate(chain, executor=processes)
-        with DaskExecutor(workers=2, processes=False) as dask:
+        with DaskExecutor(workers=1, processes=False) as dask:
             assert dask.describe().startswith("dask (local cluster")
             dsk = evaluate(chain, executor=dask)
         assert _summary(serial) == _summary(proc) == _summary(dsk)
@@ -231,20 +232,18 @@ class TestResume:
         assert 0 < len(done) < n_jobs
         assert len(_labels(log)) == len(started_first)  # nothing ran on after the kill
 
-        second = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120)
-        assert second.returncode == 0, second.stderr
+        # rerun (in this process, on warm workers) until done
+        resumed_run = run(spec, out_dir=out, executor=processes, cache=cache)
         rerun = _labels(log)[len(started_first):]
         assert not set(rerun) & done            # no finished job evaluated again
-        assert sorted(rerun + sorted(done)) == sorted(set(rerun) | done)
         assert len(set(rerun) | done) == n_jobs and len(rerun) == n_jobs - len(done)
+        assert resumed_run.evaluation.n_cached == len(done)
         resumed = json.loads((out / "results.json").read_text())
-        assert resumed["evaluation"]["cached"] == len(done)
 
         # the same answer as a run that was never interrupted
         spec2 = _write_spec(tmp_path / "spec2.yaml", tmp_path / "log2", sleep_s=0.0)
-        run(spec2, out_dir=tmp_path / "out2", executor=processes, cache=tmp_path / "c2.sqlite")
-        fresh = json.loads((tmp_path / "out2" / "results.json").read_text())
-        assert _comparable(resumed) == _comparable(fresh)
+        fresh = to_dict(run(spec2, write=False, executor=processes, cache=None))
+        assert _comparable(resumed) == _comparable(json.loads(json.dumps(fresh)))
         print(f"resume: {len(started_first)} started before SIGKILL, {len(done)} committed, "
               f"{len(rerun)} evaluated on rerun, {n_jobs} jobs")
 

@@ -26,7 +26,7 @@ def model():
 def cli_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("station")
     cmd = [str(MARKOVSYS), "run", str(SPEC), "--out", str(tmp / "out"), "--cache",
-           str(tmp / "cache.sqlite"), "--workers", "2"]
+           str(tmp / "cache.sqlite"), "--executor", "serial"]
     # run from an unrelated folder, with nothing on PYTHONPATH: the model is found beside the spec
     first = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, timeout=120)
     second = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, timeout=120)

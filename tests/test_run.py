@@ -149,12 +149,12 @@ class TestCli:
 
     def test_strict_exits_1_on_failed_evaluations(self, tmp_path, capsys, models_on_path):
         path = write(tmp_path, "faulty:Faulty", "{raise_for: [pump.failed]}", "g")
-        code, out, _ = _cli(capsys, path, "--out", tmp_path / "o", "--executor", "serial",
-                            "--no-cache", "--strict")
-        assert code == 1 and "WARNING: 1 evaluation(s) failed" in out
-        code, _, _ = _cli(capsys, path, "--out", tmp_path / "o", "--executor", "serial",
-                          "--no-cache")
-        assert code == 0
+        args = [path, "--out", tmp_path / "o", "--executor", "serial", "--cache",
+                tmp_path / "c.sqlite"]
+        code, out, _ = _cli(capsys, *args)
+        assert code == 0 and "WARNING: 1 evaluation(s) failed" in out
+        code, out, _ = _cli(capsys, *args, "--strict")  # from the cache
+        assert code == 1 and "0 run now" in out
 
     def test_real_entry_point_bad_input(self, tmp_path):
         proc = subprocess.run([str(MARKOVSYS), "run", str(write(tmp_path, model="nosuch-model")),
