@@ -237,7 +237,8 @@ class ResultCache:
         return self._db.execute("SELECT COUNT(*) FROM results").fetchone()[0]
 
     def __contains__(self, key: str) -> bool:
-        return self._db.execute("SELECT 1 FROM results WHERE key = ?", (key,)).fetchone() is not None
+        row = self._db.execute("SELECT 1 FROM results WHERE key = ?", (key,)).fetchone()
+        return row is not None
 
     @staticmethod
     def _row(row) -> CachedResult:

@@ -37,7 +37,7 @@ from __future__ import annotations
 import os
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -49,8 +49,8 @@ from .executors import Executor, Task, make_executor
 from .plugins import BehaviorModel, ModelRef, check_model, load_model, relevant_modes
 from .progress import Progress
 
-__all__ = ["Job", "StateResult", "EvaluationResult", "plan_jobs", "evaluate", "model_ref",
-           "spec_model", "DEFAULT_TIMEOUT_S"]
+__all__ = ["Job", "StateResult", "EvaluationResult", "plan_jobs", "evaluate",
+           "evaluate_designs", "model_ref", "spec_model", "DEFAULT_TIMEOUT_S"]
 
 #: Per-job timeout when neither the caller nor ``behavior.timeout_s`` sets one, so that a
 #: hung model never hangs a run.
@@ -69,11 +69,14 @@ class Job:
         Relevant failed modes (after ``reacts_to``).
     states : tuple of int
         Indices of the states that use this job.
+    design : mapping
+        The design variables of the job.
     """
 
     key: str
     failed_modes: Mapping[str, int]
     states: tuple[int, ...]
+    design: Mapping[str, Any] = field(default_factory=dict, compare=False)
 
     @property
     def label(self) -> str:
@@ -230,7 +233,7 @@ def plan_jobs(chain: Chain, model: BehaviorModel, options: Mapping[str, Any] | N
             by_key[key][1].append(i)
         else:
             by_key[key] = (rel, [i])
-    return [Job(k, rel, tuple(states)) for k, (rel, states) in by_key.items()]
+    return [Job(k, rel, tuple(states), design) for k, (rel, states) in by_key.items()]
 
 
 def model_ref(name_or_model, spec=None) -> tuple[BehaviorModel, ModelRef]:
@@ -304,6 +307,7 @@ def _retry(res: CachedResult, timeout_s: float | None, retry_failed: bool) -> bo
 
 
 def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
+             design: Mapping[str, Any] | None = None,
              executor: str | Executor = "processes", workers: int | None = None,
              scheduler: str | None = None, cache: str | os.PathLike | ResultCache | None = None,
              timeout_s: float | None = None, retry_failed: bool = False,
@@ -315,6 +319,8 @@ def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
     chain : Chain
     model : str or model object, optional
         Default: the spec's ``behavior.model``.
+    design : mapping, optional
+        Design variables (default: the spec's ``behavior.design``).
     executor : {"serial", "processes", "dask"} or Executor
     workers : int, optional
         Worker processes (default: one per core).
@@ -345,6 +351,38 @@ def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
     SpecError
         If the spec has no ``behavior`` section and no model is given.
     """
+    return evaluate_designs(
+        chain, [design], model, executor=executor, workers=workers, scheduler=scheduler,
+        cache=cache, timeout_s=timeout_s, retry_failed=retry_failed, progress=progress,
+        stderr=stderr)[0]
+
+
+def evaluate_designs(chain: Chain, designs: Sequence[Mapping[str, Any] | None],
+                     model: str | BehaviorModel | None = None, *,
+                     executor: str | Executor = "processes", workers: int | None = None,
+                     scheduler: str | None = None,
+                     cache: str | os.PathLike | ResultCache | None = None,
+                     timeout_s: float | None = None, retry_failed: bool = False,
+                     progress: bool | None = None, stderr=None) -> tuple[EvaluationResult, ...]:
+    """Evaluate every state of ``chain`` for several designs in one pass.
+
+    The jobs of all designs (unique pairs of design and relevant failed modes)
+    run together, so a design study -- the 23 designs x 8 states of [Agte2010]_
+    -- keeps every worker busy instead of waiting at the end of each design.
+
+    Parameters
+    ----------
+    chain : Chain
+    designs : sequence of mapping or None
+        Design variables of each design; ``None`` is the spec's ``behavior.design``.
+    model, executor, workers, scheduler, cache, timeout_s, retry_failed, progress, stderr
+        As for :func:`evaluate`.
+
+    Returns
+    -------
+    tuple of EvaluationResult
+        One per design, in order (``elapsed_s`` is the time of the whole pass).
+    """
     spec = chain.spec
     if timeout_s is None and spec.behavior is not None:
         timeout_s = spec.behavior.timeout_s
@@ -353,16 +391,20 @@ def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
     if timeout_s is not None and not timeout_s > 0:
         raise EvaluationError(f"the timeout must be > 0 s, got {timeout_s!r}")
     m, ref = spec_model(spec) if model is None else model_ref(model, spec)
-    options, design = _options(chain)
-    jobs = plan_jobs(chain, m, options, design)
+    options, spec_design = _options(chain)
+    plans = [plan_jobs(chain, m, options, spec_design if d is None else dict(d)) for d in designs]
+    unique: dict[str, Job] = {}
+    for jobs in plans:
+        for j in jobs:
+            unique.setdefault(j.key, j)
     start = time.monotonic()
 
     own_cache = cache is not None and not isinstance(cache, ResultCache)
     db = ResultCache(cache) if own_cache else cache
     try:
-        known = db.get_many(j.key for j in jobs) if db is not None else {}
-        todo = [j for j in jobs if j.key not in known or _retry(known[j.key], timeout_s,
-                                                                 retry_failed)]
+        known = db.get_many(unique) if db is not None else {}
+        todo = [j for j in unique.values()
+                if j.key not in known or _retry(known[j.key], timeout_s, retry_failed)]
         results: dict[str, tuple[CachedResult, bool]] = {
             k: (r, True) for k, r in known.items()}
         described = ""
@@ -370,7 +412,8 @@ def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
             ex = executor if isinstance(executor, Executor) else make_executor(
                 executor, workers=workers, scheduler=scheduler, stderr=stderr)
             described = ex.describe()
-            tasks = [Task(i, dict(j.failed_modes), design, options) for i, j in enumerate(todo)]
+            tasks = [Task(i, dict(j.failed_modes), dict(j.design), options)
+                     for i, j in enumerate(todo)]
             bar = Progress(len(todo), label=f"evaluating {m.name}", enabled=progress)
             try:
                 stream = ex.imap(ref, tasks, timeout_s)
@@ -397,7 +440,13 @@ def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
     finally:
         if own_cache:
             db.close()
+    elapsed = time.monotonic() - start
+    cache_path = None if db is None else getattr(db, "path", None)
+    return tuple(_result(chain, m, jobs, results, elapsed, described, cache_path)
+                 for jobs in plans)
 
+
+def _result(chain, m, jobs, results, elapsed, described, cache_path) -> EvaluationResult:
     states = []
     for job in jobs:
         res, cached = results[job.key]
@@ -411,7 +460,6 @@ def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
     states.sort(key=lambda s: s.index)
     n_failed = sum(1 for j in jobs if not results[j.key][0].ok)
     n_evaluated = sum(1 for j in jobs if not results[j.key][1])
-    return EvaluationResult(
-        m.name, m.version, tuple(states), tuple(jobs), len(jobs) - n_evaluated, n_evaluated,
-        n_failed, time.monotonic() - start, described,
-        None if db is None else getattr(db, "path", None))
+    return EvaluationResult(m.name, m.version, tuple(states), tuple(jobs),
+                            len(jobs) - n_evaluated, n_evaluated, n_failed, elapsed, described,
+                            cache_path)

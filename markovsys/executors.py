@@ -151,7 +151,8 @@ def run_task(model, task: Task) -> Outcome:
     try:
         raw = model.evaluate(dict(task.failed_modes), dict(task.design), dict(task.options))
     except Exception as exc:  # noqa: BLE001 - fault isolation: any failure is one job's
-        return _failed(task.job_id, "error", f"{type(exc).__name__}: {exc}{_where(exc.__traceback__)}",
+        return _failed(task.job_id, "error",
+                       f"{type(exc).__name__}: {exc}{_where(exc.__traceback__)}",
                        time.perf_counter() - start)
     elapsed = time.perf_counter() - start
     try:

@@ -140,12 +140,19 @@ def _tables(result, limit):
     out.append(("Class probabilities", ["class"] + times, rows,
                 "unknown: evaluation failed; truncated: beyond state_space.max_events"))
     if result.expected_performance:
+        left = result.performance_unknown_probability
+        first = next(iter(left.values()))
+        same = all(np.array_equal(v, first) for v in left.values())
         rows = []
         for m, v in result.expected_performance.items():
             rows.append([m] + [_g(x) for x in v])
-            rows.append([f"  (left out: unknown/truncated p)"]
-                        + [_p(x) for x in result.performance_unknown_probability[m]])
-        out.append(("Expected performance EG (eq. 2)", ["metric"] + times, rows, ""))
+            if not same:
+                rows.append([f"  p left out of {m}"] + [_p(x) for x in left[m]])
+        if same:
+            rows.append(["p left out (unknown, truncated)"] + [_p(x) for x in first])
+        out.append(("Expected performance EG (eq. 2)", ["metric"] + times, rows,
+                    "EG sums over the states whose metric is known; the probability of the "
+                    "others is the 'p left out' row"))
     if result.expected_availability is not None:
         rows = [[iv.name, f"{iv.start:g}", f"{iv.duration:g}", iv.metric, f">= {iv.at_least:g}",
                  _p(iv.availability), _p(iv.unknown_probability)] for iv in result.intervals]

@@ -14,7 +14,7 @@ import pytest
 
 import markovsys as ms
 from markovsys.cache import ResultCache
-from markovsys.evaluation import Job, evaluate, plan_jobs
+from markovsys.evaluation import Job, evaluate, evaluate_designs, plan_jobs
 from markovsys.executors import (DaskExecutor, ProcessExecutor, SerialExecutor, Task,
                                  make_executor)
 from markovsys.errors import BehaviorError, EvaluationError
@@ -114,6 +114,26 @@ class TestExecutorsAgree:
             ProcessExecutor(0)
 
 
+class TestEvaluateDesigns:
+    """Several designs in one pass: jobs are unique (design, relevant failed modes) pairs."""
+
+    def test_designs(self, tmp_path, processes):
+        log = tmp_path / "log"
+        chain = chain_of(names="ab", max_events=None, options={"log": str(log)})
+        res = evaluate_designs(chain, [{"g0": 50.0}, None, {"g0": 50}], executor=processes,
+                               cache=tmp_path / "c.sqlite")
+        assert [r.states[0].metrics["g"] for r in res] == [50.0, 100.0, 50.0]
+        assert len(log.read_text().splitlines()) == 8  # 2 distinct designs x 4 states
+        assert res[0].jobs[0].design == {"g0": 50.0}
+        assert [s.metrics for s in res[0].states] == [s.metrics for s in res[2].states]
+        single = evaluate(chain, design={"g0": 50.0}, executor=processes,
+                          cache=tmp_path / "c.sqlite")
+        assert single.n_cached == 4 and single.states[3].metrics["g"] == 30.0
+
+    def test_no_designs(self):
+        assert evaluate_designs(chain_of(names="a"), [], executor="serial") == ()
+
+
 class TestFaultIsolation:
     """Raise, hang (timeout), NaN and a crashed worker each fail one job; the rest go on."""
 
@@ -130,7 +150,8 @@ class TestFaultIsolation:
         classes = dict(zip(res.chain.labels, res.state_classes))
         assert by["a.failed"].failure == "error" and "RuntimeError" in by["a.failed"].message
         assert by["a.failed"].message.endswith("in evaluate)")
-        assert by["b.failed"].failure == "timeout" and "timed out after 2 s" in by["b.failed"].message
+        assert by["b.failed"].failure == "timeout"
+        assert "timed out after 2 s" in by["b.failed"].message
         assert by["c.failed"].failure == "invalid" and "'g' is nan" in by["c.failed"].message
         assert by["d.failed"].failure == "crash" and "died" in by["d.failed"].message
         for label in ("a.failed", "b.failed", "c.failed", "d.failed"):
