@@ -73,7 +73,8 @@ def to_dict(result) -> dict:
         jobs.append({"key": j.key, "failed_modes": dict(j.failed_modes), "label": j.label,
                      "states": [chain.labels[k] for k in j.states], "status": sr.status,
                      "failure": sr.failure, "message": sr.message, "elapsed_s": sr.elapsed_s,
-                     "series": sr.series})
+                     "series": None if sr.series is None else {
+                         k: [_num(x) for x in v] for k, v in sr.series.items()}})
     return {
         "markovsys": __version__,
         "spec": {"name": spec.name, "source": spec.source, "time_unit": spec.time_unit},

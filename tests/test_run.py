@@ -89,6 +89,15 @@ class TestRun:
         again = run(path, executor=serial)
         assert again.evaluation.n_evaluated == 0 and again.evaluation.n_cached == 3
 
+    def test_series_with_nan_in_report(self, tmp_path, serial, models_on_path):
+        res = run(write(tmp_path, "faulty:WithSeries", "{}", "g"), out_dir=tmp_path / "out",
+                  executor=serial, cache=None)
+        doc = json.loads((tmp_path / "out" / "results.json").read_text())
+        assert doc["jobs"][0]["series"] == {"time_s": [0.0, 1.0, 2.0], "y": [1.0, None, 3.0]}
+        page = (tmp_path / "out" / "report.html").read_text()
+        assert "Behavioural time series" in page and page.count("data:image/png;base64,") == 2
+        assert res.evaluation.n_failed == 0
+
     def test_times_override(self, tmp_path, serial):
         res = run(write(tmp_path), times=[5.0], write=False, cache=None, executor=serial)
         assert res.times == (5.0,)

@@ -10,7 +10,7 @@ import math
 import os
 import time
 
-__all__ = ["Faulty", "FaultyV2", "NoEvaluate", "Picky"]
+__all__ = ["Faulty", "FaultyV2", "NoEvaluate", "Picky", "WithSeries"]
 
 
 def _label(failed_modes):
@@ -64,3 +64,15 @@ class Picky(Faulty):
 
     name = "picky"
     reacts_to = ("a.failed",)
+
+
+class WithSeries(Faulty):
+    """Returns a time series with a NaN in it (allowed in series, not in metrics)."""
+
+    name = "with-series"
+
+    def evaluate(self, failed_modes, design, options):
+        from markovsys.plugins import Evaluation
+
+        metrics = super().evaluate(failed_modes, design, options)
+        return Evaluation(metrics, {"time_s": [0.0, 1.0, 2.0], "y": [1.0, math.nan, 3.0]})
