@@ -97,6 +97,12 @@ class TestExecutorsAgree:
         with DaskExecutor(workers=1, processes=False) as dask:
             assert dask.describe().startswith("dask (local cluster")
             dsk = evaluate(chain, executor=dask)
+            # a hung job is killed on Dask too, and the worker carries on
+            hang = chain_of(names="ab", options={"hang_for": ["a.failed"]})
+            t0 = time.monotonic()
+            hung = evaluate(hang, executor=dask, timeout_s=1.0)
+            assert time.monotonic() - t0 < 10
+            assert [s.failure for s in hung.states] == ["", "timeout", "", ""]  # last: truncated
         assert _summary(serial) == _summary(proc) == _summary(dsk)
         assert serial.n_failed == 1 and serial.n_evaluated == 11
         for s in serial.states:
