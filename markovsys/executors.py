@@ -599,9 +599,12 @@ def make_executor(name: str = "processes", *, workers: int | None = None,
     Raises
     ------
     EvaluationError
-        For an unknown name.
+        For an unknown name, or a scheduler with the serial executor.
     """
-    if scheduler and name in ("processes", "dask"):
+    if scheduler:
+        if name == "serial":
+            raise EvaluationError(f"a Dask scheduler ({scheduler}) needs the dask executor, "
+                                  "not serial")
         name = "dask"
     if name == "serial":
         return SerialExecutor(stderr)

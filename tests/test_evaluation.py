@@ -115,6 +115,10 @@ class TestExecutorsAgree:
         with pytest.raises(EvaluationError, match="unknown executor 'threads'"):
             make_executor("threads")
 
+    def test_scheduler_needs_dask(self):
+        with pytest.raises(EvaluationError, match="needs the dask executor"):
+            make_executor("serial", scheduler="tcp://127.0.0.1:1")
+
     def test_bad_worker_count(self):
         with pytest.raises(EvaluationError, match="workers must be >= 1"):
             ProcessExecutor(0)
