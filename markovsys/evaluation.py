@@ -421,8 +421,8 @@ def evaluate_designs(chain: Chain, designs: Sequence[Mapping[str, Any] | None],
                     for out in stream:
                         job = todo[out.job_id]
                         if out.fatal:
-                            raise BehaviorError(f"a worker process cannot load the model: "
-                                                f"{out.message}")
+                            raise BehaviorError(f"cannot run the model {m.name!r} in a worker "
+                                                f"process: {out.message}")
                         res = CachedResult(job.key, m.name, m.version, out.status,
                                            dict(out.metrics), out.series, out.message,
                                            out.elapsed_s, dict(job.failed_modes),

@@ -94,8 +94,9 @@ class Outcome:
     elapsed_s : float
         Wall time of the evaluation (up to the kill, for a timeout).
     fatal : bool
-        The model could not even be loaded in the worker; the run must stop
-        (such outcomes are never cached).
+        The job never started: the model could not be loaded in the worker, or
+        the worker died or hung before the job began. The run must stop, and
+        such outcomes are never cached.
     """
 
     job_id: int
@@ -312,6 +313,13 @@ class _Worker:
             code = self.proc.returncode
         how = (f"killed by signal {-code}" if code is not None and code < 0
                else f"exit code {code}")
+        if self.started is None:
+            # before the job began: the interpreter or the model's import is at fault, not
+            # the job, so this must stop the run instead of being cached as the job's failure
+            return _failed(self.task.job_id, "crash",
+                           f"the worker process ({sys.executable} -m markovsys.executors) exited "
+                           f"before starting the job ({how}); see its standard error",
+                           fatal=True)
         return _failed(self.task.job_id, "crash",
                        f"the worker process died during the evaluation ({how})", self.elapsed())
 
@@ -321,7 +329,7 @@ class _Worker:
         if self.started is None:
             return _failed(self.task.job_id, "timeout",
                            f"the worker did not start the job within {STARTUP_ALLOWANCE_S:g} s "
-                           "(model import hung?); killed", 0.0)
+                           "(model import hung?); killed", 0.0, fatal=True)
         return _failed(self.task.job_id, "timeout",
                        f"timed out after {self.timeout_s:g} s; the worker process was killed",
                        elapsed)

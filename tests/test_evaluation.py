@@ -193,11 +193,20 @@ class TestFaultIsolation:
         load_model("worker_broken:Model")  # fine here
         monkeypatch.setenv("MARKOVSYS_TEST_BREAK_WORKER", "1")
         cache = tmp_path / "c.sqlite"
-        with pytest.raises(BehaviorError, match="a worker process cannot load the model.*"
-                                                "simulator library is missing"):
+        with pytest.raises(BehaviorError, match="cannot run the model 'worker-broken' in a "
+                                                "worker process.*simulator library is missing"):
             evaluate(chain, executor="serial", cache=cache)
         with ResultCache(cache) as c:
             assert len(c) == 0  # such failures are never cached
+
+    def test_worker_that_cannot_start_stops_the_run(self, tmp_path, monkeypatch):
+        chain = chain_of(names="a")
+        monkeypatch.setattr(sys, "executable", "/bin/false")  # a worker that exits at once
+        cache = tmp_path / "c.sqlite"
+        with pytest.raises(BehaviorError, match=r"exited before starting the job \(exit code 1\)"):
+            evaluate(chain, executor="serial", cache=cache)
+        with ResultCache(cache) as c:
+            assert len(c) == 0
 
     def test_longer_timeout_retries_a_timed_out_job(self, tmp_path, processes):
         opts = {"hang_for": ["a.failed"], "sleep_s": 0.0}
