@@ -269,6 +269,7 @@ class _Worker:
             [sys.executable, "-m", "markovsys.executors"], stdin=subprocess.PIPE,
             stdout=subprocess.PIPE, stderr=stderr, bufsize=0, env=_worker_env(), close_fds=True)
         self.task: Task | None = None
+        self.jobs_done = 0
         self.deadline: float | None = None
         self.timeout_s: float | None = None
         self.started: float | None = None
@@ -447,6 +448,10 @@ class ProcessExecutor(Executor):
                     task = pending.popleft()
                     if w.submit(ref, task, timeout_s):
                         busy.append(w)
+                    elif w.jobs_done:
+                        # an idle worker that died meanwhile: give the job to a fresh one
+                        w.kill()
+                        pending.appendleft(task)
                     else:
                         yield w.died()
                         w.kill()
@@ -462,6 +467,7 @@ class ProcessExecutor(Executor):
                     elif msg[0] == "done":
                         busy.remove(w)
                         w.task = None
+                        w.jobs_done += 1
                         self._idle.append(w)
                         yield msg[1]
                 now = time.monotonic()
