@@ -678,6 +678,7 @@ def _class_sums(vec: np.ndarray, classes: Sequence[str] | None, names) -> dict[s
 
 def rate_sensitivities(chain: Chain, performance, times: Sequence[float], *,
                        state_classes: Sequence[str] | None = None,
+                       class_names: Sequence[str] | None = None,
                        parameters: Sequence[str | RateParameter] | None = None,
                        perturbation: float = 0.10, averaged: bool = False,
                        method: str = "auto") -> tuple[RateSensitivity, ...]:
@@ -694,6 +695,9 @@ def rate_sensitivities(chain: Chain, performance, times: Sequence[float], *,
         (``averaged=True``: the average of ``p`` over ``[0, T]``).
     state_classes : sequence of str, optional
         Class of each state; adds class probabilities and their derivatives.
+    class_names : sequence of str, optional
+        The classes to report, including those no state is in (default: the
+        classes of ``state_classes`` in order of appearance).
     parameters : sequence, optional
         Default: every failure rate.
     perturbation : float
@@ -728,7 +732,9 @@ def rate_sensitivities(chain: Chain, performance, times: Sequence[float], *,
     delta = _check_perturbation(perturbation)
     t = _check_times(times)
     params = _as_parameters(chain, parameters)
-    names = list(dict.fromkeys(state_classes)) if state_classes is not None else []
+    names = []
+    if state_classes is not None:
+        names = list(dict.fromkeys(list(class_names or ()) + list(state_classes)))
 
     def probs_of(ch):
         if averaged:

@@ -38,3 +38,32 @@ classes:
   - name: mission_loss
     when: {any: [{metric: ps_ft_min, below: 300}, {metric: bank_deg, below: 10}]}
   - name: operational
+# The ±10 % design study of [Agte2010] (their Table 1: low / baseline / high as published,
+# chord fractions as fractions), the rates perturbed by +10 %, sensitivities of the expected
+# filtered Ps over an 8 h sortie and a 20,000 h lifetime. Run with: markovsys study SPEC
+study:
+  metric: ps_ft_min
+  periods: [8, 20000]
+  probabilities: end
+  rate_perturbation: 0.10
+  loss_class: system_loss
+  variables:
+    wing_area_ft2:       {low: 272.7,  baseline: 303.0, high: 333.3,  label: "wing area [ft^2]"}
+    wing_span_ft:        {low: 49.05,  baseline: 54.0,  high: 59.95,  label: "wing span [ft]"}
+    htail_area_ft2:      {low: 65.7,   baseline: 73.0,  high: 80.3,   label: "h. tail area [ft^2]"}
+    htail_span_ft:       {low: 16.51,  baseline: 18.3,  high: 20.17,  label: "h. tail span [ft]"}
+    vtail_area_ft2:      {low: 105.12, baseline: 116.8, high: 128.48, label: "v. tail area [ft^2]"}
+    vtail_height_ft:     {low: 7.5,    baseline: 8.33,  high: 9.16,   label: "v. tail height [ft]"}
+    engine_y_ft:         {low: 7.72,   baseline: 8.58,  high: 9.44,   label: "engine location [ft]"}
+    aileron_chord_frac:  {low: 0.153,  baseline: 0.23,  high: 0.307,  label: "aileron chord [-]"}
+    elevator_chord_frac: {low: 0.351,  baseline: 0.41,  high: 0.469,  label: "elevator chord [-]"}
+    rudder_chord_frac:   {low: 0.384,  baseline: 0.44,  high: 0.496,  label: "rudder chord [-]"}
+    wing_sweep_deg:      {low: 0.0,    baseline: 4.0,   high: 15.0,   label: "wing sweep [deg]"}
+  plots:
+    scatter_x: bank_deg
+    series:
+      states: [left_engine.failed, ailerons.stuck+left_engine.failed]
+      designs: [baseline, vtail_area_ft2-low]
+      x: time_s
+      y: [sideslip_deg, bank_deg]
+      options: {series: true}

@@ -1,0 +1,603 @@
+"""The report of a design study: tables (CSV, JSON), plots (PNG), Markdown and HTML.
+
+What :func:`markovsys.study.study` computed, in the forms of [Agte2010]_:
+
+Tables
+    ``study.json`` (every number), ``runs.csv`` (per design and state: the
+    metrics and the class), ``probabilities.csv`` (per period the state
+    probabilities: the paper's Table 2 analogue), ``designs.csv`` (per design
+    EG, the class probabilities and EA per period), ``design_sensitivities.csv``,
+    ``rate_sensitivities.csv``, ``availability_sensitivities.csv`` and
+    ``importance.csv``.
+Plots
+    ``scatter.png``: per state, the metric against ``plots.scatter_x`` (the
+    paper's filtered average Ps against average bank angle) for all designs,
+    the baseline marked, one panel per state; ``series.png``: the chosen time
+    series (the paper's sideslip and roll angle against time) of the chosen
+    states and designs; ``tornado-<period>.png``: per period, the change of EG
+    for +10 % of every design variable (central differences, with the
+    nominal-state-only change beside it) and of every failure rate (forward
+    difference).
+Reports
+    ``report.md`` (refers to the PNG files beside it) and ``report.html``
+    (self-contained: the PNGs embedded as base64).
+
+Plots use matplotlib's object API on an ``Agg`` canvas (no display needed).
+
+References
+----------
+.. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.
+"""
+
+from __future__ import annotations
+
+import base64
+import csv
+import html
+import io
+import json
+import math
+import os
+from typing import Any
+
+import numpy as np
+
+from .errors import MarkovsysError
+
+__all__ = ["to_dict", "write_study_report", "summary_text", "markdown", "html_report",
+           "plot_scatter", "plot_series", "plot_tornado", "tables"]
+
+_BASELINE = "baseline"
+
+
+def _num(v) -> Any:
+    if v is None:
+        return None
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+def _period(result, t) -> str:
+    return f"{t:g} {result.spec.time_unit}"
+
+
+def _g(v, digits=6) -> str:
+    if v is None:
+        return "-"
+    v = float(v)
+    if not math.isfinite(v):
+        return "-" if math.isnan(v) else ("inf" if v > 0 else "-inf")
+    return f"{v:.{digits}g}"
+
+
+def _p(v) -> str:
+    v = float(v)
+    if v == 0:
+        return "0"
+    return f"{v:.6f}" if abs(v) >= 1e-3 else f"{v:.3e}"
+
+
+# ------------------------------------------------------------------ JSON
+def to_dict(result) -> dict:
+    """The JSON form of a :class:`markovsys.study.StudyResult` (``nan`` becomes ``null``)."""
+    from . import __version__
+
+    spec, chain, cfg = result.spec, result.chain, result.config
+    designs = []
+    for d in result.designs:
+        ev = result.evaluations[d.name]
+        states = []
+        for s in ev.states:
+            states.append({"label": s.label, "class": result.state_classes[d.name][s.index],
+                           "status": s.status, "message": s.message, "cached": s.cached,
+                           "metrics": {k: _num(v) for k, v in sorted(s.metrics.items())}})
+        designs.append({
+            "name": d.name, "variable": d.variable, "level": d.level, "value": d.value,
+            "design": dict(d.design),
+            "expected_performance": [_num(x) for x in result.expected_performance[d.name]],
+            "unknown_probability": [_num(x) for x in result.unknown_probability[d.name]],
+            "class_probabilities": {c: [_num(x) for x in v] for c, v in
+                                    result.class_probabilities[d.name].items()},
+            "expected_availability": (None if result.expected_availability is None
+                                      else _num(result.expected_availability[d.name])),
+            "states": states})
+    return {
+        "markovsys": __version__,
+        "spec": {"name": spec.name, "source": spec.source, "time_unit": spec.time_unit},
+        "model": {"name": result.evaluations[_BASELINE].model,
+                  "version": result.evaluations[_BASELINE].version,
+                  "options": dict(spec.behavior.options)},
+        "study": {"metric": cfg.metric, "periods": list(cfg.periods),
+                  "probabilities": cfg.probabilities, "rate_perturbation": cfg.rate_perturbation,
+                  "loss_class": cfg.loss_class,
+                  "variables": [{"name": v.name, "label": v.label, "low": v.low,
+                                 "baseline": v.baseline, "high": v.high}
+                                for v in cfg.variables]},
+        "runs": {"pairs": result.runs.n_pairs, "jobs": result.runs.n_jobs,
+                 "evaluated": result.runs.n_evaluated, "cached": result.runs.n_cached,
+                 "failed": result.runs.n_failed, "elapsed_s": result.runs.elapsed_s,
+                 "executor": result.runs.executor, "cache": result.runs.cache_path},
+        "warnings": list(result.warnings),
+        "states": list(chain.labels),
+        "probabilities": {_period(result, t): [_num(x) for x in result.probabilities[i]]
+                          for i, t in enumerate(result.periods)},
+        "designs": designs,
+        "design_sensitivities": [
+            {**{k: (_num(v) if isinstance(v, float) else v)
+                for k, v in vars(s).items() if not isinstance(v, dict)},
+             "dclass_dx": {c: _num(x) for c, x in s.dclass_dx.items()},
+             "dclass_range": {c: _num(x) for c, x in s.dclass_range.items()},
+             "expectation_ratio": _num(s.expectation_ratio)}
+            for s in result.design_sensitivities],
+        "rate_sensitivities": [
+            {**{k: (_num(v) if isinstance(v, float) else v)
+                for k, v in vars(s).items() if not isinstance(v, dict)},
+             "class_probabilities": {c: _num(x) for c, x in s.class_probabilities.items()},
+             "dclass_drate": {c: _num(x) for c, x in s.dclass_drate.items()},
+             "delta_class_fd": {c: _num(x) for c, x in s.delta_class_fd.items()}}
+            for s in result.rate_sensitivities],
+        "availability_sensitivities": [
+            {k: (_num(v) if isinstance(v, float) else v) for k, v in vars(s).items()}
+            for s in result.availability_sensitivities],
+        "importance": {_period(result, t): [
+            {k: (_num(v) if isinstance(v, float) else v) for k, v in vars(m).items()}
+            for m in ranking] for t, ranking in result.importance.items()},
+        "series": [{"design": s.design, "state": s.state, "status": s.status,
+                    "message": s.message} for s in result.series],
+    }
+
+
+# ------------------------------------------------------------------ tables
+def tables(result) -> list[tuple[str, list[str], list[list[str]], str]]:
+    """Every summary table as ``(title, headers, rows, note)``, formatted for display."""
+    cfg, unit = result.config, result.spec.time_unit
+    per = [_period(result, t) for t in result.periods]
+    out = []
+    rows = [[lab] + [_p(result.probabilities[i, k]) for i in range(len(per))]
+            for k, lab in enumerate(result.chain.labels)]
+    how = "at the end of" if cfg.probabilities == "end" else "averaged over"
+    out.append(("State probabilities", ["state"] + [f"p ({p})" for p in per], rows,
+                f"probabilities {how} each period"))
+    base = result.evaluations[_BASELINE]
+    metrics = list(base.metric_names)
+    rows = []
+    for k, lab in enumerate(result.chain.labels):
+        s = base.states[k]
+        rows.append([lab, result.state_classes[_BASELINE][k]]
+                    + [_g(s.metrics.get(m)) if s.ok else s.status for m in metrics])
+    out.append(("Baseline design: metrics and class of every state", ["state", "class"]
+                + metrics, rows, ""))
+    rows = []
+    for d in result.designs:
+        row = [d.name] + [_g(x) for x in result.expected_performance[d.name]]
+        if cfg.loss_class:
+            row += [_p(x) for x in result.class_probabilities[d.name][cfg.loss_class]]
+        if result.expected_availability is not None:
+            row.append(_g(result.expected_availability[d.name], 9))
+        rows.append(row)
+    heads = ["design"] + [f"EG {cfg.metric} ({p})" for p in per]
+    if cfg.loss_class:
+        heads += [f"P({cfg.loss_class}) ({p})" for p in per]
+    if result.expected_availability is not None:
+        heads.append("EA")
+    out.append(("Expected performance of every design", heads, rows, ""))
+    if result.design_sensitivities:
+        rows = []
+        for s in sorted(result.design_sensitivities,
+                        key=lambda s: (s.period, -abs(s.deg_per_10pct))):
+            row = [_period(result, s.period), s.variable, _g(s.deg_dx, 4), _g(s.deg_per_10pct, 4),
+                   _g(s.deg_range, 4), _g(s.dgn_per_10pct, 4), _g(s.dgn_range, 4),
+                   _g(s.expectation_ratio, 3)]
+            if cfg.loss_class:
+                row.append(_g(s.dclass_range.get(cfg.loss_class), 3))
+            rows.append(row)
+        heads = ["period", "variable", "dEG/dx", "dEG per +10 %", "EG(high)-EG(low)",
+                 "dG_nominal per +10 %", "G_nominal(high)-G_nominal(low)", "ratio"]
+        if cfg.loss_class:
+            heads.append(f"dP({cfg.loss_class}) over range")
+        out.append((f"Design sensitivities of EG ({cfg.metric}), central differences", heads,
+                    rows, "ratio: |EG range| / |nominal range|; large values mark variables that "
+                          "matter only in expectation"))
+    if result.rate_sensitivities:
+        rows = []
+        for s in sorted(result.rate_sensitivities, key=lambda s: s.time):
+            row = [_period(result, s.time), s.parameter, _g(s.rate_per_time_unit, 3),
+                   _g(s.deg_drate, 5), _g(s.deg_drate_fd, 5), _g(s.delta_eg_linear, 4),
+                   _g(s.delta_eg_fd, 4)]
+            if cfg.loss_class:
+                row += [_g(s.dclass_drate[cfg.loss_class], 5),
+                        _g(s.delta_class_fd[cfg.loss_class], 4)]
+            rows.append(row)
+        heads = ["period", "rate", f"value [1/{unit}]", "dEG/dλ exact", "dEG/dλ forward diff.",
+                 f"ΔEG +{cfg.rate_perturbation:.0%} (linear)",
+                 f"ΔEG +{cfg.rate_perturbation:.0%} (re-solved)"]
+        if cfg.loss_class:
+            heads += [f"dP({cfg.loss_class})/dλ", f"ΔP({cfg.loss_class}) +"
+                                                  f"{cfg.rate_perturbation:.0%}"]
+        out.append(("Failure-rate sensitivities at the baseline design", heads, rows,
+                    f"dEG/dλ in {cfg.metric} x {unit}; exact: Fréchet derivative of the matrix "
+                    "exponential"))
+    if result.availability_sensitivities:
+        rows = [[s.parameter, _g(s.expected_availability, 9), _g(s.dea_drate, 5),
+                 _g(s.dea_drate_fd, 5), _g(s.delta_ea_fd, 4)]
+                for s in result.availability_sensitivities]
+        out.append(("Expected availability sensitivities (baseline)",
+                    ["rate", "EA", "dEA/dλ exact", "dEA/dλ forward diff.", "ΔEA"], rows, ""))
+    if result.importance:
+        rows = []
+        for t, ranking in result.importance.items():
+            for m in ranking:
+                rows.append([_period(result, t), str(m.rank), m.parameter,
+                             _g(m.loss_probability, 4), _g(m.delta_loss_probability, 4),
+                             _g(m.delta_eg, 4)])
+        lc = cfg.loss_class or "loss"
+        out.append((f"Importance of the failure modes (+{cfg.rate_perturbation:.0%} rate)",
+                    ["period", "rank", "mode", f"P({lc})", f"ΔP({lc})", "ΔEG"], rows,
+                    "ranked by the change of the loss probability, then of EG"))
+    return out
+
+
+def _text_table(headers, rows) -> str:
+    widths = [max(len(str(h)), *(len(str(r[i])) for r in rows)) if rows else len(str(h))
+              for i, h in enumerate(headers)]
+    lines = ["  ".join(str(h).ljust(w) for h, w in zip(headers, widths)),
+             "  ".join("-" * w for w in widths)]
+    lines += ["  ".join(str(c).ljust(w) for c, w in zip(r, widths)) for r in rows]
+    return "\n".join(line.rstrip() for line in lines)
+
+
+def _header_lines(result) -> list[str]:
+    r, ev = result.runs, result.evaluations[_BASELINE]
+    lines = [
+        f"spec {result.spec.name!r} ({result.spec.source}); model {ev.model!r} version "
+        f"{ev.version}; metric {result.config.metric}",
+        f"{len(result.designs)} designs x {result.chain.n_states} states "
+        f"({r.n_pairs} pairs) -> {r.n_jobs} behavioural runs: {r.n_evaluated} run now"
+        + (f" on {r.executor}" if r.executor else "") + f", {r.n_cached} from the cache, "
+        f"{r.n_failed} failed; evaluation {r.elapsed_s:.2f} s",
+    ]
+    lines += [f"WARNING: {w}" for w in result.warnings]
+    return lines
+
+
+def summary_text(result) -> str:
+    """The plain-text summary that ``markovsys study`` prints."""
+    parts = ["\n".join(_header_lines(result))]
+    for title, headers, rows, note in tables(result):
+        if title.startswith("State probabilities") and len(rows) > 40:
+            continue
+        parts.append(f"{title}\n{_text_table(headers, rows)}" + (f"\n({note})" if note else ""))
+    if result.files:
+        parts.append("written: " + os.path.dirname(next(iter(result.files.values()))) + "/{"
+                     + ",".join(result.files) + "}")
+    return "\n\n".join(parts)
+
+
+# ------------------------------------------------------------------ plots
+def _figure(**kwargs):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(**kwargs)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _png(fig, tight: bool = True) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100, bbox_inches="tight" if tight else None)
+    return buf.getvalue()
+
+
+def plot_scatter(result) -> bytes:
+    """PNG: per state, the metric against ``scatter_x`` for every design, baseline marked.
+
+    Without ``plots.scatter_x`` the metric is plotted against the design index.
+    """
+    cfg, chain = result.config, result.chain
+    states = [i for i in range(chain.n_states) if i != chain.truncated]
+    ncol = min(4, len(states))
+    nrow = math.ceil(len(states) / ncol)
+    # a fixed layout: constrained or tight layout would draw the many panels twice
+    fig = _figure(figsize=(3.4 * ncol, 2.9 * nrow + 0.5))
+    fig.subplots_adjust(left=0.06, right=0.98, bottom=0.08, top=1.0 - 0.5 / (2.9 * nrow + 0.5),
+                        wspace=0.32, hspace=0.45)
+    axes = np.atleast_1d(fig.subplots(nrow, ncol, squeeze=False)).ravel()
+    names = [d.name for d in result.designs]
+    for ax, k in zip(axes, states):
+        xs, ys = [], []
+        for j, d in enumerate(names):
+            y = result.performance[d][k]
+            x = result.metric(d, cfg.scatter_x)[k] if cfg.scatter_x else float(j)
+            xs.append(x)
+            ys.append(y)
+        xs, ys = np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
+        ax.scatter(xs[1:], ys[1:], s=18, color="tab:blue", alpha=0.75, label="variants")
+        ax.scatter(xs[:1], ys[:1], s=70, marker="*", color="tab:red", zorder=3, label="baseline")
+        ax.set_title(chain.labels[k], fontsize=8)
+        ax.grid(True, alpha=0.3)
+        ax.tick_params(labelsize=7)
+        ax.set_xlabel(cfg.scatter_x or "design index", fontsize=7)
+        ax.set_ylabel(cfg.metric, fontsize=7)
+    for ax in axes[len(states):]:
+        ax.set_visible(False)
+    axes[0].legend(fontsize=6, loc="best")
+    fig.suptitle(f"{result.spec.name}: {cfg.metric} of every design in every state", fontsize=10)
+    return _png(fig, tight=False)
+
+
+def plot_series(result) -> bytes | None:
+    """PNG: the chosen time series of the chosen states and designs (``None`` if none)."""
+    cfg = result.config.series
+    runs = [s for s in result.series if s.series]
+    if cfg is None or not runs:
+        return None
+    names = list(runs[0].series)
+    x = cfg.x or next((k for k in names if "time" in k), names[0])
+    ys = list(cfg.y) if cfg.y else [k for k in names if k != x]
+    fig = _figure(figsize=(8.0, 2.8 * len(ys)))
+    axes = np.atleast_1d(fig.subplots(len(ys), 1, squeeze=False)).ravel()
+    for ax, y in zip(axes, ys):
+        for s in runs:
+            if x in s.series and y in s.series and len(s.series[x]) == len(s.series[y]):
+                v = np.asarray([np.nan if v is None else v for v in s.series[y]], dtype=float)
+                ax.plot(s.series[x], v, label=f"{s.design}: {s.state}", linewidth=1.2)
+        ax.set_ylabel(y)
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel(x)
+    axes[0].legend(fontsize=7, loc="best")
+    axes[0].set_title(f"{result.spec.name}: time series of chosen states and designs")
+    return _png(fig)
+
+
+def _tornado_rows(result, t):
+    cfg = result.config
+    rows = []
+    for s in result.design_sensitivities:
+        if s.period == t:
+            v = next(v for v in cfg.variables if v.name == s.variable)
+            rows.append((v.title, s.deg_per_10pct, s.dgn_per_10pct))
+    for s in result.rate_sensitivities:
+        if s.time == t:
+            rows.append((f"rate {s.parameter}", s.delta_eg_fd * (0.1 / s.perturbation), None))
+    rows.sort(key=lambda r: abs(r[1]) if math.isfinite(r[1]) else 0.0)
+    return rows
+
+
+def plot_tornado(result, t: float) -> bytes:
+    """PNG: tornado chart of the change of EG for +10 % of every variable and rate at ``t``."""
+    rows = _tornado_rows(result, t)
+    fig = _figure(figsize=(8.0, 0.8 + 0.34 * max(1, len(rows))))
+    ax = fig.subplots()
+    y = np.arange(len(rows))
+    eg = np.array([r[1] for r in rows], dtype=float)
+    gn = np.array([np.nan if r[2] is None else r[2] for r in rows], dtype=float)
+    ax.barh(y + 0.18, eg, height=0.36, color="tab:blue", label="expected (EG)")
+    ax.barh(y - 0.18, np.nan_to_num(gn), height=0.36, color="tab:orange",
+            label="nominal state only")
+    ax.set_yticks(y)
+    ax.set_yticklabels([r[0] for r in rows], fontsize=8)
+    ax.axvline(0.0, color="k", linewidth=0.8)
+    ax.set_xlabel(f"change of {result.config.metric} for +10 % of the parameter")
+    ax.set_title(f"{result.spec.name}: sensitivities over {_period(result, t)}")
+    ax.grid(True, axis="x", alpha=0.3)
+    ax.legend(fontsize=7, loc="lower right")
+    return _png(fig)
+
+
+# ------------------------------------------------------------------ reports
+def _plots(result) -> list[tuple[str, str, bytes]]:
+    """``(file name, caption, png)`` of every plot."""
+    out = [("scatter.png", f"{result.config.metric} against "
+                           f"{result.config.scatter_x or 'design'} for every design, one panel "
+                           "per state (baseline: red star)", plot_scatter(result))]
+    s = plot_series(result)
+    if s is not None:
+        out.append(("series.png", "time series of the chosen states and designs", s))
+    for t in result.periods:
+        out.append((f"tornado-{t:g}{result.spec.time_unit}.png",
+                    f"tornado chart over {_period(result, t)}: change of EG for +10 % of each "
+                    "design variable (central differences; orange: nominal state only) and "
+                    "each failure rate (forward difference)", plot_tornado(result, t)))
+    return out
+
+
+def _md_cell(c) -> str:
+    return str(c).replace("|", "\\|").replace("\n", " ")
+
+
+def markdown(result, plots=None) -> str:
+    """``report.md``: the tables as Markdown, the plots as links to the PNG files."""
+    parts = [f"# markovsys study: {result.spec.name}",
+             "\n".join(f"- {x}" for x in _header_lines(result))]
+    for title, headers, rows, note in tables(result):
+        lines = ["| " + " | ".join(_md_cell(h) for h in headers) + " |",
+                 "|" + "|".join("---" for _ in headers) + "|"]
+        lines += ["| " + " | ".join(_md_cell(c) for c in r) + " |" for r in rows]
+        parts.append(f"## {title}\n\n" + "\n".join(lines) + (f"\n\n_{note}_" if note else ""))
+    for name, caption, _ in plots or ():
+        parts.append(f"![{caption}]({name})\n\n_{caption}_")
+    parts.append("Method: behavioural-Markov modelling and the ±10 % design study after "
+                 "J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.")
+    return "\n\n".join(parts) + "\n"
+
+
+_CSS = """
+body{font-family:system-ui,sans-serif;margin:2em;max-width:80em;color:#222}
+table{border-collapse:collapse;margin:0.5em 0 1.5em 0;font-size:0.85em}
+th,td{border:1px solid #ccc;padding:0.2em 0.5em;text-align:left}
+th{background:#f0f0f0}.warn{color:#a40;font-weight:bold}img{max-width:100%}
+figure{margin:1em 0}figcaption{font-size:0.85em;color:#555}
+"""
+
+
+def html_report(result, plots=None) -> str:
+    """``report.html``: a self-contained page (plots embedded as base64 PNG)."""
+    title = f"markovsys study: {result.spec.name}"
+    parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
+             f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>",
+             f"<h1>{html.escape(title)}</h1><ul>"]
+    for line in _header_lines(result):
+        cls = " class='warn'" if line.startswith("WARNING") else ""
+        parts.append(f"<li{cls}>{html.escape(line)}</li>")
+    parts.append("</ul>")
+    plots = list(plots if plots is not None else _plots(result))
+    tornados = [p for p in plots if p[0].startswith("tornado")]
+    others = [p for p in plots if not p[0].startswith("tornado")]
+
+    def figure(name, caption, png):
+        b64 = base64.b64encode(png).decode("ascii")
+        return (f"<figure><img alt='{html.escape(caption)}' src='data:image/png;base64,{b64}'>"
+                f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+
+    if tornados:
+        parts.append("<h2>Sensitivities</h2>")
+        parts += [figure(*p) for p in tornados]
+    for title_, headers, rows, note in tables(result):
+        parts.append(f"<h2>{html.escape(title_)}</h2><table><thead><tr>"
+                     + "".join(f"<th>{html.escape(str(h))}</th>" for h in headers)
+                     + "</tr></thead><tbody>")
+        for r in rows:
+            parts.append("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r)
+                         + "</tr>")
+        parts.append("</tbody></table>")
+        if note:
+            parts.append(f"<p><em>{html.escape(note)}</em></p>")
+    if others:
+        parts.append("<h2>Behavioural results</h2>")
+        parts += [figure(*p) for p in others]
+    parts.append("<p>Method: behavioural-Markov modelling and the ±10 % design study after "
+                 "J. S. Agte, N. K. Borer, O. de Weck, <em>A Simulation-based Design Model for "
+                 "Analysis and Optimization of Multi-State Aircraft Performance</em>, "
+                 "AIAA 2010-2997.</p></body></html>")
+    return "\n".join(parts) + "\n"
+
+
+def _csv(path, header, rows) -> None:
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(header)
+        for r in rows:
+            w.writerow(["" if isinstance(v, float) and math.isnan(v) else
+                        (repr(v) if isinstance(v, float) else v) for v in r])
+
+
+def _write_csvs(result, out_dir) -> dict[str, str]:
+    cfg, chain = result.config, result.chain
+    files = {}
+    per = [_period(result, t) for t in result.periods]
+
+    metrics = sorted({m for ev in result.evaluations.values() for m in ev.metric_names})
+    rows = []
+    for d in result.designs:
+        ev = result.evaluations[d.name]
+        for s in ev.states:
+            rows.append([d.name, d.variable or "", d.level, "" if d.value is None else d.value,
+                         s.label, result.state_classes[d.name][s.index], s.status]
+                        + [float(s.metrics[m]) if s.ok and m in s.metrics else float("nan")
+                           for m in metrics] + [s.message])
+    files["runs.csv"] = os.path.join(out_dir, "runs.csv")
+    _csv(files["runs.csv"], ["design", "variable", "level", "value", "state", "class", "status"]
+         + metrics + ["message"], rows)
+
+    files["probabilities.csv"] = os.path.join(out_dir, "probabilities.csv")
+    _csv(files["probabilities.csv"], ["state"] + [f"p({p})" for p in per],
+         [[lab] + [float(result.probabilities[i, k]) for i in range(len(per))]
+          for k, lab in enumerate(chain.labels)])
+
+    rows = []
+    for d in result.designs:
+        row = [d.name, d.variable or "", d.level, "" if d.value is None else d.value]
+        row += [float(x) for x in result.expected_performance[d.name]]
+        row += [float(x) for x in result.unknown_probability[d.name]]
+        for c in result.class_names:
+            row += [float(x) for x in result.class_probabilities[d.name][c]]
+        row.append(float("nan") if result.expected_availability is None
+                   else float(result.expected_availability[d.name]))
+        rows.append(row)
+    heads = (["design", "variable", "level", "value"] + [f"EG({p})" for p in per]
+             + [f"unknown_p({p})" for p in per]
+             + [f"P_{c}({p})" for c in result.class_names for p in per] + ["EA"])
+    files["designs.csv"] = os.path.join(out_dir, "designs.csv")
+    _csv(files["designs.csv"], heads, rows)
+
+    heads = ["variable", "period", "x_low", "x_baseline", "x_high", "eg_low", "eg_baseline",
+             "eg_high", "deg_dx", "deg_per_10pct", "deg_range", "gn_low", "gn_baseline",
+             "gn_high", "dgn_dx", "dgn_per_10pct", "dgn_range", "expectation_ratio",
+             "unknown_probability"] + [f"dP_{c}_dx" for c in result.class_names]
+    rows = [[s.variable, s.period, s.x_low, s.x_baseline, s.x_high, s.eg_low, s.eg_baseline,
+             s.eg_high, s.deg_dx, s.deg_per_10pct, s.deg_range, s.gn_low, s.gn_baseline,
+             s.gn_high, s.dgn_dx, s.dgn_per_10pct, s.dgn_range, s.expectation_ratio,
+             s.unknown_probability] + [s.dclass_dx.get(c, float("nan"))
+                                       for c in result.class_names]
+            for s in result.design_sensitivities]
+    files["design_sensitivities.csv"] = os.path.join(out_dir, "design_sensitivities.csv")
+    _csv(files["design_sensitivities.csv"], heads, rows)
+
+    heads = ["parameter", "kind", "rate_per_time_unit", "time", "expected_performance",
+             "deg_drate", "deg_dlograte", "perturbation", "delta_eg_fd", "deg_drate_fd"]
+    heads += [f"{k}_{c}" for k in ("P", "dP_drate", "dP_fd") for c in result.class_names]
+    rows = [[s.parameter, s.kind, s.rate_per_time_unit, s.time, s.expected_performance,
+             s.deg_drate, s.deg_dlograte, s.perturbation, s.delta_eg_fd, s.deg_drate_fd]
+            + [m.get(c, float("nan")) for m in (s.class_probabilities, s.dclass_drate,
+                                                s.delta_class_fd) for c in result.class_names]
+            for s in result.rate_sensitivities]
+    files["rate_sensitivities.csv"] = os.path.join(out_dir, "rate_sensitivities.csv")
+    _csv(files["rate_sensitivities.csv"], heads, rows)
+
+    if result.availability_sensitivities:
+        files["availability_sensitivities.csv"] = os.path.join(
+            out_dir, "availability_sensitivities.csv")
+        _csv(files["availability_sensitivities.csv"],
+             ["parameter", "kind", "rate_per_time_unit", "expected_availability", "dea_drate",
+              "dea_dlograte", "perturbation", "delta_ea_fd", "dea_drate_fd"],
+             [[s.parameter, s.kind, s.rate_per_time_unit, s.expected_availability, s.dea_drate,
+               s.dea_dlograte, s.perturbation, s.delta_ea_fd, s.dea_drate_fd]
+              for s in result.availability_sensitivities])
+
+    files["importance.csv"] = os.path.join(out_dir, "importance.csv")
+    _csv(files["importance.csv"],
+         ["time", "rank", "parameter", "perturbation", "loss_class", "loss_probability",
+          "delta_loss_probability", "dloss_dlograte", "delta_eg", "deg_dlograte"],
+         [[m.time, m.rank, m.parameter, m.perturbation, m.loss_class or "", m.loss_probability,
+           m.delta_loss_probability, m.dloss_dlograte, m.delta_eg, m.deg_dlograte]
+          for ranking in result.importance.values() for m in ranking])
+    return files
+
+
+def write_study_report(result, out_dir) -> dict[str, str]:
+    """Write every table, plot and report of a study into ``out_dir``.
+
+    Returns
+    -------
+    dict
+        File name -> path.
+
+    Raises
+    ------
+    MarkovsysError
+        If the folder or a file cannot be written.
+    """
+    out_dir = os.fspath(out_dir)
+    try:
+        os.makedirs(out_dir, exist_ok=True)
+        files = {"study.json": os.path.join(out_dir, "study.json")}
+        with open(files["study.json"], "w", encoding="utf-8") as fh:
+            json.dump(to_dict(result), fh, indent=1, allow_nan=False)
+            fh.write("\n")
+        files.update(_write_csvs(result, out_dir))
+        plots = _plots(result)
+        for name, _, png in plots:
+            files[name] = os.path.join(out_dir, name)
+            with open(files[name], "wb") as fh:
+                fh.write(png)
+        files["report.md"] = os.path.join(out_dir, "report.md")
+        with open(files["report.md"], "w", encoding="utf-8") as fh:
+            fh.write(markdown(result, plots))
+        files["report.html"] = os.path.join(out_dir, "report.html")
+        with open(files["report.html"], "w", encoding="utf-8") as fh:
+            fh.write(html_report(result, plots))
+    except OSError as exc:
+        raise MarkovsysError(f"cannot write the study report into {out_dir}: "
+                             f"{exc.strerror or exc}") from None
+    return files
