@@ -226,14 +226,16 @@ class _Model:
                     counts[:, tm] += n
                     hit[:, j] = n > 0
                 prob *= p
-                patterns, which = np.unique(hit, axis=0, return_inverse=True)
-                which = np.asarray(which).ravel()
-                if patterns.shape[0] == 1:
-                    queue.extend(tm for (tm, _), h in zip(targets, patterns[0]) if h)
+                # which targets entered the queue, as one integer per row
+                bits = hit.astype(object) @ [1 << j for j in range(len(targets))] \
+                    if len(targets) > 62 else hit @ (np.int64(1) << np.arange(len(targets)))
+                first = bits[0]
+                if np.all(bits == first):
+                    queue.extend(tm for (tm, _), h in zip(targets, hit[0]) if h)
                     continue
-                for g, pat in enumerate(patterns):
-                    sel = np.flatnonzero(which == g)
-                    sub = queue + [tm for (tm, _), h in zip(targets, pat) if h]
+                for pattern in np.unique(bits):
+                    sel = np.flatnonzero(bits == pattern)
+                    sub = queue + [tm for (tm, _), h in zip(targets, hit[sel[0]]) if h]
                     self._expand_vec(rows[sel], counts[sel], sub, fired, prob, results)
                 return
             else:
@@ -376,10 +378,10 @@ class _Codec:
     def encode(self, counts: np.ndarray) -> np.ndarray:
         if self.dtype is object:
             return counts.astype(object) @ self.strides
-        return counts @ self.strides
+        return counts.astype(np.int64, copy=False) @ self.strides
 
-    def decode(self, codes: np.ndarray) -> np.ndarray:
-        out = np.empty((codes.shape[0], self.strides.shape[0]), dtype=np.int64)
+    def decode(self, codes: np.ndarray, dtype=np.int64) -> np.ndarray:
+        out = np.empty((codes.shape[0], self.strides.shape[0]), dtype=dtype)
         for m in range(self.strides.shape[0]):
             s, r = int(self.strides[m]), int(self.radix[m])
             if self.dtype is not object and s & (s - 1) == 0 and r & (r - 1) == 0:
@@ -460,8 +462,10 @@ def _enumerate_aggregated_vectorized(spec: Spec, model: _Model) -> StateSpace:
     if seen is not None:
         seen[0] = True
 
+    # the frontier's counts in a small dtype: less memory traffic per array operation
+    small = np.int16 if max(model.comp_count) < 2**15 else np.int64
     frontier_codes = np.zeros(1, dtype=dt)
-    frontier = np.zeros((1, nm), dtype=np.int64)
+    frontier = np.zeros((1, nm), dtype=small)
     known = frontier_codes.copy()  # sorted codes of every state found so far
     level_codes, level_events = [frontier_codes], [np.zeros(1, dtype=np.int64)]
     total = 1
@@ -533,7 +537,7 @@ def _enumerate_aggregated_vectorized(spec: Spec, model: _Model) -> StateSpace:
         if total > limit:
             _too_many(spec, total)
         frontier_codes = new
-        frontier = codec.decode(new)
+        frontier = codec.decode(new, small)
         level_codes.append(new)
         level_events.append(np.full(new.size, d, dtype=np.int64))
 

@@ -4,6 +4,8 @@ Shared by the tests and the benchmarks: it reads markovsys' PRISM export, lets
 Storm build the state space and computes ``P=? [F[t,t] phi]`` for every state.
 """
 
+import io
+import math
 import os
 import tempfile
 
@@ -55,3 +57,171 @@ def storm_transient(chain, times, form="auto"):
         for si, prop in enumerate(props):
             out[ti, si] = stormpy.model_checking(model, prop).get_value(init)
     return out
+
+
+def _form(chain, form):
+    if form == "auto":
+        return "structured" if (not chain.spec.cascades
+                                and chain.spec.state_space.order == "aggregated") else "explicit"
+    return form
+
+
+def storm_build(chain, form="auto"):
+    """Let Storm build our chain from the PRISM export, and map its states to ours.
+
+    Storm is asked for state valuations, read in bulk (one call per PRISM
+    variable), so the mapping needs no per-state queries.
+
+    Returns
+    -------
+    model : stormpy SparseCtmc
+    ours : ndarray of int
+        Our state index of each of Storm's states.
+    seconds : float
+        Storm's parse + build time (state valuations included).
+    """
+    import time
+
+    import stormpy
+    from markovsys.statespace import state_codes
+
+    form = _form(chain, form)
+    text = to_prism(chain, form)
+    if form == "explicit":
+        # the per-state labels (two lines per state) only slow Storm's parser down
+        text = "\n".join(line for line in text.splitlines()
+                         if not (line.startswith('label "st_') or line.startswith("// st_")))
+    fd, path = tempfile.mkstemp(suffix=".pm")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        t0 = time.perf_counter()
+        prog = stormpy.parse_prism_program(path, prism_compatibility=True)
+        opts = stormpy.BuilderOptions()
+        opts.set_build_state_valuations(True)
+        model = stormpy.build_model(prog, options=opts)
+        seconds = time.perf_counter() - t0
+    finally:
+        os.unlink(path)
+    assert model.nr_states == chain.n_states, (model.nr_states, chain.n_states)
+    sv = model.state_valuations
+    values = {}
+    for var in sv.get_all_variables():
+        if var.name == "trunc":
+            flags = np.zeros(model.nr_states, dtype=bool)
+            flags[list(sv.get_boolean_values(var))] = True
+            values["trunc"] = flags
+        else:
+            values[var.name] = np.asarray(sv.get_int64_values(var), dtype=np.int64)
+    if form == "explicit":
+        ours = values["s"]
+    else:
+        counts = np.stack([values[prism_variable(k)] for k in chain.mode_keys], axis=1)
+        theirs = state_codes(chain.spec, counts)
+        real = np.ones(chain.n_states, dtype=bool)
+        if chain.truncated is not None:
+            real[chain.truncated] = False
+        mine = state_codes(chain.spec, chain.space.counts[real])
+        idx = np.flatnonzero(real)
+        order = np.argsort(mine)
+        ours = np.full(model.nr_states, -1, dtype=np.int64)
+        keep = ~values.get("trunc", np.zeros(model.nr_states, dtype=bool))
+        pos = np.minimum(np.searchsorted(mine[order], theirs[keep]), order.size - 1)
+        assert np.array_equal(mine[order][pos], theirs[keep]), "Storm has states we do not have"
+        ours[keep] = idx[order[pos]]
+        if chain.truncated is not None:
+            ours[~keep] = chain.truncated
+    assert np.unique(ours).size == chain.n_states and ours.min() >= 0
+    return model, ours, seconds
+
+
+def storm_transient_all(model, ours, times):
+    """Storm's full transient distribution at each time, in our state order.
+
+    Uses Storm's CTMC transient solver for all states at once
+    (``compute_all_transient_probabilities`` of the developer module:
+    uniformization from the initial state), one call per time.
+
+    Returns
+    -------
+    probabilities : ndarray, shape (n_times, n_states)
+    seconds : list of float
+        Storm's time for each call.
+    """
+    import time
+
+    import stormpy
+    import stormpy.developer as dev
+
+    n = model.nr_states
+    env = stormpy.Environment()
+    init = dev.storage.BitVector(n, [int(s) for s in model.initial_states])
+    phi = dev.storage.BitVector(n, True)
+    psi = dev.storage.BitVector(n, False)
+    exit_rates = list(model.exit_rates)
+    out = np.empty((len(times), n))
+    seconds = []
+    for i, t in enumerate(times):
+        t0 = time.perf_counter()
+        r = dev.compute_all_transient_probabilities(env, model.transition_matrix, init, phi, psi,
+                                                    exit_rates, float(t))
+        seconds.append(time.perf_counter() - t0)
+        out[i, ours] = np.asarray(r)
+    return out, seconds
+
+
+def to_drn(chain):
+    """Our generator in Storm's explicit DRN format (CTMC, rates; state i is our index i).
+
+    Each state carries its exit rate (``!rate``) and its transitions' rates.
+    Absorbing states get a self-loop at the largest exit rate (DRN states need
+    one transition; a self-loop does not change a CTMC's behaviour, and at that
+    rate not Storm's uniformization rate either).
+    """
+    q = chain.generator.tocsr()
+    n = chain.n_states
+    diag = -q.diagonal()
+    loop = float(diag.max()) if n and diag.max() > 0 else 1.0
+    out = io.StringIO()
+    out.write(f"// {chain.spec.name}: generated by markovsys\n@type: CTMC\n@parameters\n\n"
+              f"@reward_models\n\n@nr_states\n{n}\n@nr_choices\n{n}\n@model\n")
+    for i in range(n):
+        lo, hi = q.indptr[i], q.indptr[i + 1]
+        terms = [(int(j), float(r)) for j, r in zip(q.indices[lo:hi], q.data[lo:hi])
+                 if j != i and r > 0]
+        if not terms:
+            terms = [(i, loop)]
+        exit_rate = math.fsum(r for _, r in terms)
+        out.write(f"state {i} !{exit_rate!r}{' init' if i == 0 else ''}\n\taction 0\n")
+        out.write("".join(f"\t\t{j} : {r!r}\n" for j, r in terms))
+    return out.getvalue()
+
+
+def storm_build_drn(chain):
+    """Storm builds our generator from DRN (linear time; for chains with cascades).
+
+    Storm's PRISM parser evaluates every command's guard in every state, so
+    the explicit PRISM form (one command per state) builds in time quadratic in
+    the number of states; DRN is read in linear time.
+
+    Returns
+    -------
+    model, ours, seconds
+        As :func:`storm_build`.
+    """
+    import time
+
+    import stormpy
+
+    text = to_drn(chain)
+    fd, path = tempfile.mkstemp(suffix=".drn")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        t0 = time.perf_counter()
+        model = stormpy.build_model_from_drn(path)
+        seconds = time.perf_counter() - t0
+    finally:
+        os.unlink(path)
+    assert model.nr_states == chain.n_states, (model.nr_states, chain.n_states)
+    return model, np.arange(chain.n_states), seconds

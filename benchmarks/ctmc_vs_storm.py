@@ -1,0 +1,221 @@
+"""Benchmark: markovsys against Storm (stormpy) on the same CTMCs, side by side.
+
+For every model both sides build the chain and compute the full transient
+distribution at the same times, each side in a fresh subprocess (so the peak
+memory of one side is its own):
+
+* **markovsys**: ``build_chain(spec)`` (timed as *build*) and
+  ``solve(chain, times)`` (timed as *solve*; ``method="auto"``, the method it
+  picks is printed); peak RSS of the process.
+* **Storm**: for specs without cascades, parse our structured PRISM export
+  and ``build_model`` (timed as *build*; Storm generates the state space
+  itself, with state valuations); for the cascade model, which the structured
+  form cannot express, read our generator from DRN (``build_model_from_drn``,
+  timed as *build*; Storm's PRISM parser evaluates every guard in every state,
+  so the explicit PRISM form -- one command per state -- takes time quadratic
+  in the states: 10 s for 8,371 states, hours for 66,141), then the full
+  transient distribution from the
+  initial state with Storm's CTMC transient solver
+  (``stormpy.developer.compute_all_transient_probabilities``, uniformization
+  over the whole state space; timed as *check*, one call per time). Storm's
+  states are mapped to ours through its state valuations (read in bulk), so
+  **every state probability of every model is compared** -- no sampling.
+
+Models (issue 6): ``indep-n``: n independent repairable components in three
+rate classes (failure 1e-4, 2e-4, 5e-5 per h, repair 0.1 per h), 2^n states,
+at t = 1,000 h, n = 12, 16, 18, 20; ``cascade30-k``: 30 failure modes on 15
+components (some with 2 or 3 units) with probabilistic, ``*N``, ``*all`` and
+chained cascades, no repair, truncated at k = 3 and 4 events, at 8 h and
+20,000 h; ``king-air``: ``specs/king-air-200.yaml`` at 8 h and 20,000 h.
+
+Targets: max |p_ours - p_storm| <= 1e-9 on every state; ours (build + solve)
+<= 0.5 x Storm's (build + check) for chains of 65,536 states or more; n = 20
+in <= 60 s and <= 4 GB peak.
+
+Usage::
+
+    python benchmarks/ctmc_vs_storm.py [--models indep-12 indep-16 ...] [--no-storm]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tests"))  # storm_peer
+
+MODELS = ["indep-12", "indep-16", "indep-18", "indep-20", "cascade30-3", "cascade30-4",
+          "king-air"]
+RATES = (1e-4, 2e-4, 5e-5)
+TOLERANCE = 1e-9
+
+
+def independent_spec(n: int):
+    """n single-unit repairable components, failure rates cycling through RATES [1/h]."""
+    import markovsys as ms
+
+    comps = [{"name": f"u{i:02d}",
+              "modes": [{"name": "failed", "rate": RATES[i % 3], "repair_rate": 0.1}]}
+             for i in range(n)]
+    return ms.spec_from_mapping({"markovsys": 1, "name": f"indep-{n}", "time_unit": "h",
+                                 "components": comps})
+
+
+CASCADE30 = """
+markovsys: 1
+name: cascade30
+time_unit: h
+components:
+  - {name: bus_l, modes: [{name: failed, rate: 2.0e-5}, {name: short, rate: 5.0e-6}]}
+  - {name: bus_r, modes: [{name: failed, rate: 2.0e-5}, {name: short, rate: 5.0e-6}]}
+  - {name: gen_l, modes: [{name: failed, rate: 8.0e-5}, {name: overvolt, rate: 1.0e-5}]}
+  - {name: gen_r, modes: [{name: failed, rate: 8.0e-5}, {name: overvolt, rate: 1.0e-5}]}
+  - {name: battery, modes: [{name: failed, rate: 3.0e-5}, {name: drained, rate: 6.0e-5}]}
+  - {name: engine_l, modes: [{name: failed, rate: 1.6e-5}, {name: fire, rate: 2.0e-6}]}
+  - {name: engine_r, modes: [{name: failed, rate: 1.6e-5}, {name: fire, rate: 2.0e-6}]}
+  - {name: hyd_pump, count: 2, modes: [{name: failed, rate: 1.0e-4}, {name: leak, rate: 4.0e-5}]}
+  - {name: fuel_pump, count: 2, modes: [{name: failed, rate: 6.0e-5}, {name: leak, rate: 1.0e-5}]}
+  - {name: adc, count: 3, modes: [{name: failed, rate: 5.0e-5}, {name: erratic, rate: 2.0e-5}]}
+  - {name: ahrs, count: 2, modes: [{name: failed, rate: 4.0e-5}, {name: drift, rate: 3.0e-5}]}
+  - {name: fcc, count: 2, modes: [{name: failed, rate: 3.0e-5}, {name: lockup, rate: 1.0e-5}]}
+  - {name: elevator, modes: [{name: stuck, rate: 2.0e-6}, {name: runaway, rate: 1.0e-6}]}
+  - {name: ailerons, modes: [{name: stuck, rate: 2.0e-6}, {name: runaway, rate: 1.0e-6}]}
+  - {name: rudder, modes: [{name: stuck, rate: 2.0e-6}, {name: runaway, rate: 1.0e-6}]}
+cascades:
+  - {on: engine_l.fire, then: [gen_l.failed, bus_l.failed], probability: 0.3}
+  - {on: bus_l.failed, then: [ahrs.failed], probability: 1.0}
+  - {on: bus_l.short, then: ['fuel_pump.failed*all'], probability: 0.5}
+  - {on: engine_r.fire, then: [gen_r.failed, bus_r.short], probability: 0.3}
+  - {on: bus_r.short, then: ['fcc.lockup*all'], probability: 0.5}
+  - {on: bus_r.failed, then: [fcc.failed], probability: 1.0}
+  - {on: hyd_pump.leak, then: ['hyd_pump.failed*all'], probability: 0.25}
+  - {on: battery.drained, then: ['adc.erratic*2'], probability: 0.25}
+  - {on: gen_l.overvolt, then: [bus_l.short], probability: 0.1}
+state_space: {max_events: %d, order: aggregated, max_states: 2000000}
+"""
+
+
+def model_spec(name: str):
+    """The spec and the times [h] of a benchmark model."""
+    import markovsys as ms
+
+    if name.startswith("indep-"):
+        return independent_spec(int(name.split("-")[1])), [1000.0]
+    if name.startswith("cascade30-"):
+        k = int(name.split("-")[1])
+        return ms.loads_spec(CASCADE30 % k, source=f"<cascade30, max_events {k}>"), [8.0, 20000.0]
+    if name == "king-air":
+        return ms.load_spec(ROOT / "specs" / "king-air-200.yaml"), [8.0, 20000.0]
+    raise SystemExit(f"unknown model {name!r}; known: {', '.join(MODELS)}")
+
+
+def _peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: kB
+
+
+def worker_ours(name: str, out: str) -> None:
+    import markovsys as ms
+
+    spec, times = model_spec(name)
+    t0 = time.perf_counter()
+    chain = ms.build_chain(spec)
+    t1 = time.perf_counter()
+    sol = ms.solve(chain, times)
+    t2 = time.perf_counter()
+    np.save(out + ".npy", sol.probabilities)
+    info = {"states": chain.n_states, "transitions": chain.n_transitions, "build": t1 - t0,
+            "solve": t2 - t1, "method": sol.method, "peak_mb": _peak_rss_mb(),
+            "mass_error": float(np.abs(sol.probabilities.sum(axis=1) - 1).max())}
+    pathlib.Path(out + ".json").write_text(json.dumps(info))
+
+
+def worker_storm(name: str, out: str) -> None:
+    import markovsys as ms
+    import stormpy.developer as dev
+    from storm_peer import storm_build, storm_build_drn, storm_transient_all
+
+    dev.set_log_level(dev.LogLevel.OFF)  # Storm warns about Fox-Glynn underflow on stderr
+    spec, times = model_spec(name)
+    chain = ms.build_chain(spec)  # to export it; not timed
+    if spec.cascades:
+        model, ours, build_s = storm_build_drn(chain)
+    else:
+        model, ours, build_s = storm_build(chain, "structured")
+    probs, check_s = storm_transient_all(model, ours, times)
+    np.save(out + ".npy", probs)
+    info = {"build": build_s, "check": float(sum(check_s)), "peak_mb": _peak_rss_mb(),
+            "states": model.nr_states, "transitions": model.nr_transitions}
+    pathlib.Path(out + ".json").write_text(json.dumps(info))
+
+
+def run_worker(side: str, name: str, tmp: str) -> dict:
+    out = os.path.join(tmp, f"{side}-{name}")
+    cmd = [sys.executable, __file__, "--worker", side, name, out]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise SystemExit(f"{side} worker for {name} failed:\n{proc.stderr[-3000:]}")
+    info = json.loads(pathlib.Path(out + ".json").read_text())
+    info["p"] = np.load(out + ".npy")
+    return info
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--models", nargs="*", default=MODELS)
+    ap.add_argument("--no-storm", action="store_true", help="time markovsys only")
+    ap.add_argument("--worker", nargs=3, metavar=("SIDE", "MODEL", "OUT"), help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.worker:
+        side, name, out = args.worker
+        (worker_ours if side == "ours" else worker_storm)(name, out)
+        return 0
+
+    head = (f"{'model':<12} {'states':>9} {'trans':>10} {'method':<14} {'build':>7} {'solve':>7} "
+            f"{'ours':>7} {'peakMB':>7} | {'S.build':>7} {'S.check':>8} {'Storm':>8} | "
+            f"{'ratio':>6} {'max|dp|':>9} {'ok':>3}")
+    print(head)
+    print("-" * len(head))
+    failed = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in args.models:
+            ours = run_worker("ours", name, tmp)
+            total = ours["build"] + ours["solve"]
+            line = (f"{name:<12} {ours['states']:>9} {ours['transitions']:>10} "
+                    f"{ours['method']:<14} {ours['build']:>7.2f} {ours['solve']:>7.2f} "
+                    f"{total:>7.2f} {ours['peak_mb']:>7.0f} |")
+            if args.no_storm:
+                print(line, flush=True)
+                continue
+            storm = run_worker("storm", name, tmp)
+            s_total = storm["build"] + storm["check"]
+            diff = float(np.abs(ours["p"] - storm["p"]).max())
+            ratio = total / s_total
+            ok = diff <= TOLERANCE and (ours["states"] < 65536 or ratio <= 0.5)
+            if name == "indep-20":
+                ok = ok and total <= 60 and ours["peak_mb"] <= 4096
+            if not ok:
+                failed.append(name)
+            print(line + f" {storm['build']:>7.2f} {storm['check']:>8.2f} {s_total:>8.2f} | "
+                  f"{ratio:>6.3f} {diff:>9.1e} {'yes' if ok else 'NO':>3}", flush=True)
+    print()
+    print("times in s; ours = build + solve, Storm = build + check, ratio = ours / Storm;")
+    print("max|dp| over every state and time (all states compared, no sampling);")
+    print("peakMB = peak RSS of our side's process. Targets: max|dp| <= 1e-9; ratio <= 0.5 "
+          "from 65,536 states; indep-20 <= 60 s and <= 4096 MB.")
+    if failed:
+        print(f"targets missed: {', '.join(failed)}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
