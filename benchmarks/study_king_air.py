@@ -8,7 +8,10 @@ twice:
   (``MARKOVSYS_KINGAIR_CACHE`` points to a new folder), so every design's
   weights, AVL aerodynamics and JSBSim files are built and every state flown;
 * **warm**: the same study again with both caches full: no behavioural run,
-  only cache look-ups, the Markov solution, the sensitivities and the report.
+  only cache look-ups, the Markov solution, the sensitivities and the report
+  (in the same process, imports done);
+* **warm, new process**: ``markovsys study`` as a command, so interpreter
+  start-up and every import count too.
 
 Prints both wall times and the number of behavioural runs. Targets (issue 5)
 on the 2-core development machine: <= 60 s cold, <= 5 s warm. The paper took
@@ -28,6 +31,7 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
 import time
@@ -63,13 +67,20 @@ def main(argv=None) -> int:
                   f"({len(r.designs)} designs x {r.chain.n_states} states = {r.runs.n_pairs} "
                   f"pairs; {r.runs.n_jobs} unique runs incl. time series; evaluation "
                   f"{r.runs.elapsed_s:.2f} s; {r.runs.executor or 'no executor'})")
+        cmd = [sys.executable, "-m", "markovsys", "study", str(SPEC), "--cache", str(cache),
+               "--out", str(work / "report-cli"), "-q"]
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, env=dict(os.environ))
+        fresh = time.perf_counter() - t0
+        print(f"warm, new process (markovsys study): {fresh:6.2f} s")
     finally:
         if not args.keep:
             shutil.rmtree(work, ignore_errors=True)
     cold, warm = times
-    ok = cold <= 60.0 and warm <= 5.0
+    ok = cold <= 60.0 and max(warm, fresh) <= 5.0
     print(f"targets: cold {cold:.1f} s <= 60 s {'ok' if cold <= 60 else 'MISSED'}; "
-          f"warm {warm:.2f} s <= 5 s {'ok' if warm <= 5 else 'MISSED'}; paper: 690 s")
+          f"warm {warm:.2f} s / new process {fresh:.2f} s <= 5 s "
+          f"{'ok' if max(warm, fresh) <= 5 else 'MISSED'}; paper: 690 s")
     if args.keep:
         print(f"report: {work / 'report-warm' / 'report.html'}")
     return 0 if ok else 1

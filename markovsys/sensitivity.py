@@ -895,13 +895,19 @@ class ModeImportance:
     deg_dlograte: float
 
 
+def _significant(v: float, digits: int = 3) -> float:
+    return float(f"{v:.{digits - 1}e}") if math.isfinite(v) else v
+
+
 def importance_ranking(sensitivities: Sequence[RateSensitivity],
                        loss_class: str | None = None) -> dict[float, tuple[ModeImportance, ...]]:
     """Rank the failure modes by their effect on system loss and on EG, per time.
 
     Modes are ordered by ``|delta_loss_probability|`` (the change in the
     probability of ``loss_class`` for the rate perturbation), then by
-    ``|delta_eg|``; without a loss class, by ``|delta_eg|`` only.
+    ``|delta_eg|``; without a loss class, by ``|delta_eg|`` only. Changes
+    that agree to 3 significant digits count as equal, so that a difference in
+    the fourth digit (higher-order terms, rounding) does not decide the order.
 
     Parameters
     ----------
@@ -958,7 +964,10 @@ def importance_ranking(sensitivities: Sequence[RateSensitivity],
         def order(r):
             s, _, dpl, _ = r
             primary = abs(dpl) if loss_class is not None else abs(s.delta_eg_fd)
-            return (-primary, -abs(s.delta_eg_fd), s.parameter)
+            # changes equal to 3 significant digits are a tie (e.g. a loss state that needs
+            # every mode: +10 % of any rate raises its probability by about the same 10 %),
+            # which the change of EG breaks
+            return (-_significant(primary), -abs(s.delta_eg_fd), s.parameter)
 
         rows.sort(key=order)
         out[t] = tuple(ModeImportance(i + 1, s.parameter, t, s.perturbation, loss_class, pl, dpl,

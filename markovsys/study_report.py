@@ -317,6 +317,7 @@ def plot_scatter(result) -> bytes:
         ax.set_title(chain.labels[k], fontsize=8)
         ax.grid(True, alpha=0.3)
         ax.tick_params(labelsize=7)
+        ax.ticklabel_format(useOffset=False)  # bank angles of 14.9998 deg, not 1e-4 + 1.5e1
         ax.set_xlabel(cfg.scatter_x or "design index", fontsize=7)
         ax.set_ylabel(cfg.metric, fontsize=7)
     for ax in axes[len(states):]:
@@ -335,7 +336,10 @@ def plot_series(result) -> bytes | None:
     names = list(runs[0].series)
     x = cfg.x or next((k for k in names if "time" in k), names[0])
     ys = list(cfg.y) if cfg.y else [k for k in names if k != x]
-    fig = _figure(figsize=(8.0, 2.8 * len(ys)))
+    height = 2.8 * len(ys)
+    fig = _figure(figsize=(8.0, height))
+    fig.subplots_adjust(left=0.1, right=0.97, bottom=0.5 / height + 0.03,
+                        top=1.0 - 0.45 / height, hspace=0.3)
     axes = np.atleast_1d(fig.subplots(len(ys), 1, squeeze=False)).ravel()
     for ax, y in zip(axes, ys):
         for s in runs:
@@ -347,7 +351,7 @@ def plot_series(result) -> bytes | None:
     axes[-1].set_xlabel(x)
     axes[0].legend(fontsize=7, loc="best")
     axes[0].set_title(f"{result.spec.name}: time series of chosen states and designs")
-    return _png(fig)
+    return _png(fig, tight=False)
 
 
 def _tornado_rows(result, t):
@@ -367,7 +371,10 @@ def _tornado_rows(result, t):
 def plot_tornado(result, t: float) -> bytes:
     """PNG: tornado chart of the change of EG for +10 % of every variable and rate at ``t``."""
     rows = _tornado_rows(result, t)
-    fig = _figure(figsize=(8.0, 0.8 + 0.34 * max(1, len(rows))))
+    height = 1.1 + 0.34 * max(1, len(rows))
+    fig = _figure(figsize=(8.0, height))
+    # fixed margins (no tight bounding box: it draws the figure twice); labels are short
+    fig.subplots_adjust(left=0.27, right=0.97, bottom=0.6 / height, top=1.0 - 0.35 / height)
     ax = fig.subplots()
     y = np.arange(len(rows))
     eg = np.array([r[1] for r in rows], dtype=float)
@@ -382,7 +389,7 @@ def plot_tornado(result, t: float) -> bytes:
     ax.set_title(f"{result.spec.name}: sensitivities over {_period(result, t)}")
     ax.grid(True, axis="x", alpha=0.3)
     ax.legend(fontsize=7, loc="lower right")
-    return _png(fig)
+    return _png(fig, tight=False)
 
 
 # ------------------------------------------------------------------ reports

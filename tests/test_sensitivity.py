@@ -374,3 +374,20 @@ components:
 
     def test_empty(self):
         assert importance_ranking([]) == {}
+
+
+class TestImportanceTies:
+    def test_equal_loss_changes_are_broken_by_eg(self):
+        # loss needs all three modes: +10 % of any rate raises P_loss by about the same 10 %
+        # (regression: a difference in the 4th digit decided the order)
+        chain = chain_of(KING_AIR)
+        classes = ["loss" if len(chain.state(i).failed) == 3 else "ok"
+                   for i in range(chain.n_states)]
+        g = np.array([2000.0, 500.0, 1800.0, -1000.0, 1500.0, -1000.0, -200.0, -1000.0])
+        ranking = importance_ranking(rate_sensitivities(chain, g, [8.0],
+                                                        state_classes=classes), "loss")[8.0]
+        d = [m.delta_loss_probability for m in ranking]
+        assert max(d) == pytest.approx(min(d), rel=1e-3)
+        assert [abs(m.delta_eg) for m in ranking] == sorted((abs(m.delta_eg) for m in ranking),
+                                                            reverse=True)
+        assert ranking[0].parameter == "left_engine.failed"
