@@ -27,6 +27,9 @@ at t = 1,000 h, n = 12, 16, 18, 20; ``cascade30-k``: 30 failure modes on 15
 components (some with 2 or 3 units) with probabilistic, ``*N``, ``*all`` and
 chained cascades, no repair, truncated at k = 3 and 4 events, at 8 h and
 20,000 h; ``king-air``: ``specs/king-air-200.yaml`` at 8 h and 20,000 h.
+``MODEL:METHOD`` forces a solve method; the default list ends with
+``indep-16:uniformization``, the general path on a chain ``auto`` solves in
+product form.
 
 Targets: max |p_ours - p_storm| <= 1e-9 on every state; ours (build + solve)
 <= 0.5 x Storm's (build + check) for chains of 65,536 states or more; n = 20
@@ -55,7 +58,7 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))  # storm_peer
 
 MODELS = ["indep-12", "indep-16", "indep-18", "indep-20", "cascade30-3", "cascade30-4",
-          "king-air"]
+          "king-air", "indep-16:uniformization"]
 RATES = (1e-4, 2e-4, 5e-5)
 TOLERANCE = 1e-9
 
@@ -106,8 +109,10 @@ state_space: {max_events: %d, order: aggregated, max_states: 2000000}
 
 
 def model_spec(name: str):
-    """The spec and the times [h] of a benchmark model."""
+    """The spec and the times [h] of a benchmark model (``name[:method]``)."""
     import markovsys as ms
+
+    name = name.split(":")[0]
 
     if name.startswith("indep-"):
         return independent_spec(int(name.split("-")[1])), [1000.0]
@@ -130,7 +135,7 @@ def worker_ours(name: str, out: str) -> None:
     t0 = time.perf_counter()
     chain = ms.build_chain(spec)
     t1 = time.perf_counter()
-    sol = ms.solve(chain, times)
+    sol = ms.solve(chain, times, method=name.split(":")[1] if ":" in name else "auto")
     t2 = time.perf_counter()
     np.save(out + ".npy", sol.probabilities)
     info = {"states": chain.n_states, "transitions": chain.n_transitions, "build": t1 - t0,
@@ -159,7 +164,7 @@ def worker_storm(name: str, out: str) -> None:
 
 
 def run_worker(side: str, name: str, tmp: str) -> dict:
-    out = os.path.join(tmp, f"{side}-{name}")
+    out = os.path.join(tmp, f"{side}-{name.replace(':', '-')}")
     cmd = [sys.executable, __file__, "--worker", side, name, out]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
@@ -190,7 +195,7 @@ def main(argv=None) -> int:
         for name in args.models:
             ours = run_worker("ours", name, tmp)
             total = ours["build"] + ours["solve"]
-            line = (f"{name:<12} {ours['states']:>9} {ours['transitions']:>10} "
+            line = (f"{name.replace(':uniformization', ':unif'):<12} {ours['states']:>9} {ours['transitions']:>10} "
                     f"{ours['method']:<14} {ours['build']:>7.2f} {ours['solve']:>7.2f} "
                     f"{total:>7.2f} {ours['peak_mb']:>7.0f} |")
             if args.no_storm:

@@ -23,7 +23,7 @@ is the one entry point and picks a method (``method="auto"``):
     requested time accumulated in one pass over the powers ``p(0) P^k`` of the
     uniformized matrix ``P = I + Q / Λ`` (``Λ`` the largest exit rate), and
     steady-state detection (once ``||p P^{k+1} - p P^k||_1`` times the
-    remaining number of steps is below :data:`UNIFORMIZATION_TOLERANCE`, the
+    remaining number of steps is below :data:`STEADY_STATE_TOLERANCE`, the
     remaining Poisson weight goes to the current vector; Malhotra, Muppala &
     Trivedi 1994). All terms are non-negative, so it is accurate for stiff
     chains too; its cost grows with ``Λ t`` unless the chain settles.
@@ -62,6 +62,8 @@ References
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 from typing import Sequence
 
@@ -78,7 +80,7 @@ from .statespace import state_codes
 
 __all__ = ["Solution", "solve", "interval_averages", "steady_state", "expm_generator",
            "expm_and_integral", "poisson_weights", "independent_groups", "DENSE_MAX_STATES",
-           "SOLVE_METHODS", "UNIFORMIZATION_TOLERANCE"]
+           "SOLVE_METHODS", "UNIFORMIZATION_TOLERANCE", "STEADY_STATE_TOLERANCE"]
 
 #: Chains up to this many states are solved with dense ``expm``.
 DENSE_MAX_STATES = 1200
@@ -86,9 +88,14 @@ DENSE_MAX_STATES = 1200
 #: Values of ``method`` for :func:`solve`.
 SOLVE_METHODS = ("auto", "dense", "sparse", "uniformization", "product")
 
-#: Probability mass uniformization may leave out per time: the Poisson tails
-#: beyond the truncation points, and the bound on the steady-state error.
+#: Probability mass uniformization may leave out per time (the Poisson tails
+#: beyond the truncation points).
 UNIFORMIZATION_TOLERANCE = 1e-14
+
+#: Bound on the 1-norm error of uniformization's steady-state detection (it moves
+#: no mass, so the sum stays exact; rounding keeps ``||v P - v||_1`` near 1e-16,
+#: so the bound must allow that times the remaining steps).
+STEADY_STATE_TOLERANCE = 1e-12
 
 # Rounding in expm leaves probabilities of truly zero states at about -1e-17;
 # anything below this is a numerical failure, not rounding.
@@ -397,6 +404,38 @@ def _uniformized_transpose(q: sp.csr_matrix) -> tuple[sp.csr_matrix, float]:
     return pt, lam
 
 
+class _MatVec:
+    """``y = A @ x`` for a CSR matrix, split into row blocks of equal non-zeros run on threads.
+
+    scipy's CSR kernel releases the GIL, so on a machine with several cores the
+    blocks run in parallel; small matrices use one block.
+    """
+
+    def __init__(self, a: sp.csr_matrix, min_nnz_per_block: int = 250_000):
+        cores = os.cpu_count() or 1
+        k = int(max(1, min(cores, a.nnz // min_nnz_per_block)))
+        cuts = np.searchsorted(a.indptr, np.linspace(0, a.nnz, k + 1)[1:-1])
+        self.bounds = [0, *sorted(set(int(c) for c in cuts)), a.shape[0]]
+        self.blocks = [a[lo:hi] for lo, hi in zip(self.bounds[:-1], self.bounds[1:])]
+        self.pool = ThreadPoolExecutor(len(self.blocks)) if len(self.blocks) > 1 else None
+        self.a = a
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        if self.pool is None:
+            return self.a @ x
+        y = np.empty(self.a.shape[0])
+
+        def run(i):
+            y[self.bounds[i]:self.bounds[i + 1]] = self.blocks[i] @ x
+
+        list(self.pool.map(run, range(len(self.blocks))))
+        return y
+
+    def close(self):
+        if self.pool is not None:
+            self.pool.shutdown()
+
+
 def _solve_uniformization(chain: Chain, t: np.ndarray,
                           tolerance: float = UNIFORMIZATION_TOLERANCE) -> np.ndarray:
     """Uniformization [Jensen1953]_ for all times in one pass (see the module docstring)."""
@@ -412,26 +451,32 @@ def _solve_uniformization(chain: Chain, t: np.ndarray,
         windows.append((left, left + w.size - 1, w))
     last = max(r for _, r, _ in windows)
     v = chain.initial.astype(np.float64, copy=True)
-    for k in range(last + 1):
-        for j, (left, right, w) in enumerate(windows):
-            if left <= k <= right:
-                out[j] += w[k - left] * v
-        if k == last:
-            break
-        nxt = pt @ v
-        # P is stochastic, so every iterate sums to 1: projecting back removes the
-        # drift of rounding over many steps (as in expm_generator)
-        nxt *= 1.0 / nxt.sum()
-        # steady-state detection: ||v_{k+1} - v_k||_1 never grows, so every later
-        # iterate is within (steps) * delta of v_{k+1} in 1-norm
-        delta = float(np.abs(nxt - v).sum())
-        v = nxt
-        if delta * (last - k) <= tolerance:
+    scratch = np.empty(n)
+    matvec = _MatVec(pt)
+    try:
+        for k in range(last + 1):
             for j, (left, right, w) in enumerate(windows):
-                if right > k:
-                    rest = w[max(k + 1 - left, 0):].sum()
-                    out[j] += rest * v
-            break
+                if left <= k <= right:
+                    out[j] += w[k - left] * v
+            if k == last:
+                break
+            nxt = matvec(v)
+            # P is stochastic, so every iterate sums to 1: projecting back removes the
+            # drift of rounding over many steps (as in expm_generator)
+            nxt *= 1.0 / nxt.sum()
+            # steady-state detection: ||v_{k+1} - v_k||_1 never grows, so every later
+            # iterate is within (steps) * delta of v_{k+1} in 1-norm
+            np.subtract(nxt, v, out=scratch)
+            np.abs(scratch, out=scratch)
+            delta = float(scratch.sum())
+            v = nxt
+            if delta * (last - k) <= STEADY_STATE_TOLERANCE:
+                for j, (left, right, w) in enumerate(windows):
+                    if right > k:
+                        out[j] += w[max(k + 1 - left, 0):].sum() * v
+                break
+    finally:
+        matvec.close()
     return out
 
 
