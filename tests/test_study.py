@@ -297,6 +297,26 @@ class TestStudyEndToEnd:
                      str(root / "o"), "--strict", "-q"])
         assert code == 1
 
+    def test_period_averages_and_no_classes(self, project):
+        root, spec = project
+        text = SPEC.replace("  rate_perturbation: 0.1\n", "  rate_perturbation: 0.1\n"
+                            "  probabilities: average\n  rates: [b.failed, b.failed:repair]\n")
+        text = text.split("classes:")[0] + "study:" + text.split("study:")[1]
+        spec.write_text(text)
+        r = study(spec, cache=None, executor="serial", write=False)
+        chain = ms.build_chain(ms.load_spec(spec))
+        avg = np.vstack([ms.interval_averages(chain, [T])[0] for T in (10.0, 1000.0)])
+        np.testing.assert_allclose(r.probabilities, avg, rtol=1e-12)
+        g = np.array([g_of(lab, 1.0, 2.0) for lab in chain.labels])
+        np.testing.assert_allclose(r.expected_performance["baseline"], avg @ g, rtol=1e-12)
+        assert r.config.loss_class is None
+        assert {s.parameter for s in r.rate_sensitivities} == {"b.failed", "b.failed:repair"}
+        for s in r.rate_sensitivities:  # EG rises with repair, falls with failures
+            assert (s.deg_drate > 0) == (s.kind == "repair")
+        ranking = r.importance[1000.0]
+        assert math.isnan(ranking[0].loss_probability)
+        assert abs(ranking[0].delta_eg) >= abs(ranking[1].delta_eg)
+
     def test_metric_not_returned(self, project):
         root, spec = project
         spec.write_text(SPEC.replace("  metric: g\n  periods", "  metric: flow\n  periods"))
