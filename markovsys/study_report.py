@@ -196,8 +196,9 @@ def tables(result) -> list[tuple[str, list[str], list[list[str]], str]]:
         if cfg.loss_class:
             heads.append(f"dP({cfg.loss_class}) over range")
         out.append((f"Design sensitivities of EG ({cfg.metric}), central differences", heads,
-                    rows, "ratio: |EG range| / |nominal range|; large values mark variables that "
-                          "matter only in expectation"))
+                    rows, "dEG/dx per unit of x (secant over low..high); per +10 %: dEG/dx x "
+                          "0.1 |x_baseline|; ratio: |EG range| / |nominal range|, large where a "
+                          "variable matters only in expectation"))
     if result.rate_sensitivities:
         rows = []
         for s in sorted(result.rate_sensitivities, key=lambda s: s.time):
