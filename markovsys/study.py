@@ -108,7 +108,7 @@ import numpy as np
 from .cache import CachedResult, ResultCache, job_key
 from .chain import Chain, build_chain
 from .classify import TRUNCATED, check_metrics, class_names, classify
-from .errors import BehaviorError, MarkovsysError, SpecError
+from .errors import BehaviorError, EvaluationError, MarkovsysError, SpecError
 from .evaluation import EvaluationResult, evaluate, model_ref, plan_jobs
 from .executors import Executor, Task, make_executor
 from .metrics import class_probabilities, expected_availability, expected_performance
@@ -387,7 +387,20 @@ class DesignPoint:
 
 
 def study_designs(spec: Spec, config: StudyConfig) -> tuple[DesignPoint, ...]:
-    """The baseline and the low and high design of each variable, in that order."""
+    """The baseline and the low and high design of each variable, in that order.
+
+    Parameters
+    ----------
+    spec : Spec
+        Its ``behavior.design`` is the starting point of every design.
+    config : StudyConfig
+
+    Returns
+    -------
+    tuple of DesignPoint
+        ``baseline``, then ``<variable>-low`` and ``<variable>-high`` per variable; each
+        design holds the baseline value of every study variable except the changed one.
+    """
     base = dict(spec.behavior.design) if spec.behavior is not None else {}
     base.update({v.name: v.baseline for v in config.variables})
     out = [DesignPoint(BASELINE, None, BASELINE, None, dict(base))]
@@ -735,6 +748,8 @@ def study(spec_or_path: Spec | str | os.PathLike, *, out_dir: str | os.PathLike 
         study metric the model does not return.
     BehaviorError
         If the model cannot be loaded.
+    EvaluationError
+        If every behavioural run failed (naming one failure).
     """
     start = time.monotonic()
     spec = spec_or_path if isinstance(spec_or_path, Spec) else load_spec(spec_or_path)
@@ -838,6 +853,11 @@ def study(spec_or_path: Spec | str | os.PathLike, *, out_dir: str | os.PathLike 
     returned = set()
     for ev in evaluations.values():
         returned |= set(ev.metric_names)
+    if not returned:
+        first = next((d.name, s) for d in designs for s in evaluations[d.name].states
+                     if s.status == "failed")
+        raise EvaluationError(f"every behavioural run of the study failed, for example state "
+                              f"{first[1].label} of design {first[0]}: {first[1].message}")
     check_metrics(spec, returned, model.name)
     if returned and config.metric not in returned:
         raise spec.error("study.metric", f"metric {config.metric!r} is not returned by the "

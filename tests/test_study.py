@@ -317,6 +317,14 @@ class TestStudyEndToEnd:
         assert math.isnan(ranking[0].loss_probability)
         assert abs(ranking[0].delta_eg) >= abs(ranking[1].delta_eg)
 
+    def test_every_run_failing_is_an_error(self, project):
+        root, spec = project
+        spec.write_text(SPEC.replace("    x: {low", "    z: {low").replace(
+            "designs: [baseline, x-high]", "designs: [baseline]"))
+        with pytest.raises(ms.EvaluationError, match="every behavioural run of the study "
+                                                      "failed.*KeyError: 'x'"):
+            study(spec, cache=None, executor="serial", write=False)
+
     def test_metric_not_returned(self, project):
         root, spec = project
         spec.write_text(SPEC.replace("  metric: g\n  periods", "  metric: flow\n  periods"))
