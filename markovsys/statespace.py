@@ -425,30 +425,55 @@ def state_codes(spec: Spec, counts: np.ndarray) -> np.ndarray:
     return _codec(_Model(spec)).encode(np.asarray(counts))
 
 
-class _Lookup:
-    """Index of each code among sorted state codes; -1 where there is no such state."""
+class _Index:
+    """Code -> state index, grown level by level; -1 for codes of no state.
 
-    def __init__(self, codec: _Codec, codes: np.ndarray):
-        # codes: the code of each state, in index order
+    A direct table (``int32``) when the code space is at most
+    :data:`_TABLE_MAX_CODES`; else binary search in the sorted codes.
+    """
+
+    def __init__(self, codec: _Codec):
         self.table = None
-        if codec.dtype is not object and codec.size <= max(_TABLE_MAX_CODES, 8 * codes.size):
-            self.table = np.full(codec.size, -1, dtype=np.int64)
-            self.table[codes] = np.arange(codes.size)
-        else:
-            self.order = np.argsort(codes, kind="stable")
-            self.codes = codes[self.order]
+        if codec.dtype is not object and codec.size <= _TABLE_MAX_CODES:
+            self.table = np.full(codec.size, -1, dtype=np.int32)
+        self.codes = np.zeros(0, dtype=codec.dtype)  # sorted (search mode)
+        self.index = np.zeros(0, dtype=np.int64)
+
+    def add(self, codes: np.ndarray, first: int) -> None:
+        idx = np.arange(first, first + codes.size, dtype=np.int64)
+        if self.table is not None:
+            self.table[codes] = idx
+            return
+        codes = np.concatenate([self.codes, codes])
+        idx = np.concatenate([self.index, idx])
+        order = np.argsort(codes, kind="stable")
+        self.codes, self.index = codes[order], idx[order]
+
+    def missing(self, codes: np.ndarray) -> np.ndarray:
+        """The codes (sorted, unique input) that are no state yet."""
+        if self.table is not None:
+            return codes[self.table[codes] < 0]
+        return codes[self(codes) < 0]
 
     def __call__(self, codes: np.ndarray) -> np.ndarray:
         if self.table is not None:
-            return self.table[codes]
-        pos = np.searchsorted(self.codes, codes)
-        pos = np.minimum(pos, self.codes.size - 1)
-        found = self.codes[pos] == codes
-        return np.where(found, self.order[pos], -1).astype(np.int64)
+            return self.table[codes].astype(np.int64)
+        if not self.codes.size:
+            return np.full(codes.shape[0], -1, dtype=np.int64)
+        pos = np.minimum(np.searchsorted(self.codes, codes), self.codes.size - 1)
+        return np.where(self.codes[pos] == codes, self.index[pos], -1)
 
 
 def _enumerate_aggregated_vectorized(spec: Spec, model: _Model) -> StateSpace:
-    """Level-by-level numpy enumeration of the aggregated space (see the module docstring)."""
+    """Level-by-level numpy enumeration of the aggregated space (see the module docstring).
+
+    Level ``d`` holds the states of ``d`` events, sorted by code, at indices
+    ``offset_d ...``; its transitions are resolved to indices as soon as level
+    ``d + 1`` is known (every failure target is then known or beyond
+    ``max_events``); targets not found yet (repairs may lead to states of more
+    events) are looked up again at the end, and what is still missing goes to
+    ``truncated``.
+    """
     nm = len(model.keys)
     ncomp = len(model.comp_count)
     kmax = spec.state_space.max_events
@@ -456,30 +481,19 @@ def _enumerate_aggregated_vectorized(spec: Spec, model: _Model) -> StateSpace:
     codec = _codec(model)
     dt = codec.dtype
     comp_count = np.array(model.comp_count, dtype=np.int64)
+    index = _Index(codec)
     # small code spaces: discovery with a mark array instead of np.unique
-    seen = np.zeros(codec.size, dtype=bool) if (dt is not object
-                                                and codec.size <= _TABLE_MAX_CODES) else None
-    if seen is not None:
-        seen[0] = True
-
+    marks = np.zeros(codec.size, dtype=bool) if index.table is not None else None
     # the frontier's counts in a small dtype: less memory traffic per array operation
     small = np.int16 if max(model.comp_count) < 2**15 else np.int64
+
     frontier_codes = np.zeros(1, dtype=dt)
     frontier = np.zeros((1, nm), dtype=small)
-    known = frontier_codes.copy()  # sorted codes of every state found so far
-    level_codes, level_events = [frontier_codes], [np.zeros(1, dtype=np.int64)]
-    total = 1
-    src_parts, tgt_parts, rate_parts, kind_parts, mode_parts = [], [], [], [], []
-
-    def emit(src, tgt, rate, kind, m):
-        keep = rate > 0
-        if not keep.all():
-            src, tgt, rate = src[keep], tgt[keep], rate[keep]
-        src_parts.append(src)
-        tgt_parts.append(tgt)
-        rate_parts.append(rate)
-        kind_parts.append(np.full(rate.size, kind, dtype=np.int8))
-        mode_parts.append(np.full(rate.size, m, dtype=np.int64))
+    index.add(frontier_codes, 0)
+    level_counts, level_events = [frontier], [np.zeros(1, dtype=np.int64)]
+    offset, total = 0, 1
+    rows_parts, cols_parts, rate_parts, kind_parts, mode_parts = [], [], [], [], []
+    unresolved = []  # (part number, positions, codes) of targets not found yet
 
     d = 0
     while frontier.shape[0]:
@@ -487,8 +501,7 @@ def _enumerate_aggregated_vectorized(spec: Spec, model: _Model) -> StateSpace:
         working = np.empty((frontier.shape[0], ncomp), dtype=np.int64)
         for c in range(ncomp):
             working[:, c] = comp_count[c] - frontier[:, model.comp_modes[c]].sum(axis=1)
-        found = []
-        marks = np.zeros(codec.size, dtype=bool) if (seen is not None and discover) else None
+        level = []  # (source rows in the frontier, target codes, rates, kind, mode)
         for m in range(nm):
             w = working[:, model.comp_of[m]]
             sel = np.flatnonzero(w > 0)
@@ -499,71 +512,79 @@ def _enumerate_aggregated_vectorized(spec: Spec, model: _Model) -> StateSpace:
                     src_counts = frontier[sel]
                     for rows, after, prob in model.outcomes_vec(src_counts, m):
                         tcodes = scodes[rows] + codec.encode(after - src_counts[rows])
-                        emit(scodes[rows], tcodes, base[rows] * prob, 0, m)
-                        if marks is not None:
-                            marks[tcodes] = True
-                        elif discover:
-                            found.append(tcodes)
+                        level.append((sel[rows], tcodes, base[rows] * prob, 0, m))
                 else:
                     tcodes = scodes + codec.strides[m]
-                    emit(scodes, tcodes, base * 1.0, 0, m)
-                    if marks is not None:
-                        marks[tcodes] = True
-                    elif discover:
-                        found.append(tcodes)
+                    level.append((sel, tcodes, base * 1.0, 0, m))
             if model.repair[m]:
                 sel = np.flatnonzero(frontier[:, m] > 0)
                 if sel.size:
                     scodes = frontier_codes[sel]
-                    emit(scodes, scodes - codec.strides[m], frontier[sel, m] * model.repair[m],
-                         1, m)
+                    level.append((sel, scodes - codec.strides[m],
+                                  frontier[sel, m] * model.repair[m], 1, m))
         d += 1
-        if marks is not None:
-            marks &= ~seen
-            new = np.flatnonzero(marks).astype(np.int64)
-            del marks
-            seen[new] = True
-        elif found:
-            cand = np.unique(np.concatenate(found))
-            pos = np.minimum(np.searchsorted(known, cand), known.size - 1)
-            new = cand[known[pos] != cand]
-            known = np.concatenate([known, new])
-            known.sort(kind="stable")
-        else:
-            break
+        new = np.zeros(0, dtype=dt)
+        if discover:
+            # failure targets (whatever their rate, as in the reference) are candidates
+            found = [part[1] for part in level if part[3] == 0]
+            if marks is not None:
+                for tcodes in found:
+                    marks[tcodes] = True
+                cand = np.flatnonzero(marks).astype(np.int64)
+                marks[cand] = False
+            else:
+                cand = np.unique(np.concatenate(found)) if found else new
+            new = index.missing(cand)
+            if new.size:
+                total += new.size
+                if total > limit:
+                    _too_many(spec, total)
+                index.add(new, offset + frontier.shape[0])
+        # resolve this level's transitions
+        for src_rows, tcodes, rates, kind, m in level:
+            keep = rates > 0
+            if not keep.all():
+                src_rows, tcodes, rates = src_rows[keep], tcodes[keep], rates[keep]
+            cols = index(tcodes)
+            lost = np.flatnonzero(cols < 0)
+            if lost.size:
+                unresolved.append((len(cols_parts), lost, tcodes[lost]))
+            rows_parts.append(src_rows.astype(np.int64) + offset)
+            cols_parts.append(cols)
+            rate_parts.append(rates)
+            kind_parts.append(np.full(rates.size, kind, dtype=np.int8))
+            mode_parts.append(np.full(rates.size, m, dtype=np.int64))
+        del level
+        offset += frontier.shape[0]
         if not new.size:
             break
-        total += new.size
-        if total > limit:
-            _too_many(spec, total)
         frontier_codes = new
         frontier = codec.decode(new, small)
-        level_codes.append(new)
+        level_counts.append(frontier)
         level_events.append(np.full(new.size, d, dtype=np.int64))
 
-    # each level is sorted by code already (np.unique / flatnonzero): events, then code
-    codes = np.concatenate(level_codes)
-    events = np.concatenate(level_events)
-    n = codes.size
-    lookup = _Lookup(codec, codes)
+    n = offset
+    truncated = None
+    for part, lost, codes in unresolved:
+        cols = index(codes)
+        cols[cols < 0] = n
+        cols_parts[part][lost] = cols
+        if (cols == n).any():
+            truncated = n
 
     def joined(parts, dtype):
-        # concatenate and free the parts (this is the peak of memory use)
         out = np.concatenate(parts) if parts else np.zeros(0, dtype=dtype)
         parts.clear()
         return out
 
-    rows = lookup(joined(src_parts, dt))
-    cols = lookup(joined(tgt_parts, dt))
+    rows = joined(rows_parts, np.int64)
+    cols = joined(cols_parts, np.int64)
     rates = joined(rate_parts, np.float64)
     kinds = joined(kind_parts, np.int8)
     mode_of = joined(mode_parts, np.int64)
-    counts = codec.decode(codes)
-    truncated = None
-    missing = cols < 0
-    if missing.any():
-        truncated = n
-        cols[missing] = n
+    counts = np.concatenate(level_counts).astype(np.int64)
+    events = np.concatenate(level_events)
+    if truncated is not None:
         counts = np.vstack([counts, -np.ones((1, nm), dtype=np.int64)])
         events = np.append(events, -1)
     return StateSpace(counts, None, events, rows, cols, rates, kinds, mode_of, truncated)
