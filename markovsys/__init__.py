@@ -17,6 +17,7 @@ from .metrics import (availability, class_probabilities, expected_availability,
                       expected_performance, performance_vector, reliability, unknown_probability)
 from .solver import Solution, interval_averages, solve, steady_state
 from .spec import Spec, load_spec, loads_spec, spec_from_mapping
+from .symbolic import SymbolicError, SymbolicSolution, format_symbolic, solve_symbolic
 
 __version__ = "0.1.0"
 
@@ -28,4 +29,5 @@ __all__ = [
     "performance_vector", "reliability", "unknown_probability",
     "Solution", "solve", "interval_averages", "steady_state",
     "Spec", "load_spec", "loads_spec", "spec_from_mapping",
+    "SymbolicError", "SymbolicSolution", "format_symbolic", "solve_symbolic",
 ]

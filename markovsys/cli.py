@@ -99,17 +99,23 @@ command("states", "list the generated states", _states_add, _states)
 
 # ---------------------------------------------------------------- solve
 def _solve(args):
+    chain = _chain(args)
+    if args.symbolic:
+        from .symbolic import format_symbolic, solve_symbolic
+
+        fmt = {"table": "text", "text": "text", "latex": "latex", "markdown": "markdown"}.get(
+            args.format)
+        if fmt is None:
+            raise MarkovsysError(f"--symbolic prints text, latex or markdown, not "
+                                 f"{args.format}; use --format text|latex|markdown")
+        print(format_symbolic(solve_symbolic(chain), fmt=fmt))
+        return EXIT_OK
     from .solver import solve
 
-    chain = _chain(args)
+    if args.format in ("latex", "markdown"):
+        raise MarkovsysError(f"--format {args.format} needs --symbolic")
     times = args.times if args.times else None
     sol = solve(chain, times=times, method=args.method)
-    if args.symbolic:
-        from .symbolic import solve_symbolic, format_symbolic
-
-        print(format_symbolic(solve_symbolic(chain), fmt="latex" if args.format == "latex"
-                              else "text"))
-        return EXIT_OK
     data = sol.to_dict()
     if args.format == "json":
         print(json.dumps(data, indent=2))
@@ -118,8 +124,6 @@ def _solve(args):
         w.writerow(["label"] + [f"p(t={t:g})" for t in sol.times])
         for st in data["states"]:
             w.writerow([st["label"]] + [repr(v) for v in st["probability"]])
-    elif args.format == "latex":
-        raise MarkovsysError("--format latex needs --symbolic")
     else:
         print(_table(data, chain.spec.time_unit))
     return EXIT_OK
@@ -142,10 +146,12 @@ def _solve_add(p):
     _spec_arg(p)
     p.add_argument("--times", type=float, nargs="+", metavar="T",
                    help="times in the spec's time unit (default: mission.times)")
-    p.add_argument("--format", choices=["table", "json", "csv", "latex"], default="table")
+    p.add_argument("--format", choices=["table", "text", "json", "csv", "latex", "markdown"],
+                   default="table",
+                   help="table/text, json, csv; with --symbolic: text, latex or markdown")
     p.add_argument("--method", choices=["auto", "dense", "sparse"], default="auto")
     p.add_argument("--symbolic", action="store_true",
-                   help="print closed-form p_k(t) (small chains only)")
+                   help="print closed-form p_k(t) (small chains only; no numerical solve)")
 
 
 command("solve", "state probabilities at the mission times", _solve_add, _solve)

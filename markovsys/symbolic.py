@@ -1,0 +1,1236 @@
+"""Closed-form (symbolic) solutions of small chains with sympy.
+
+For a chain of at most a few dozen states, :func:`solve_symbolic` gives every
+state probability ``p_k(t)`` as an exact *exponential polynomial*
+``Σ_i c_i t^{n_i} exp(-a_i t)`` in the time ``t`` and in named rate symbols:
+one ``lambda_<component>_<mode>`` per failure mode and one
+``mu_<component>_<mode>`` per repairable mode [Agte2010]_. This is the form of
+solution SHARPE gives for Markov chains [Sahner1996]_; here the exponents and
+coefficients are rational functions of the rate *symbols*, not numbers, so the
+formulas hold for any rates and can be differentiated with respect to each.
+
+Assumptions and methods
+-----------------------
+* The generator is linear in the rates: every transition rate is an exact
+  rational multiple (units still working, cascade probabilities) of one mode's
+  failure or repair rate. The multiples are recovered from the chain as
+  rationals.
+* **No repair (the transition graph is a DAG).** The states are solved in
+  topological order by the variation-of-constants formula
+  ``p_k(t) = δ_k0 e^{-q_k t} + Σ_j r_jk ∫_0^t e^{-q_k (t-s)} p_j(s) ds``,
+  where ``q_k`` is the exit rate of state ``k`` and ``r_jk`` the rate ``j -> k``.
+  The integral of an exponential polynomial is again one (SHARPE's closed form,
+  [Sahner1996]_); equal exponents ("resonance") give ``t^n e^{-q t}`` terms.
+  Arithmetic is exact, in the field of rational functions of the rate symbols.
+* **With repair (cycles).** The Laplace transform ``p̂(s) = p(0) (sI - Q)^{-1}``
+  is solved fraction-free over ``QQ[s, rates]``; each ``p̂_k`` is expanded in
+  partial fractions by residues and transformed back. This needs every pole to
+  be a rational function of the rates (the denominator must split into factors
+  linear in ``s``), which holds for independent repairable components but not
+  in general (e.g. repair together with truncation); otherwise
+  :class:`SymbolicError` says so.
+* Closed forms are exact but, evaluated in floating point, a difference of
+  nearly equal exponentials loses relative accuracy when ``λ t`` is tiny; for
+  such numbers prefer :func:`markovsys.solve`, or evaluate the formula with
+  ``mpmath`` (``sympy.lambdify(..., modules="mpmath")``).
+
+Examples
+--------
+>>> import markovsys as ms
+>>> spec = ms.loads_spec('''
+... markovsys: 1
+... name: two
+... components:
+...   - {name: a, modes: [{name: failed, rate: 1.0e-3}]}
+...   - {name: b, modes: [{name: failed, rate: 2.0e-3}]}
+... ''')
+>>> sol = ms.solve_symbolic(ms.build_chain(spec))
+>>> sol.probability("nominal")
+exp(-lambda_a_failed*t)*exp(-lambda_b_failed*t)
+>>> sol.probability("a.failed")
+(1 - exp(-lambda_a_failed*t))*exp(-lambda_b_failed*t)
+
+References
+----------
+.. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, "A Simulation-based Design
+   Model for Analysis and Optimization of Multi-State Aircraft Performance",
+   AIAA 2010-2997.
+.. [Sahner1996] R. A. Sahner, K. S. Trivedi, A. Puliafito, "Performance and
+   Reliability Analysis of Computer Systems: An Example-Based Approach Using the
+   SHARPE Software Package", Kluwer, 1996 (exponential polynomials).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Callable, Iterable, Mapping, Sequence
+
+import numpy as np
+import sympy
+from sympy import QQ
+from sympy.polys.matrices import DomainMatrix
+
+from .chain import Chain
+from .errors import SolverError
+
+__all__ = [
+    "SymbolicError",
+    "RateSymbol",
+    "SymbolicSolution",
+    "solve_symbolic",
+    "format_symbolic",
+    "MAX_STATES",
+    "MAX_REPAIR_STATES",
+]
+
+#: Default limit on the number of states of a chain solved symbolically.
+MAX_STATES = 40
+
+#: Default limit for chains with repair (cycles), solved through the Laplace
+#: transform: fraction-free elimination over ``QQ[s, rates]`` grows quickly.
+MAX_REPAIR_STATES = 16
+
+#: The time symbol of every solution.
+T = sympy.Symbol("t", nonnegative=True)
+
+_FORMATS = ("text", "latex", "markdown")
+
+
+class SymbolicError(SolverError):
+    """A closed-form solution cannot be given (chain too large, or no closed form)."""
+
+
+@dataclass(frozen=True)
+class RateSymbol:
+    """A rate symbol and what it stands for.
+
+    Attributes
+    ----------
+    symbol : sympy.Symbol
+        ``lambda_<component>_<mode>`` or ``mu_<component>_<mode>`` (positive).
+    mode : str
+        The mode key ``component.mode``.
+    kind : {"failure", "repair"}
+    value : float
+        The rate in the spec, per ``Spec.time_unit``.
+    """
+
+    symbol: sympy.Symbol
+    mode: str
+    kind: str
+    value: float
+
+    @property
+    def latex(self) -> str:
+        """LaTeX name, e.g. ``\\lambda_{\\mathrm{rudder.stuck}}``."""
+        base = r"\lambda" if self.kind == "failure" else r"\mu"
+        return base + r"_{\mathrm{" + self.mode.replace("_", r"\_") + "}}"
+
+
+@dataclass(frozen=True, eq=False)
+class SymbolicSolution:
+    """Closed-form state probabilities of a chain.
+
+    Attributes
+    ----------
+    chain : Chain
+    t : sympy.Symbol
+        The time (in ``chain.spec.time_unit``).
+    labels : tuple of str
+        State labels, by index.
+    probabilities : tuple of sympy.Expr
+        ``p_k(t)``, simplified, by state index.
+    rates : tuple of RateSymbol
+        The symbols, with their modes and spec values.
+    method : str
+        ``"dag"`` (topological integration, no repair), ``"laplace"`` (Laplace
+        transform, repair), or ``"product/dag"``, ``"product/laplace"`` (a product of
+        independent components, each solved by that method).
+    conditions : tuple of sympy.Expr
+        Expressions that must not vanish for the formulas to hold (denominators
+        that can be zero at positive rates); usually empty.
+    """
+
+    chain: Chain
+    t: sympy.Symbol
+    labels: tuple[str, ...]
+    probabilities: tuple[sympy.Expr, ...]
+    rates: tuple[RateSymbol, ...]
+    method: str
+    conditions: tuple[sympy.Expr, ...] = ()
+    # exponential-polynomial terms (a, n, c) of each p_k: c t^n exp(-a t), as sympy
+    # expressions and as {(a, n): _Coef} with a in the ring QQ[rates]
+    _terms: tuple = field(default=(), repr=False)
+    _raw: tuple = field(default=(), repr=False)
+    _field: object = field(default=None, repr=False)
+
+    # ------------------------------------------------------------ symbols
+    @property
+    def symbols(self) -> tuple[sympy.Symbol, ...]:
+        """Every rate symbol, failure rates first then repair rates, in spec order."""
+        return tuple(r.symbol for r in self.rates)
+
+    @property
+    def values(self) -> dict[sympy.Symbol, float]:
+        """``{symbol: spec value}``."""
+        return {r.symbol: r.value for r in self.rates}
+
+    @property
+    def modes(self) -> dict[sympy.Symbol, str]:
+        """``{symbol: mode key}``."""
+        return {r.symbol: r.mode for r in self.rates}
+
+    def symbol(self, mode: str, kind: str = "failure") -> sympy.Symbol:
+        """The symbol of a mode's failure (or repair) rate.
+
+        Raises
+        ------
+        KeyError
+            If the mode has no such rate.
+        """
+        for r in self.rates:
+            if r.mode == mode and r.kind == kind:
+                return r.symbol
+        raise KeyError(f"no {kind} rate for mode {mode!r}; rates: "
+                       f"{[(r.mode, r.kind) for r in self.rates]}")
+
+    # ------------------------------------------------------------ states
+    def probability(self, label: str) -> sympy.Expr:
+        """``p_k(t)`` of the state ``label``."""
+        return self.probabilities[self.chain.index(label)]
+
+    def as_dict(self) -> dict[str, sympy.Expr]:
+        """``{label: p_k(t)}``."""
+        return dict(zip(self.labels, self.probabilities))
+
+    def _check_classes(self, state_classes):
+        if len(state_classes) != len(self.labels):
+            raise SymbolicError(f"{len(state_classes)} classes given for {len(self.labels)} "
+                                "states")
+
+    def class_probabilities(self, state_classes: Sequence[str],
+                            class_names: Iterable[str] | None = None) -> dict[str, sympy.Expr]:
+        """Probability of each class, as in :func:`markovsys.class_probabilities`.
+
+        Parameters
+        ----------
+        state_classes : sequence of str
+            Class of each state, by index.
+        class_names : iterable of str, optional
+            Classes to report, in this order (those without states get 0).
+
+        Returns
+        -------
+        dict of str to sympy.Expr
+        """
+        self._check_classes(state_classes)
+        names = list(dict.fromkeys(class_names if class_names is not None else state_classes))
+        return {name: self._simplify_sum([k for k, c in enumerate(state_classes) if c == name])
+                for name in names}
+
+    def reliability(self, state_classes: Sequence[str], up: Iterable[str]) -> sympy.Expr:
+        """``R(t)``: the probability of the ``up`` classes, as in :func:`markovsys.reliability`.
+
+        Examples
+        --------
+        >>> import markovsys as ms
+        >>> spec = ms.loads_spec('''
+        ... markovsys: 1
+        ... name: pair
+        ... components: [{name: a, count: 2, modes: [{name: failed, rate: 1.0}]}]
+        ... ''')
+        >>> sol = ms.solve_symbolic(ms.build_chain(spec))
+        >>> sol.labels
+        ('nominal', 'a.failed', 'a.failed*2')
+        >>> sol.reliability(["up", "up", "down"], up=["up"])
+        (2 - exp(-lambda_a_failed*t))*exp(-lambda_a_failed*t)
+        """
+        self._check_classes(state_classes)
+        up = set(up)
+        return self._simplify_sum([k for k, c in enumerate(state_classes) if c in up])
+
+    def _simplify_sum(self, states):
+        acc: dict = {}
+        for k in states:
+            for key, c in self._raw[k].items():
+                acc[key] = acc[key] + c if key in acc else c
+        acc = {key: c.reduced() for key, c in acc.items()}
+        return _simplify_terms({key: c for key, c in acc.items() if c}, self._field, self.t,
+                               self._groups())
+
+    def _groups(self):
+        comp = {m.key: m.component for m in self.chain.spec.modes}
+        return {r.symbol: comp[r.mode] for r in self.rates}
+
+    def expected_performance(self, g) -> sympy.Expr:
+        """EG(t), eq. (2) of [Agte2010]_: ``Σ_k p_k(t) G_k``.
+
+        Parameters
+        ----------
+        g : mapping of label to value, or sequence by state index
+            Performance of each state: numbers or sympy expressions (e.g. a
+            symbol ``Ps_k`` per state). States with ``nan`` or ``None``, or
+            missing from the mapping, are unknown and left out (as
+            ``unknown="exclude"`` in :func:`markovsys.expected_performance`).
+
+        Returns
+        -------
+        sympy.Expr
+        """
+        vals = self._per_state(g)
+        total = sympy.Integer(0)
+        for p, v in zip(self.probabilities, vals):
+            if v is not None:
+                total += v * p
+        return total
+
+    def _per_state(self, g):
+        if isinstance(g, Mapping):
+            out = [None] * len(self.labels)
+            for label, v in g.items():
+                try:
+                    out[self.chain.index(label)] = v
+                except KeyError as exc:
+                    raise SymbolicError(str(exc.args[0])) from None
+        else:
+            out = list(g)
+            if len(out) != len(self.labels):
+                raise SymbolicError(f"{len(out)} performance values given for "
+                                    f"{len(self.labels)} states")
+        return [_number(v) for v in out]
+
+    def interval_averages(self, durations: Sequence) -> tuple[tuple[sympy.Expr, ...], ...]:
+        """Time averages of every ``p_k`` over consecutive intervals from ``t = 0``.
+
+        Interval ``m`` spans ``[D_{m-1}, D_m]`` (``D_m`` the sum of the first ``m``
+        durations); its average is ``(1/T_m) ∫ p_k(t) dt``, integrated exactly
+        (the symbolic counterpart of :func:`markovsys.interval_averages`).
+
+        Parameters
+        ----------
+        durations : sequence of number or positive sympy expression
+
+        Returns
+        -------
+        tuple of tuple of sympy.Expr, shape (M, n_states)
+        """
+        ds = [_number(d) for d in durations]
+        if not ds or any(d is None or (d.is_number and not d > 0) for d in ds):
+            raise SymbolicError(f"interval durations must be > 0, got {list(durations)}")
+        out = []
+        lo = sympy.Integer(0)
+        for d in ds:
+            hi = lo + d
+            out.append(tuple(_integrate(terms, lo, hi) / d for terms in self._terms))
+            lo = hi
+        return tuple(out)
+
+    def expected_availability(self, durations: Sequence, g, at_least: Sequence[float]
+                              ) -> sympy.Expr:
+        """EA, eq. (1) of [Agte2010]_, in closed form.
+
+        ``EA = Σ_m A(W_m) T_m / T`` with ``A(W_m) = Σ_{k: G_k >= W_m} p̄_k`` and
+        ``p̄_k`` the exact time average over interval ``m``
+        (:meth:`interval_averages`). The classification needs numbers.
+
+        Parameters
+        ----------
+        durations : sequence, length M
+            ``T_m``.
+        g : sequence by state index, or mapping by label; or a list of M of those
+            Numeric performance of each state (per interval if the intervals test
+            different metrics); ``nan``/``None`` is unknown, never available.
+        at_least : sequence of float, length M
+            ``W_m``.
+
+        Returns
+        -------
+        sympy.Expr
+        """
+        avgs = self.interval_averages(durations)
+        m_count = len(avgs)
+        if len(at_least) != m_count:
+            raise SymbolicError(f"need one requirement per interval; got {len(at_least)} for "
+                                f"{m_count} intervals")
+        per_interval = (not isinstance(g, Mapping) and len(g) == m_count and len(g) > 0
+                        and not isinstance(g[0], (int, float, sympy.Basic, type(None))))
+        gs = [self._per_state(g[m] if per_interval else g) for m in range(m_count)]
+        ds = [_number(d) for d in durations]
+        total = sympy.Integer(0)
+        for m in range(m_count):
+            w = float(at_least[m])
+            a = sympy.Integer(0)
+            for k, v in enumerate(gs[m]):
+                if v is None:
+                    continue
+                if not v.is_number:
+                    raise SymbolicError(f"EA needs numeric performance to classify states; "
+                                        f"state {self.labels[k]!r} has {v}")
+                if float(v) >= w:
+                    a += avgs[m][k]
+            total += a * ds[m]
+        return total / sum(ds, sympy.Integer(0))
+
+    # ------------------------------------------------------------ calculus
+    def derivatives(self, expr, simplify: bool = False) -> dict[sympy.Symbol, sympy.Expr]:
+        """Partial derivatives ``∂expr/∂rate`` for every rate symbol (``sympy.diff``).
+
+        Parameters
+        ----------
+        expr : sympy.Expr
+            A probability, class probability, EG or EA of this solution.
+        simplify : bool
+            Factor each derivative (slower, nicer to read).
+
+        Returns
+        -------
+        dict of sympy.Symbol to sympy.Expr
+        """
+        out = {}
+        for s in self.symbols:
+            d = sympy.diff(expr, s)
+            out[s] = sympy.factor(d) if simplify else d
+        return out
+
+    def lambdify(self, expr) -> Callable:
+        """A numpy function ``f(t, *rates)`` of ``expr`` (rates in :attr:`symbols` order).
+
+        ``expr`` may be one expression or a list of them.
+        """
+        return sympy.lambdify((self.t, *self.symbols), expr, modules="numpy")
+
+    def evaluate(self, expr, t=0.0, rates: Mapping | None = None) -> np.ndarray:
+        """Evaluate ``expr`` at times ``t`` with the spec's rates (or overrides).
+
+        Parameters
+        ----------
+        expr : sympy.Expr or list of sympy.Expr
+        t : float or array
+        rates : mapping, optional
+            Overrides, keyed by symbol, symbol name or mode key (a mode key
+            means its failure rate).
+
+        Returns
+        -------
+        ndarray
+            Shape of ``t`` (one row per expression for a list).
+
+        Raises
+        ------
+        SymbolicError
+            If one of :attr:`conditions` vanishes at these rates.
+
+        Examples
+        --------
+        >>> import markovsys as ms
+        >>> spec = ms.loads_spec('''
+        ... markovsys: 1
+        ... name: one
+        ... components: [{name: a, modes: [{name: failed, rate: 0.5}]}]
+        ... ''')
+        >>> sol = ms.solve_symbolic(ms.build_chain(spec))
+        >>> float(sol.evaluate(sol.probability("nominal"), 2.0))  # exp(-1)
+        0.36787944117144233
+        """
+        vals = self._rate_values(rates)
+        for c in self.conditions:
+            v = float(c.subs(vals))
+            if abs(v) <= 1e-12 * max(1.0, *(abs(x) for x in vals.values())):
+                raise SymbolicError(f"the closed form is singular at these rates: {c} = 0; "
+                                    "perturb the rates or use the numerical solver")
+        f = self.lambdify(expr)
+        tt = np.asarray(t, dtype=float)
+        res = f(tt, *(vals[s] for s in self.symbols))
+        if isinstance(expr, (list, tuple)):
+            return np.array([np.broadcast_to(np.asarray(r, dtype=float), tt.shape)
+                             for r in res])
+        return np.array(np.broadcast_to(np.asarray(res, dtype=float), tt.shape))
+
+    def _rate_values(self, rates):
+        vals = self.values
+        if rates:
+            by_name = {s.name: s for s in self.symbols}
+            for key, v in rates.items():
+                if isinstance(key, sympy.Symbol) and key in vals:
+                    vals[key] = float(v)
+                elif isinstance(key, str) and key in by_name:
+                    vals[by_name[key]] = float(v)
+                elif isinstance(key, str):
+                    try:
+                        vals[self.symbol(key)] = float(v)
+                    except KeyError:
+                        raise SymbolicError(f"unknown rate {key!r}; known: "
+                                            f"{sorted(by_name)}") from None
+                else:
+                    raise SymbolicError(f"unknown rate {key!r}; known: {sorted(by_name)}")
+        return vals
+
+
+# ---------------------------------------------------------------- helpers
+def _number(v):
+    """A sympy value for a number or expression; ``None`` for unknown (None/nan)."""
+    if v is None:
+        return None
+    if isinstance(v, sympy.Basic):
+        return v
+    if isinstance(v, (int, np.integer)):
+        return sympy.Integer(int(v))
+    x = float(v)
+    if math.isnan(x):
+        return None
+    if not math.isfinite(x):
+        raise SymbolicError(f"values must be finite, got {v!r}")
+    if x.is_integer() and abs(x) < 2 ** 53:
+        return sympy.Integer(int(x))
+    return sympy.Float(x)
+
+
+def _exact(x: float) -> sympy.Rational:
+    """The rational a float coefficient stands for (``0.6000000000000001`` -> 3/5)."""
+    r = Fraction(x).limit_denominator(10 ** 9)
+    if abs(float(r) - x) <= 1e-13 * abs(x):
+        return sympy.Rational(r.numerator, r.denominator)
+    r = Fraction(x)
+    return sympy.Rational(r.numerator, r.denominator)
+
+
+def _symbol_names(spec):
+    """``lambda_comp_mode`` names, disambiguated with ``__`` where two would collide."""
+    plain = {m.key: f"{m.component}_{m.name}" for m in spec.modes}
+    seen: dict[str, int] = {}
+    for v in plain.values():
+        seen[v] = seen.get(v, 0) + 1
+    return {m.key: (plain[m.key] if seen[plain[m.key]] == 1 else f"{m.component}__{m.name}")
+            for m in spec.modes}
+
+
+def _rate_symbols(chain: Chain) -> tuple[RateSymbol, ...]:
+    spec = chain.spec
+    names = _symbol_names(spec)
+    fails, reps = [], []
+    for m in spec.modes:
+        fails.append(RateSymbol(sympy.Symbol(f"lambda_{names[m.key]}", positive=True),
+                                m.key, "failure", m.rate_per_time_unit))
+        if m.repair_rate_per_time_unit:
+            reps.append(RateSymbol(sympy.Symbol(f"mu_{names[m.key]}", positive=True),
+                                   m.key, "repair", m.repair_rate_per_time_unit))
+    return tuple(fails + reps)
+
+
+def _symbolic_transitions(chain: Chain, rates: tuple[RateSymbol, ...]):
+    """Off-diagonal generator entries ``{(i, j): coefficient * symbol}`` as sympy exprs."""
+    spec = chain.spec
+    sym = {(r.mode, r.kind): r.symbol for r in rates}
+    s = chain.space
+    edges: dict[tuple[int, int], sympy.Expr] = {}
+    for i, j, rate, kind, m in zip(s.rows, s.cols, s.rates, s.kinds, s.mode_of):
+        i, j = int(i), int(j)
+        if i == j:
+            continue
+        mode = spec.modes[int(m)]
+        if kind == 0:
+            base, x = mode.rate_per_time_unit, sym[(mode.key, "failure")]
+        else:
+            base, x = mode.repair_rate_per_time_unit, sym[(mode.key, "repair")]
+        edges[(i, j)] = edges.get((i, j), 0) + _exact(float(rate) / base) * x
+    return edges
+
+
+def _topological_order(n, edges):
+    """Kahn's algorithm; ``None`` if the graph has a cycle."""
+    indeg = [0] * n
+    succ: list[list[int]] = [[] for _ in range(n)]
+    for i, j in edges:
+        succ[i].append(j)
+        indeg[j] += 1
+    ready = [k for k in range(n) if indeg[k] == 0]
+    order = []
+    while ready:
+        k = ready.pop()
+        order.append(k)
+        for j in succ[k]:
+            indeg[j] -= 1
+            if indeg[j] == 0:
+                ready.append(j)
+    return order if len(order) == n else None
+
+
+class _Coef:
+    """A coefficient ``num / Π f^e``: a polynomial of the rates over a product of known
+    irreducible factors (``den`` maps monic factor -> exponent).
+
+    Sums bring terms to the common denominator by multiplying with the missing
+    factors, and :meth:`reduced` divides the known factors out again, so no
+    multivariate gcd is ever computed (sympy's heuristic gcd is what makes a
+    rational-function field too slow beyond a dozen states).
+    """
+
+    __slots__ = ("num", "den")
+
+    def __init__(self, num, den=None):
+        self.num = num
+        self.den = den or {}
+
+    def __bool__(self):
+        return bool(self.num)
+
+    def __add__(self, other):
+        if not other.num:
+            return self
+        if not self.num:
+            return other
+        den = dict(self.den)
+        for f, e in other.den.items():
+            den[f] = max(den.get(f, 0), e)
+        a, b = self.num, other.num
+        for f, e in den.items():
+            da, db = e - self.den.get(f, 0), e - other.den.get(f, 0)
+            if da:
+                a = a * f ** da
+            if db:
+                b = b * f ** db
+        return _Coef(a + b, den)
+
+    def times(self, other):
+        """The product with another :class:`_Coef`."""
+        den = dict(self.den)
+        for f, e in other.den.items():
+            den[f] = den.get(f, 0) + e
+        return _Coef(self.num * other.num, den)
+
+    def scaled(self, poly):
+        """The product with a polynomial."""
+        return _Coef(self.num * poly, self.den)
+
+    def reduced(self):
+        """Divide the numerator by the denominator's factors wherever it can."""
+        num = self.num
+        if not num:
+            return _Coef(num)
+        den = {}
+        for f, e in self.den.items():
+            while e:
+                q, r = num.div(f)
+                if r:
+                    break
+                num, e = q, e - 1
+            if e:
+                den[f] = e
+        return _Coef(num, den)
+
+    def numerator_over(self, den):
+        """The numerator over the (larger) denominator ``den``."""
+        num = self.num
+        for f, e in den.items():
+            extra = e - self.den.get(f, 0)
+            if extra:
+                num = num * f ** extra
+        return num
+
+    @classmethod
+    def from_fraction(cls, c, ring):
+        """From an element of ``QQ(rates)`` (denominator factored once)."""
+        num = ring.from_dict(dict(c.numer.terms()))
+        den = {}
+        if not c.denom.is_ground:
+            content, factors = c.denom.factor_list()
+            scale = ring(content)
+            for f, e in factors:
+                f = ring.from_dict(dict(f.terms()))
+                scale = scale * ring(f.LC) ** e
+                den[f.monic()] = den.get(f.monic(), 0) + e
+            num = num.quo_ground(scale.LC)
+        else:
+            num = num.quo_ground(c.denom.LC)
+        return cls(num, den)
+
+
+def _convolution_terms(a, n, q):
+    """Terms of ``∫_0^t e^{-q (t-s)} s^n e^{-a s} ds`` except the one in ``e^{-q t}``.
+
+    With ``d = q - a ≠ 0``, integrating by parts n times gives
+    ``e^{-a t} Σ_{i=0}^{n} (-1)^i n!/(n-i)! t^{n-i} / d^{i+1} - (-1)^n n!/d^{n+1} e^{-q t}``;
+    with ``a = q`` (resonance) the integral is ``t^{n+1}/(n+1) e^{-q t}``
+    ([Sahner1996]_: exponential polynomials are closed under convolution). The
+    ``e^{-q t}`` term (``t^0``) is left out: :func:`_solve_dag` gets it from the
+    initial condition, after the other coefficients have been reduced.
+
+    Returns
+    -------
+    dict of (exponent, power) to _Coef
+    """
+    ring = q.ring
+    if a == q:
+        return {(q, n + 1): _Coef(ring(QQ(1, n + 1)))}
+    d = q - a
+    lead = d.LC
+    f = None if d.is_ground else d.monic()
+    out = {}
+    fact_n = math.factorial(n)
+    for i in range(n + 1):
+        c = ring(QQ((-1) ** i * (fact_n // math.factorial(n - i))) / lead ** (i + 1))
+        out[(a, n - i)] = _Coef(c) if f is None else _Coef(c, {f: i + 1})
+    return out
+
+
+def _solve_dag(order, n, edges, p0, ring):
+    """Exponential-polynomial terms of each state, in topological order (no repair).
+
+    ``p_k(t) = δ_k0 e^{-q_k t} + Σ_j r_jk ∫_0^t e^{-q_k (t-s)} p_j(s) ds``. The
+    coefficients of every exponent but ``q_k`` follow from the convolution; the
+    coefficient of ``e^{-q_k t}`` is then ``p_k(0)`` minus the others at ``t = 0``.
+    Done this way, it is a sum of already reduced coefficients (for independent
+    components ``±1``), not a sum over every ancestor with distinct denominators.
+
+    ``edges`` maps ``(i, j)`` to the rate (a polynomial of the rates); ``p0`` are
+    the initial probabilities (ground polynomials).
+    """
+    exit_rate = [ring.zero] * n
+    preds: list[list] = [[] for _ in range(n)]
+    for (i, j), r in edges.items():
+        exit_rate[i] = exit_rate[i] + r
+        preds[j].append((i, r))
+    terms: list[dict] = [dict() for _ in range(n)]
+    cache: dict = {}
+    for k in order:
+        q = exit_rate[k]
+        acc: dict = {}
+        for j, r in preds[k]:
+            for (a, m), c in terms[j].items():
+                key = (a, m, q)
+                conv = cache.get(key)
+                if conv is None:
+                    conv = cache[key] = _convolution_terms(a, m, q)
+                rc = c.scaled(r)
+                for tk, cc in conv.items():
+                    add = rc.times(cc)
+                    acc[tk] = acc[tk] + add if tk in acc else add
+        out = {tk: c.reduced() for tk, c in acc.items()}
+        tail = _Coef(p0[k])
+        for (a, m), c in out.items():
+            if m == 0 and a != q:
+                tail = tail + _Coef(-c.num, c.den)
+        out[(q, 0)] = tail.reduced()
+        terms[k] = {tk: c for tk, c in out.items() if c}
+    return terms
+
+
+def _eval_at_s(poly, r, kgens, K):
+    """``poly(s = r)`` for a polynomial in ``(s, rates...)`` and ``r`` in ``QQ(rates)``."""
+    total = K.zero
+    for monom, coeff in poly.terms():
+        term = K.convert_from(coeff, QQ)
+        if monom[0]:
+            term = term * r ** monom[0]
+        for g, e in zip(kgens, monom[1:]):
+            if e:
+                term = term * g ** e
+        total = total + term
+    return total
+
+
+def _solve_laplace(n, edges, p0, syms, ring):
+    """Exponential-polynomial terms by residues of ``p(0) (sI - Q)^{-1}`` (with repair).
+
+    The system ``(sI - Q)^T x = p(0)^T`` is solved fraction-free over ``QQ[s, rates]``;
+    for each state, ``x_k = N_k / D_k`` is expanded at each root ``r`` of ``D_k``
+    (of multiplicity ``m``): with ``x_k = G / (s - r)^m``, the inverse transform is
+    ``Σ_i G^{(i)}(r) / i! · t^{m-1-i} / (m-1-i)! · e^{r t}``.
+    """
+    s = sympy.Dummy("s")
+    R = QQ[(s, *syms)]
+    L = QQ.frac_field(s, *syms)
+    K = QQ.frac_field(*syms)
+    kgens = [K.from_sympy(x) for x in syms]
+    exit_rate = [sympy.Integer(0)] * n
+    for (i, _), r in edges.items():
+        exit_rate[i] += r
+    rows = [[R.zero] * n for _ in range(n)]
+    for k in range(n):
+        rows[k][k] = R.from_sympy(s + exit_rate[k])
+    for (i, j), r in edges.items():
+        rows[j][i] = rows[j][i] - R.from_sympy(r)
+    A = DomainMatrix(rows, (n, n), R)
+    b = DomainMatrix([[R.from_sympy(v)] for v in p0], (n, 1), R)
+    xnum, den = A.solve_den(b)
+    _, factors = den.factor_list()
+    s_factors = [f for f, _ in factors if f.degree(0) > 0]
+    for f in s_factors:
+        if f.degree(0) > 1:
+            raise SymbolicError(
+                "no closed form with rational exponents: the characteristic polynomial of the "
+                f"generator has an irreducible factor of degree {f.degree(0)} in s, so some "
+                "eigenvalues are not rational functions of the rates (typical when repair is "
+                "combined with truncation, cascades or an unrepaired mode of the same "
+                "component); use the numerical solver markovsys.solve")
+    sL = L.from_sympy(s)
+    terms: list[dict] = []
+    column = [row[0] for row in xnum.to_list()]
+    for k in range(n):
+        num, q = column[k].cancel(den)
+        acc: dict = {}
+        rest = q
+        for f in s_factors if num else ():
+            m = 0
+            while True:
+                quo, rem = rest.div(f)
+                if rem:
+                    break
+                rest, m = quo, m + 1
+            if m == 0:
+                continue
+            # f = alpha s + beta has the root r = -beta/alpha
+            alpha = K.from_sympy(R.to_sympy(f.coeff_wrt(0, 1)))
+            beta = K.from_sympy(R.to_sympy(f.coeff_wrt(0, 0)))
+            root = -beta / alpha
+            if not root.denom.is_ground:
+                raise SymbolicError(f"internal: the pole {K.to_sympy(root)} is not a "
+                                    "polynomial of the rates")
+            g = L.from_sympy(R.to_sympy(num)) / L.from_sympy(R.to_sympy(q.exquo(f ** m)))
+            a = ring.from_dict(dict((-root).numer.terms())).quo_ground((-root).denom.LC)
+            for i in range(m):
+                numer = _eval_at_s(_as_ring(g.numer, R), root, kgens, K)
+                denom = _eval_at_s(_as_ring(g.denom, R), root, kgens, K)
+                coeff = numer / denom / alpha ** m / (math.factorial(i)
+                                                      * math.factorial(m - 1 - i))
+                key = (a, m - 1 - i)
+                c = _Coef.from_fraction(coeff, ring)
+                acc[key] = (acc[key] + c).reduced() if key in acc else c
+                if i + 1 < m:
+                    g = g.diff(sL)
+        if num and rest.degree(0) > 0:
+            raise SymbolicError("internal: a pole of the resolvent was not found among the "
+                                "factors of its denominator")
+        terms.append({tk: c for tk, c in acc.items() if c})
+    return terms
+
+
+def _as_ring(poly, R):
+    """A polynomial of ``QQ(s, rates)``'s ring as an element of ``R = QQ[s, rates]``."""
+    return R.ring.from_dict(dict(poly.terms()))
+
+
+def _linear_exponent(a, n_syms):
+    """Integer coefficients ``c`` with ``a = Σ c_i x_i``, ``c_i >= 0``; ``None`` otherwise.
+
+    ``exp(-a t)`` is then the monomial ``Π E_i^{c_i}`` in ``E_i = exp(-x_i t)``.
+    """
+    out = [0] * n_syms
+    for monom, coeff in a.terms():
+        if sum(monom) != 1 or coeff <= 0 or coeff != int(coeff):
+            return None
+        out[monom.index(1)] = int(coeff)
+    return out
+
+
+#: Polynomials with more terms are not factored (multivariate factorisation grows fast).
+FACTOR_MAX_TERMS = 64
+
+
+def _factored(poly):
+    """A polynomial of the rates as a sympy product of its irreducible factors."""
+    if poly.is_ground:
+        return QQ.to_sympy(poly.LC) if poly else sympy.Integer(0)
+    if len(poly) > FACTOR_MAX_TERMS:
+        return poly.as_expr()
+    content, factors = poly.factor_list()
+    return sympy.Mul(QQ.to_sympy(content), *[f.as_expr() ** e for f, e in factors])
+
+
+def _den_expr(den):
+    return sympy.Mul(*[f.as_expr() ** e for f, e in den.items()])
+
+
+def _coefficient(c):
+    """A :class:`_Coef` as a sympy expression, numerator factored."""
+    return _factored(c.num) / _den_expr(c.den)
+
+
+def _sum_form(raw, t):
+    return sympy.Add(*[_coefficient(c) * t ** n * sympy.exp(-(t * a.as_expr()))
+                       for (a, n), c in raw.items()])
+
+
+def _simplify_terms(raw, ring, t, groups: Mapping[sympy.Symbol, str]):
+    """The shorter of the factored form and the sum of factored terms.
+
+    The factored form writes ``exp(-x t)`` as a generator ``E_x`` so that the
+    exponential polynomial becomes a polynomial in ``t``, the ``E_x`` and the
+    rates, multiplied by the common denominator of its coefficients, and
+    factors it over QQ (for independent components the result is a product of
+    one factor per component); the exponentials of one component are then
+    merged back into one.
+    """
+    if not raw:
+        return sympy.Integer(0)
+    simple = _sum_form(raw, t)
+    syms = list(ring.symbols)
+    ns = len(syms)
+    exps = {a: _linear_exponent(a, ns) for a, _ in raw}
+    others = [a for a, v in exps.items() if v is None]
+    e_syms = [sympy.Dummy(f"E_{x}") for x in syms]
+    f_syms = [sympy.Dummy("F") for _ in others]
+    P, *_ = _ring([t, *e_syms, *f_syms, *syms])
+    den: dict = {}
+    for c in raw.values():
+        for f, e in c.den.items():
+            den[f] = max(den.get(f, 0), e)
+    coeffs: dict = {}
+    for (a, n), c in raw.items():
+        part = exps[a]
+        if part is None:
+            part = [0] * ns
+            hot = [1 if o == a else 0 for o in others]
+        else:
+            hot = [0] * len(others)
+        for monom, coeff in c.numerator_over(den).terms():
+            key = (n, *part, *hot, *monom)
+            coeffs[key] = coeffs.get(key, 0) + coeff
+    poly = P.from_dict({k: v for k, v in coeffs.items() if v})
+    if len(poly) > FACTOR_MAX_TERMS:
+        return simple
+    content, factors = poly.factor_list()
+    back = {e: sympy.exp(-(t * x)) for x, e in zip(syms, e_syms)}
+    back.update({f: sympy.exp(-(t * a.as_expr())) for a, f in zip(others, f_syms)})
+    fac = sympy.Mul(QQ.to_sympy(content), *[f.as_expr().xreplace(back) ** e
+                                           for f, e in factors]) / _den_expr(den)
+    fac = _positive_factors(_group_exponentials(fac, t, groups))
+    # products of exponentials count as one exponential: exp(-a t) exp(-b t) is the
+    # readable form for independent components
+    size = sympy.count_ops(sympy.powsimp(fac, combine="exp"))
+    return fac if size <= sympy.count_ops(simple) + 1 else simple
+
+
+def _ring(symbols):
+    from sympy.polys.rings import ring
+
+    return ring(symbols, QQ)
+
+
+def _positive_factors(expr):
+    """``-(-1 + e)`` -> ``(1 - e)``: flip the factors of a product whose constant is negative."""
+    if expr.is_Pow:
+        expr = sympy.Mul(1, expr, evaluate=False)
+    if not expr.is_Mul:
+        return expr
+    sign, args = 1, []
+    for a in expr.args:
+        base, power = a.as_base_exp()
+        if base.is_Add and power.is_Integer and power > 0:
+            const, _ = base.as_coeff_Add()
+            if const.is_negative:
+                a = (-base) ** power
+                sign = sign * (-1) ** int(power)
+        args.append(a)
+    return sympy.Mul(sign, *args) if sign == 1 else -sympy.Mul(*args)
+
+
+def _group_exponentials(expr, t, groups):
+    """Merge the ``exp`` factors of each product that belong to the same component."""
+    if not expr.args:
+        return expr
+    args = [_group_exponentials(a, t, groups) for a in expr.args]
+    if not expr.is_Mul:
+        return expr.func(*args)
+    keep, by_group = [], {}
+    for a in args:
+        base, ex = a.as_base_exp()
+        if isinstance(a, sympy.exp) or (base == sympy.E):
+            arg = a.exp if isinstance(a, sympy.exp) else ex
+            comps = {groups.get(x, x) for x in arg.free_symbols - {t}}
+            if len(comps) == 1:
+                by_group.setdefault(next(iter(comps)), []).append(arg)
+                continue
+        keep.append(a)
+    for args_ in by_group.values():
+        keep.append(sympy.exp(sympy.factor(sympy.Add(*args_))))
+    return sympy.Mul(*keep)
+
+
+def _integrate(terms, lo, hi):
+    """``∫_lo^hi Σ c t^n e^{-a t} dt`` exactly (antiderivative of each term)."""
+
+    def anti(a, n, x):
+        if a == 0:
+            return x ** (n + 1) / (n + 1)
+        fact_n = math.factorial(n)
+        poly = sympy.Add(*[sympy.Integer(fact_n // math.factorial(n - i)) * x ** (n - i)
+                           / a ** (i + 1) for i in range(n + 1)])
+        return -sympy.exp(-a * x) * poly
+
+    return sympy.Add(*[c * (anti(a, n, hi) - anti(a, n, lo)) for a, n, c in terms])
+
+
+def _conditions(all_coeffs):
+    """Denominator factors that can vanish at positive rates (mixed-sign coefficients)."""
+    seen = {}
+    for c in all_coeffs:
+        for f in c.den:
+            coeffs = [float(x) for x in f.coeffs()]
+            if all(x > 0 for x in coeffs) or all(x < 0 for x in coeffs):
+                continue
+            seen[f] = True
+    return tuple(f.as_expr() for f in seen)
+
+
+# ---------------------------------------------------------------- public
+def solve_symbolic(chain: Chain, max_states: int = MAX_STATES,
+                   max_repair_states: int = MAX_REPAIR_STATES,
+                   simplify: bool = True) -> SymbolicSolution:
+    """Closed-form state probabilities ``p_k(t)`` of a small chain.
+
+    Parameters
+    ----------
+    chain : Chain
+    max_states : int
+        Refuse chains with more states (closed forms grow with the number of
+        paths; a few dozen states stay fast).
+    max_repair_states : int
+        Refuse chains with repair (cycles) and more states: they are solved
+        through the Laplace transform, whose cost grows faster.
+    simplify : bool
+        Factor each ``p_k`` (for independent components into products of
+        exponentials); ``False`` keeps sums of terms and is faster.
+
+    Returns
+    -------
+    SymbolicSolution
+
+    Raises
+    ------
+    SymbolicError
+        If the chain is larger than the limits, or (with repair) its poles are
+        not rational functions of the rates, with the reason.
+
+    Notes
+    -----
+    Chains without repair are integrated in topological order; chains with
+    repair go through the resolvent ``(sI - Q)^{-1}`` and partial fractions. See
+    the module docstring; the closed forms are SHARPE's exponential polynomials
+    [Sahner1996]_ with symbolic rates [Agte2010]_.
+
+    Examples
+    --------
+    A repairable unit (rates λ = 1, μ = 3 in the spec):
+
+    >>> import markovsys as ms
+    >>> spec = ms.loads_spec('''
+    ... markovsys: 1
+    ... name: unit
+    ... components: [{name: a, modes: [{name: failed, rate: 1.0, repair_rate: 3.0}]}]
+    ... ''')
+    >>> sol = ms.solve_symbolic(ms.build_chain(spec))
+    >>> sol.method, sol.symbols
+    ('laplace', (lambda_a_failed, mu_a_failed))
+    >>> sol.probability("nominal")
+    (lambda_a_failed*exp(-t*(lambda_a_failed + mu_a_failed)) + mu_a_failed)/(lambda_a_failed + mu_a_failed)
+    """
+    if not isinstance(chain, Chain):
+        raise TypeError(f"solve_symbolic needs a markovsys Chain, got {type(chain).__name__}")
+    for name, v in (("max_states", max_states), ("max_repair_states", max_repair_states)):
+        if not isinstance(v, (int, np.integer)) or v < 1:
+            raise SymbolicError(f"{name} must be a positive integer, got {v!r}")
+    n = chain.n_states
+    if n > max_states:
+        raise SymbolicError(
+            f"the chain of {chain.spec.name!r} has {n} states, more than max_states = "
+            f"{max_states} for a closed-form solution; lower state_space.max_events, or pass a "
+            "larger max_states (closed forms grow quickly), or use the numerical solver")
+    rates = _rate_symbols(chain)
+    syms = [r.symbol for r in rates]
+    ring = _ring(syms)[0]
+    groups = {m.key: m.component for m in chain.spec.modes}
+    groups = {r.symbol: groups[r.mode] for r in rates}
+    parts = _independent_parts(chain)
+    if parts is None:
+        raw, method = _solve_raw(chain, rates, ring, max_repair_states)
+        if simplify:
+            probs = tuple(_simplify_terms(tk, ring, T, groups) for tk in raw)
+        else:
+            probs = tuple(_sum_form(tk, T) for tk in raw)
+    else:
+        raw, probs, methods = _solve_product(chain, parts, rates, ring, max_repair_states,
+                                             simplify, groups)
+        method = "product/" + ("laplace" if "laplace" in methods else "dag")
+    # DAG denominators are products of differences of exit rates along paths, which
+    # are positive combinations of the rates: they never vanish
+    conditions = () if method.endswith("dag") else _conditions(
+        [c for terms in raw for c in terms.values()])
+    terms = tuple(tuple((a.as_expr(), m, _coefficient(c)) for (a, m), c in tk.items())
+                  for tk in raw)
+    return SymbolicSolution(chain, T, chain.labels, probs, rates, method, conditions, terms,
+                            tuple(raw), ring)
+
+
+def _solve_raw(chain, rates, ring, max_repair_states):
+    """Raw exponential-polynomial terms of every state of ``chain`` and the method used."""
+    n = chain.n_states
+    edges = _symbolic_transitions(chain, rates)
+    p0 = [_exact(float(v)) if v else sympy.Integer(0) for v in chain.initial]
+    order = _topological_order(n, edges)
+    if order is not None:
+        edges_r = {e: ring.from_expr(r) for e, r in edges.items()}
+        return _solve_dag(order, n, edges_r, [ring.from_expr(v) for v in p0], ring), "dag"
+    if n > max_repair_states:
+        raise SymbolicError(
+            f"the chain of {chain.spec.name!r} has repair (cycles) and {n} states, more than "
+            f"max_repair_states = {max_repair_states} for the Laplace-transform solution; "
+            "lower state_space.max_events, pass a larger max_repair_states, or use the "
+            "numerical solver")
+    return _solve_laplace(n, edges, p0, [r.symbol for r in rates], ring), "laplace"
+
+
+def _independent_parts(chain):
+    """One chain per component when the chain is their product, else ``None``.
+
+    Without cascades, truncation or sequences, and starting from ``nominal``, the
+    components evolve independently, so ``p_state(t) = Π_c p_c(counts_c, t)``
+    (this is what makes repairable systems tractable: each component chain is
+    tiny, while the product has ``Π_c n_c`` states).
+    """
+    from dataclasses import replace
+
+    from .chain import build_chain
+
+    spec = chain.spec
+    if (len(spec.components) < 2 or spec.cascades or chain.truncated is not None
+            or spec.state_space.order != "aggregated" or chain.initial[0] != 1.0):
+        return None
+    options = replace(spec.state_space, max_events=None)
+    return [build_chain(replace(spec, components=(c,), cascades=(), state_space=options))
+            for c in spec.components]
+
+
+def _multiply(t1, t2):
+    out: dict = {}
+    for (a1, n1), c1 in t1.items():
+        for (a2, n2), c2 in t2.items():
+            key = (a1 + a2, n1 + n2)
+            c = c1.times(c2)
+            out[key] = out[key] + c if key in out else c
+    out = {k: c.reduced() for k, c in out.items()}
+    return {k: c for k, c in out.items() if c}
+
+
+def _solve_product(chain, parts, rates, ring, max_repair_states, simplify, groups):
+    """Raw terms and expressions of a product chain from its components' solutions."""
+    solved, methods, offset, slices = [], set(), 0, []
+    for part in parts:
+        raw, method = _solve_raw(part, rates, ring, max_repair_states)
+        methods.add(method)
+        index = {tuple(int(v) for v in row): i for i, row in enumerate(part.space.counts)}
+        width = part.space.counts.shape[1]
+        slices.append((offset, offset + width, index))
+        offset += width
+        if simplify:
+            exprs = [_simplify_terms(tk, ring, T, groups) for tk in raw]
+        else:
+            exprs = [_sum_form(tk, T) for tk in raw]
+        solved.append((raw, exprs))
+    raws, probs = [], []
+    for row in chain.space.counts:
+        acc, expr = None, sympy.Integer(1)
+        for (lo, hi, index), (raw, exprs) in zip(slices, solved):
+            i = index[tuple(int(v) for v in row[lo:hi])]
+            acc = raw[i] if acc is None else _multiply(acc, raw[i])
+            expr = expr * exprs[i]
+        raws.append(acc)
+        probs.append(expr)
+    return raws, tuple(probs), methods
+
+
+def _latex(expr, sol):
+    names = {r.symbol: r.latex for r in sol.rates}
+    return sympy.latex(expr, symbol_names=names)
+
+
+def format_symbolic(sol: SymbolicSolution, fmt: str = "text",
+                    expressions: Mapping[str, sympy.Expr] | None = None) -> str:
+    """The closed forms as plain text, LaTeX or Markdown.
+
+    Parameters
+    ----------
+    sol : SymbolicSolution
+    fmt : {"text", "latex", "markdown"}
+        ``text`` is sympy's plain syntax (copyable into Python), ``latex`` an
+        ``align*`` environment, ``markdown`` a section for the run report
+        (tables with ``$...$`` math).
+    expressions : mapping of str to sympy.Expr, optional
+        Further named results to show, e.g. ``{"R(t)": sol.reliability(...)}``.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> import markovsys as ms
+    >>> spec = ms.loads_spec('''
+    ... markovsys: 1
+    ... name: one
+    ... components: [{name: a, modes: [{name: failed, rate: 0.5}]}]
+    ... ''')
+    >>> print(format_symbolic(ms.solve_symbolic(ms.build_chain(spec))))
+    Closed-form solution of 'one': 2 states, no repair (exact, t in h)
+    rates:
+      lambda_a_failed = 0.5 /h  (a.failed, failure)
+    p[nominal](t) = exp(-lambda_a_failed*t)
+    p[a.failed](t) = 1 - exp(-lambda_a_failed*t)
+    """
+    if fmt not in _FORMATS:
+        raise SymbolicError(f"unknown format {fmt!r}; expected one of {', '.join(_FORMATS)}")
+    spec = sol.chain.spec
+    unit = spec.time_unit
+    how = "no repair" if sol.method.endswith("dag") else "with repair"
+    head = (f"Closed-form solution of {spec.name!r}: {len(sol.labels)} states, {how} "
+            f"(exact, t in {unit})")
+    items = [(f"p[{lab}](t)", lab, p) for lab, p in zip(sol.labels, sol.probabilities)]
+    extra = list((expressions or {}).items())
+    if fmt == "text":
+        lines = [head, "rates:"]
+        lines += [f"  {r.symbol.name} = {r.value:.6g} /{unit}  ({r.mode}, {r.kind})"
+                  for r in sol.rates]
+        lines += [f"{name} = {sympy.sstr(p)}" for name, _, p in items]
+        lines += [f"{name} = {sympy.sstr(e)}" for name, e in extra]
+        if sol.conditions:
+            lines.append("valid where " + ", ".join(f"{c} != 0" for c in sol.conditions))
+        return "\n".join(lines)
+    if fmt == "latex":
+        rows = [rf"p_{{\mathrm{{{_tex_label(lab)}}}}}(t) &= {_latex(p, sol)}"
+                for _, lab, p in items]
+        rows += [rf"\mathrm{{{_tex_label(name)}}} &= {_latex(e, sol)}" for name, e in extra]
+        rate_rows = [rf"{r.latex} &= {_tex_number(r.value)}\ \mathrm{{{unit}}}^{{-1}}"
+                     for r in sol.rates]
+        out = [f"% {head}", r"\begin{align*}"]
+        out.append(" \\\\\n".join(rate_rows + rows))
+        out.append(r"\end{align*}")
+        if sol.conditions:
+            out.append("% valid where " + ", ".join(f"{c} != 0" for c in sol.conditions))
+        return "\n".join(out)
+    # markdown
+    out = [f"**{head}.**", "", "| symbol | mode | kind | value [1/" + unit + "] |",
+           "|---|---|---|---|"]
+    out += [f"| ${r.latex}$ | `{r.mode}` | {r.kind} | {r.value:.6g} |" for r in sol.rates]
+    out += ["", "| state | closed form |", "|---|---|"]
+    out += [f"| `{lab}` | $p(t) = {_md_math(p, sol)}$ |" for _, lab, p in items]
+    out += [f"| {name} | ${_md_math(e, sol)}$ |" for name, e in extra]
+    if sol.conditions:
+        out += ["", "Valid where " + ", ".join(f"${_md_math(c, sol)} \\neq 0$"
+                                             for c in sol.conditions) + "."]
+    return "\n".join(out)
+
+
+def _md_math(expr, sol):
+    return _latex(expr, sol).replace("|", r"\vert ")
+
+
+def _tex_label(label):
+    return label.replace("_", r"\_").replace("*", r"\times ").replace(">", r"\to ")
+
+
+def _tex_number(x):
+    m, _, e = f"{x:.6g}".partition("e")
+    return rf"{m} \times 10^{{{int(e)}}}" if e else m
+
