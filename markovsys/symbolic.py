@@ -30,8 +30,11 @@ Assumptions and methods
   in general (e.g. repair together with truncation); otherwise
   :class:`SymbolicError` says so.
 * Closed forms are exact but, evaluated in floating point, a difference of
-  nearly equal exponentials loses relative accuracy when ``λ t`` is tiny; for
-  such numbers prefer :func:`markovsys.solve`, or evaluate the formula with
+  nearly equal exponentials loses relative accuracy when ``λ t`` is tiny.
+  :meth:`SymbolicSolution.evaluate` writes each factor ``1 - exp(x)`` as
+  ``-expm1(x)``, which keeps products (independent components) accurate; sums of
+  exponentials with rate-dependent coefficients (cascades, sequences) can still
+  cancel, so for such numbers prefer :func:`markovsys.solve`, or evaluate with
   ``mpmath`` (``sympy.lambdify(..., modules="mpmath")``).
 
 Examples
@@ -161,7 +164,7 @@ class SymbolicSolution:
     method: str
     conditions: tuple[sympy.Expr, ...] = ()
     # exponential-polynomial terms (a, n, c) of each p_k: c t^n exp(-a t), as sympy
-    # expressions and as {(a, n): _Coef} with a in the ring QQ[rates]
+    # expressions and as {(a, n): _Coef} with a in the ring QQ[rates] (kept in _field)
     _terms: tuple = field(default=(), repr=False)
     _raw: tuple = field(default=(), repr=False)
     _field: object = field(default=None, repr=False)
@@ -397,8 +400,14 @@ class SymbolicSolution:
     def lambdify(self, expr) -> Callable:
         """A numpy function ``f(t, *rates)`` of ``expr`` (rates in :attr:`symbols` order).
 
-        ``expr`` may be one expression or a list of them.
+        ``expr`` may be one expression or a list of them. Factors ``1 - exp(x)``
+        are evaluated as ``-expm1(x)``, so that products of them (independent
+        components) keep full relative accuracy when ``λ t`` is tiny.
         """
+        if isinstance(expr, (list, tuple)):
+            expr = [_numeric_form(e) for e in expr]
+        else:
+            expr = _numeric_form(expr)
         return sympy.lambdify((self.t, *self.symbols), expr, modules="numpy")
 
     def evaluate(self, expr, t=0.0, rates: Mapping | None = None) -> np.ndarray:
@@ -469,6 +478,25 @@ class SymbolicSolution:
 
 
 # ---------------------------------------------------------------- helpers
+def _numeric_form(expr):
+    """``expr`` with every ``±(1 - exp(x))`` written as ``∓expm1(x)`` (no cancellation)."""
+    from sympy.codegen.cfunctions import expm1
+
+    expr = sympy.sympify(expr)
+
+    def target(e):
+        if not e.is_Add or len(e.args) != 2:
+            return False
+        c, rest = e.as_coeff_Add()
+        return abs(c) == 1 and isinstance(-c * rest, sympy.exp)
+
+    def rewrite(e):
+        c, rest = e.as_coeff_Add()
+        return -c * expm1((-c * rest).args[0])
+
+    return expr.replace(target, rewrite)
+
+
 def _number(v):
     """A sympy value for a number or expression; ``None`` for unknown (None/nan)."""
     if v is None:

@@ -158,13 +158,14 @@ class TestSolveSymbolic:
         assert_rel(sym.sum(axis=1), np.ones(len(TIMES)))
 
     def test_king_air_at_spec_rates(self):
-        # tiny λt: 1 - exp(-λt) loses digits in floating point, but stays within 1e-10
+        # regression: at t = 8 h, λt ~ 1e-5 and 1 - exp(-λt) in floating point lost
+        # 4 digits (7e-12 relative); evaluate() writes it as -expm1(-λt)
         chain = ms.build_chain(ms.load_spec(KING_AIR))
         sol = ms.solve_symbolic(chain)
         times = [8.0, 20000.0, 43800.0]
         num = ms.solve(chain, times=times).probabilities
         sym = sol.evaluate(list(sol.probabilities), np.array(times)).T
-        assert_rel(sym, num, rtol=1e-10)
+        assert_rel(sym, num)
 
     def test_repairable_unit_closed_form(self):
         sol = ms.solve_symbolic(ms.build_chain(ms.loads_spec(UNIT)))
