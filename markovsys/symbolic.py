@@ -248,13 +248,25 @@ class SymbolicSolution:
         >>> sol.labels
         ('nominal', 'a.failed', 'a.failed*2')
         >>> sol.reliability(["up", "up", "down"], up=["up"])
-        (2 - exp(-lambda_a_failed*t))*exp(-lambda_a_failed*t)
+        1 - (1 - exp(-lambda_a_failed*t))**2
         """
         self._check_classes(state_classes)
         up = set(up)
         return self._simplify_sum([k for k, c in enumerate(state_classes) if c in up])
 
     def _simplify_sum(self, states):
+        """``Σ p_k`` over ``states``, or ``1 - Σ`` over the others when that is shorter
+        (``R(t) = 1 - Π_i (1 - e^{-λ_i t})`` for a system lost only when all fail)."""
+        direct = self._sum_of(states)
+        chosen = set(states)
+        rest = [k for k in range(len(self.labels)) if k not in chosen]
+        if len(rest) < len(chosen):
+            complement = 1 - self._sum_of(rest)
+            if sympy.count_ops(complement) < sympy.count_ops(direct):
+                return complement
+        return direct
+
+    def _sum_of(self, states):
         acc: dict = {}
         for k in states:
             for key, c in self._raw[k].items():
