@@ -17,9 +17,23 @@ from .metrics import (availability, class_probabilities, expected_availability,
                       expected_performance, performance_vector, reliability, unknown_probability)
 from .solver import Solution, interval_averages, solve, steady_state
 from .spec import Spec, load_spec, loads_spec, spec_from_mapping
-from .symbolic import SymbolicError, SymbolicSolution, format_symbolic, solve_symbolic
 
 __version__ = "0.1.0"
+
+# sympy takes a while to import: the symbolic verbs load on first use, so that the
+# CLI and every evaluation worker start without it.
+_LAZY = {"SymbolicError": "symbolic", "SymbolicSolution": "symbolic",
+         "format_symbolic": "symbolic", "solve_symbolic": "symbolic"}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
     "Chain", "State", "build_chain",

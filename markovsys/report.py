@@ -30,13 +30,37 @@ import numpy as np
 from .errors import MarkovsysError
 
 __all__ = ["to_dict", "write_report", "summary_text", "markdown", "html_report",
-           "plot_class_probabilities"]
+           "plot_class_probabilities", "closed_form"]
 
 #: States listed in the printed summary (the most probable ones beyond this).
 SUMMARY_MAX_STATES = 40
 
 #: States listed in report.md and report.html (every state is in states.csv and results.json).
 REPORT_MAX_STATES = 1000
+
+#: Chains up to this many states get their closed-form solution in the reports
+#: (chains with repair up to half as many: their partial fractions grow fast).
+CLOSED_FORM_MAX_STATES = 16
+
+
+def closed_form(result, fmt: str = "markdown") -> str | None:
+    """The closed-form p_k(t) and class probabilities of a small chain, or ``None``.
+
+    Uses :func:`markovsys.symbolic.solve_symbolic`; when the chain has no closed
+    form (or is too large for one) the text says why instead.
+    """
+    if result.chain.n_states > CLOSED_FORM_MAX_STATES:
+        return None
+    from .symbolic import SymbolicError, format_symbolic, solve_symbolic
+
+    try:
+        sol = solve_symbolic(result.chain, max_states=CLOSED_FORM_MAX_STATES,
+                             max_repair_states=CLOSED_FORM_MAX_STATES // 2)
+        classes = sol.class_probabilities(result.state_classes)
+        extra = {f"P[{name}](t)": expr for name, expr in classes.items()}
+        return format_symbolic(sol, fmt=fmt, expressions=extra)
+    except SymbolicError as exc:
+        return f"No closed form is given for this chain: {exc}"
 
 
 def _num(v) -> Any:
@@ -238,6 +262,9 @@ def markdown(result) -> str:
     for title, headers, rows, note in _tables(result, REPORT_MAX_STATES):
         parts.append(f"## {title}\n\n{_md_table(headers, rows)}" + (f"\n\n_{note}_" if note
                                                                       else ""))
+    formulas = closed_form(result, "markdown")
+    if formulas:
+        parts.append(f"## Closed form\n\n{formulas}")
     parts.append("Method: behavioural-Markov modelling after J. S. Agte, N. K. Borer, "
                  "O. de Weck, AIAA 2010-2997.")
     return "\n\n".join(parts) + "\n"
@@ -380,6 +407,9 @@ def html_report(result) -> str:
         for name, data in series:
             b64 = base64.b64encode(data).decode("ascii")
             parts.append(f"<img alt='{html.escape(name)}' src='data:image/png;base64,{b64}'>")
+    formulas = closed_form(result, "text")
+    if formulas:
+        parts.append(f"<h2>Closed form</h2><pre>{html.escape(formulas)}</pre>")
     parts.append("<p>Method: behavioural-Markov modelling after J. S. Agte, N. K. Borer, "
                  "O. de Weck, <em>A Simulation-based Design Model for Analysis and Optimization "
                  "of Multi-State Aircraft Performance</em>, AIAA 2010-2997.</p></body></html>")
