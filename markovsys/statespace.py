@@ -132,6 +132,17 @@ class _Model:
             targets = [(index[t.mode], t.units) for t in k.then]
             self.cascades_on.setdefault(index[k.on], []).append((ci, k.probability, targets))
 
+    def reach(self, mode: int) -> list[int]:
+        """The modes a failure in ``mode`` can change: itself and its cascades' targets, transitively."""
+        seen, todo = {mode}, [mode]
+        while todo:
+            for _, _, targets in self.cascades_on.get(todo.pop(), ()):
+                for tm, _ in targets:
+                    if tm not in seen:
+                        seen.add(tm)
+                        todo.append(tm)
+        return sorted(seen)
+
     def working(self, counts, comp):
         return self.comp_count[comp] - sum(counts[m] for m in self.comp_modes[comp])
 
@@ -172,6 +183,26 @@ class _Model:
             else:
                 return
         results.append((prob, tuple(added)))
+
+    def restricted(self, mode: int) -> tuple["_Model", list[int]]:
+        """A copy of the cascade facts reduced to the components a failure in ``mode`` can touch.
+
+        Returns the reduced model (modes renumbered) and the original index of
+        each of its modes, so that :meth:`outcomes_vec` can run on those
+        columns only.
+        """
+        reach = self.reach(mode)
+        comps = sorted({self.comp_of[x] for x in reach})
+        cols = [x for c in comps for x in self.comp_modes[c]]
+        pos = {x: i for i, x in enumerate(cols)}
+        sub = object.__new__(_Model)
+        sub.comp_of = {pos[x]: self.comp_of[x] for x in cols}
+        sub.comp_count = self.comp_count
+        sub.comp_modes = {c: [pos[x] for x in self.comp_modes[c]] for c in comps}
+        sub.cascades_on = {pos[on]: [(ci, p, [(pos[tm], u) for tm, u in targets])
+                                     for ci, p, targets in self.cascades_on[on]]
+                           for on in reach if on in self.cascades_on}
+        return sub, cols
 
     def outcomes_vec(self, counts: np.ndarray, mode: int) -> list:
         """:meth:`outcomes` for many states at once.
@@ -425,17 +456,101 @@ def state_codes(spec: Spec, counts: np.ndarray) -> np.ndarray:
     return _codec(_Model(spec)).encode(np.asarray(counts))
 
 
+class _HashIndex:
+    """Open-addressing hash table ``int64 code -> int64 index`` with vectorised linear probing.
+
+    Multiplicative (Fibonacci) hashing, Knuth, TAOCP vol. 3, 6.4; the table
+    doubles whenever it would be more than half full. Every operation runs
+    over all queries at once, one probe step per round.
+    """
+
+    _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+
+    _FILTER_BITS = 22
+
+    def __init__(self):
+        self._alloc(1 << 10)
+        self.n = 0
+        # a filter on the top hash bits: most absent codes are rejected by one gather
+        self.filter = np.zeros(1 << self._FILTER_BITS, dtype=bool)
+
+    def _alloc(self, size):
+        self.bits = size.bit_length() - 1
+        self.mask = size - 1
+        self.keys = np.full(size, -1, dtype=np.int64)
+        self.vals = np.full(size, -1, dtype=np.int64)
+
+    def _hash(self, codes):
+        with np.errstate(over="ignore"):
+            return codes.astype(np.uint64) * self._GOLDEN
+
+    def _slots(self, codes, h=None):
+        h = self._hash(codes) if h is None else h
+        return (h >> np.uint64(64 - self.bits)).astype(np.int64)
+
+    def _filter_index(self, h):
+        return (h >> np.uint64(64 - self._FILTER_BITS)).astype(np.int64)
+
+    def add(self, codes, idx):
+        # codes: distinct, non-negative, not in the table yet
+        if 2 * (self.n + codes.size) > self.keys.size:
+            old_k, old_v = self.keys[self.keys >= 0], self.vals[self.keys >= 0]
+            size = self.keys.size
+            while 2 * (self.n + codes.size) > size:
+                size *= 2
+            self._alloc(size)
+            self.n = 0
+            if old_k.size:
+                self._insert(old_k, old_v)
+        self._insert(codes, idx)
+
+    def _insert(self, codes, idx):
+        self.n += codes.size
+        h = self._hash(codes)
+        self.filter[self._filter_index(h)] = True
+        slot = self._slots(codes, h)
+        todo = np.arange(codes.size)
+        while todo.size:
+            s = slot[todo]
+            free = self.keys[s] < 0
+            cand = todo[free]
+            self.keys[slot[cand]] = codes[cand]  # on a collision one write wins
+            won = self.keys[slot[cand]] == codes[cand]
+            self.vals[slot[cand[won]]] = idx[cand[won]]
+            todo = np.concatenate([cand[~won], todo[~free]])
+            slot[todo] = (slot[todo] + 1) & self.mask
+
+    def __call__(self, codes):
+        out = np.full(codes.size, -1, dtype=np.int64)
+        h = self._hash(codes)
+        todo = np.flatnonzero(self.filter[self._filter_index(h)])
+        slot = np.zeros(codes.size, dtype=np.int64)
+        slot[todo] = self._slots(codes[todo], h[todo])
+        while todo.size:
+            s = slot[todo]
+            k = self.keys[s]
+            hit = k == codes[todo]
+            out[todo[hit]] = self.vals[s[hit]]
+            todo = todo[~hit & (k >= 0)]
+            slot[todo] = (slot[todo] + 1) & self.mask
+        return out
+
+
 class _Index:
     """Code -> state index, grown level by level; -1 for codes of no state.
 
     A direct table (``int32``) when the code space is at most
-    :data:`_TABLE_MAX_CODES`; else binary search in the sorted codes.
+    :data:`_TABLE_MAX_CODES`; a hash table for larger ``int64`` code spaces;
+    binary search in the sorted codes for Python-integer codes.
     """
 
     def __init__(self, codec: _Codec):
         self.table = None
+        self.hash = None
         if codec.dtype is not object and codec.size <= _TABLE_MAX_CODES:
             self.table = np.full(codec.size, -1, dtype=np.int32)
+        elif codec.dtype is not object:
+            self.hash = _HashIndex()
         self.codes = np.zeros(0, dtype=codec.dtype)  # sorted (search mode)
         self.index = np.zeros(0, dtype=np.int64)
 
@@ -443,6 +558,9 @@ class _Index:
         idx = np.arange(first, first + codes.size, dtype=np.int64)
         if self.table is not None:
             self.table[codes] = idx
+            return
+        if self.hash is not None:
+            self.hash.add(codes, idx)
             return
         codes = np.concatenate([self.codes, codes])
         idx = np.concatenate([self.index, idx])
@@ -458,6 +576,8 @@ class _Index:
     def __call__(self, codes: np.ndarray) -> np.ndarray:
         if self.table is not None:
             return self.table[codes].astype(np.int64)
+        if self.hash is not None:
+            return self.hash(codes)
         if not self.codes.size:
             return np.full(codes.shape[0], -1, dtype=np.int64)
         pos = np.minimum(np.searchsorted(self.codes, codes), self.codes.size - 1)
@@ -481,6 +601,7 @@ def _enumerate_aggregated_vectorized(spec: Spec, model: _Model) -> StateSpace:
     codec = _codec(model)
     dt = codec.dtype
     comp_count = np.array(model.comp_count, dtype=np.int64)
+    restricted = {m: model.restricted(m) for m in model.cascades_on}
     index = _Index(codec)
     # small code spaces: discovery with a mark array instead of np.unique
     marks = np.zeros(codec.size, dtype=bool) if index.table is not None else None
@@ -493,7 +614,8 @@ def _enumerate_aggregated_vectorized(spec: Spec, model: _Model) -> StateSpace:
     level_counts, level_events = [frontier], [np.zeros(1, dtype=np.int64)]
     offset, total = 0, 1
     rows_parts, cols_parts, rate_parts, kind_parts, mode_parts = [], [], [], [], []
-    unresolved = []  # (part number, positions, codes) of targets not found yet
+    unresolved = []  # (part number, positions, codes) of repair targets not found yet
+    to_truncated = []  # (part number, positions) of failures beyond max_events
 
     d = 0
     while frontier.shape[0]:
@@ -509,9 +631,14 @@ def _enumerate_aggregated_vectorized(spec: Spec, model: _Model) -> StateSpace:
                 base = w[sel] * model.rate[m]
                 scodes = frontier_codes[sel]
                 if m in model.cascades_on:
-                    src_counts = frontier[sel]
-                    for rows, after, prob in model.outcomes_vec(src_counts, m):
-                        tcodes = scodes[rows] + codec.encode(after - src_counts[rows])
+                    # expand the cascades on the columns they can touch only
+                    sub, cols = restricted[m]
+                    src_counts = frontier[np.ix_(sel, cols)]
+                    strides = codec.strides[cols]
+                    for rows, after, prob in sub.outcomes_vec(src_counts, cols.index(m)):
+                        change = after - src_counts[rows]
+                        change = change.astype(object if dt is object else np.int64)
+                        tcodes = scodes[rows] + change @ strides
                         level.append((sel[rows], tcodes, base[rows] * prob, 0, m))
                 else:
                     tcodes = scodes + codec.strides[m]
@@ -540,20 +667,33 @@ def _enumerate_aggregated_vectorized(spec: Spec, model: _Model) -> StateSpace:
                 if total > limit:
                     _too_many(spec, total)
                 index.add(new, offset + frontier.shape[0])
-        # resolve this level's transitions
-        for src_rows, tcodes, rates, kind, m in level:
-            keep = rates > 0
-            if not keep.all():
-                src_rows, tcodes, rates = src_rows[keep], tcodes[keep], rates[keep]
+        # resolve this level's transitions (one lookup for the whole level)
+        if level:
+            if not all(bool((p[2] > 0).all()) for p in level):
+                level = [(p[0][p[2] > 0], p[1][p[2] > 0], p[2][p[2] > 0], p[3], p[4])
+                         for p in level]
+            sizes = [p[2].size for p in level]
+            tcodes = np.concatenate([p[1] for p in level])
             cols = index(tcodes)
+            kinds = np.repeat(np.array([p[3] for p in level], dtype=np.int8), sizes)
             lost = np.flatnonzero(cols < 0)
             if lost.size:
-                unresolved.append((len(cols_parts), lost, tcodes[lost]))
-            rows_parts.append(src_rows.astype(np.int64) + offset)
+                # a failure target not known now has more than d + 1 events, and
+                # d + 1 > max_events: it goes to truncated. A repair target may
+                # still be found at a later level: look it up again at the end.
+                repair = kinds[lost] == 1
+                if repair.any():
+                    unresolved.append((len(cols_parts), lost[repair], tcodes[lost[repair]]))
+                if not repair.all():
+                    to_truncated.append((len(cols_parts), lost[~repair]))
+            del tcodes
+            rows = np.concatenate([p[0] for p in level]).astype(np.int64, copy=False)
+            rows += offset
+            rows_parts.append(rows)
             cols_parts.append(cols)
-            rate_parts.append(rates)
-            kind_parts.append(np.full(rates.size, kind, dtype=np.int8))
-            mode_parts.append(np.full(rates.size, m, dtype=np.int64))
+            rate_parts.append(np.concatenate([p[2] for p in level]))
+            kind_parts.append(kinds)
+            mode_parts.append(np.repeat(np.array([p[4] for p in level], dtype=np.int64), sizes))
         del level
         offset += frontier.shape[0]
         if not new.size:
@@ -564,7 +704,9 @@ def _enumerate_aggregated_vectorized(spec: Spec, model: _Model) -> StateSpace:
         level_events.append(np.full(new.size, d, dtype=np.int64))
 
     n = offset
-    truncated = None
+    truncated = n if to_truncated else None
+    for part, lost in to_truncated:
+        cols_parts[part][lost] = n
     for part, lost, codes in unresolved:
         cols = index(codes)
         cols[cols < 0] = n

@@ -95,6 +95,18 @@ class TestVectorizedEnumeration:
     def test_equals_reference_with_rich_cascades(self, mapping):
         assert_same_space(ms.spec_from_mapping(mapping))
 
+    @settings(max_examples=60, deadline=None,
+              suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+    @given(cascade_specs())
+    def test_hash_index_equals_reference(self, mapping):
+        # large code spaces use the hash table instead of the direct one: force it
+        from unittest import mock
+
+        import markovsys.statespace as statespace
+
+        with mock.patch.object(statespace, "_TABLE_MAX_CODES", 0):
+            assert_same_space(ms.spec_from_mapping(mapping))
+
     @settings(max_examples=20, deadline=None,
               suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
     @given(spec_mappings(order="sequence", max_components=3))
