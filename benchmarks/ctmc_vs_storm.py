@@ -195,7 +195,8 @@ def main(argv=None) -> int:
         for name in args.models:
             ours = run_worker("ours", name, tmp)
             total = ours["build"] + ours["solve"]
-            line = (f"{name.replace(':uniformization', ':unif'):<12} {ours['states']:>9} {ours['transitions']:>10} "
+            label = name.replace(":uniformization", ":unif")
+            line = (f"{label:<12} {ours['states']:>9} {ours['transitions']:>10} "
                     f"{ours['method']:<14} {ours['build']:>7.2f} {ours['solve']:>7.2f} "
                     f"{total:>7.2f} {ours['peak_mb']:>7.0f} |")
             if args.no_storm:

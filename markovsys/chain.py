@@ -14,15 +14,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Mapping
+from typing import TYPE_CHECKING, Mapping
 
-import networkx as nx
 import numpy as np
 import scipy.sparse as sp
 
 from .spec import Spec
 from .statespace import (TRUNCATED, StateSpace, aggregated_label, enumerate_states,
                          sequence_label)
+
+if TYPE_CHECKING:  # networkx is imported when a graph is asked for
+    import networkx as nx
 
 __all__ = ["State", "Chain", "build_chain"]
 
@@ -163,6 +165,8 @@ class Chain:
         edges carry ``rate`` (per time unit) and ``kind`` (``failure`` or
         ``repair``).
         """
+        import networkx as nx
+
         g = nx.DiGraph(name=self.spec.name, time_unit=self.spec.time_unit)
         for st in self.states:
             g.add_node(st.label, index=st.index, failed=dict(st.failed), events=st.events)

@@ -390,7 +390,7 @@ def _solve_sparse(chain: Chain, t: np.ndarray) -> np.ndarray:
 
 
 def _uniformized_transpose(q: sp.csr_matrix) -> tuple[sp.csr_matrix, float]:
-    """``P^T = I + Q^T / Λ`` as CSR (float64, sorted indices) and ``Λ`` (the largest exit rate)."""
+    """``P^T = I + Q^T / Λ`` as CSR (float64, sorted indices) and ``Λ``, the largest exit rate."""
     exit_rates = -q.diagonal()
     lam = float(exit_rates.max()) if exit_rates.size else 0.0
     if lam <= 0.0:
@@ -489,21 +489,29 @@ def _solve_product(chain: Chain, t: np.ndarray) -> np.ndarray:
         first_col.append(col)
         col += len(c.modes)
     out = np.ones((t.size, chain.n_states))
+    solved = {}  # groups equal up to names share their marginal
     for group in independent_groups(spec):
         comps = tuple(spec.components[i] for i in group)
         names = {c.name for c in comps}
-        sub = replace(spec, name=f"{spec.name}[{','.join(c.name for c in comps)}]",
-                      components=comps,
-                      cascades=tuple(k for k in spec.cascades if k.on.split(".")[0] in names),
-                      state_space=replace(spec.state_space, max_events=None),
-                      mission=Mission())
-        sub_chain = build_chain(sub)
-        sub_p = solve(sub_chain, t).probabilities
+        cascades = tuple(k for k in spec.cascades if k.on.split(".")[0] in names)
+        local = {m.key: j for j, m in enumerate(m for c in comps for m in c.modes)}
+        key = (tuple((c.count, tuple((m.rate_per_time_unit, m.repair_rate_per_time_unit)
+                                     for m in c.modes)) for c in comps),
+               tuple((local[k.on], k.probability, tuple((local[x.mode], x.units) for x in k.then))
+                     for k in cascades))
+        if key not in solved:
+            sub = replace(spec, name=f"{spec.name}[{','.join(c.name for c in comps)}]",
+                          components=comps, cascades=cascades,
+                          state_space=replace(spec.state_space, max_events=None),
+                          mission=Mission())
+            sub_chain = build_chain(sub)
+            sub_p = solve(sub_chain, t).probabilities
+            sub_codes = state_codes(sub, sub_chain.space.counts)
+            order = np.argsort(sub_codes, kind="stable")
+            solved[key] = (sub, sub_codes[order], sub_p[:, order])
+        sub, sorted_codes, sorted_p = solved[key]
         cols = [first_col[i] + j for i in group for j in range(len(spec.components[i].modes))]
-        sub_codes = state_codes(sub, sub_chain.space.counts)
-        order = np.argsort(sub_codes, kind="stable")
-        pos = np.searchsorted(sub_codes[order], state_codes(sub, counts[:, cols]))
-        out *= sub_p[:, order[pos]]
+        out *= sorted_p[:, np.searchsorted(sorted_codes, state_codes(sub, counts[:, cols]))]
     return out
 
 

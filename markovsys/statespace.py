@@ -43,12 +43,15 @@ of ``d`` events) with numpy: for each mode, every state of the frontier
 fails at once (an array operation over the frontier), cascades are expanded
 for groups of states that share the same branch of the cascade tree (their
 number depends on the spec, not on the number of states), and new states are
-found with ``np.unique`` on their codes; transitions are collected as code
-pairs and turned into indices at the end (a lookup table when the code space
-is small, binary search otherwise). Codes are ``int64`` when the code space
-fits, Python integers (``object`` arrays, slower) beyond. The breadth-first
+found with a mark array over the codes (``np.unique`` when the code space is
+large), and each level's transitions are turned into indices as soon as the
+next level is known: through a direct code -> index table when the code space
+has at most 2**25 codes, an open-addressing hash table (vectorised linear
+probing) for larger ``int64`` code spaces, binary search for codes beyond
+2**62 (Python integers in ``object`` arrays, slower). The breadth-first
 Python enumeration it replaces is kept as
-:func:`_enumerate_aggregated_reference`, the oracle of the tests.
+:func:`_enumerate_aggregated_reference` (``enumerate_states(spec,
+method="reference")``), the oracle of the tests.
 
 References
 ----------
@@ -133,7 +136,7 @@ class _Model:
             self.cascades_on.setdefault(index[k.on], []).append((ci, k.probability, targets))
 
     def reach(self, mode: int) -> list[int]:
-        """The modes a failure in ``mode`` can change: itself and its cascades' targets, transitively."""
+        """Modes a failure in ``mode`` can change: itself and its cascade targets (transitive)."""
         seen, todo = {mode}, [mode]
         while todo:
             for _, _, targets in self.cascades_on.get(todo.pop(), ()):
