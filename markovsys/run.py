@@ -290,15 +290,16 @@ def run(spec_or_path: Spec | str | os.PathLike, *, out_dir: str | os.PathLike | 
 
 
 # ------------------------------------------------------------------ the CLI command
-def _add(p) -> None:
-    p.add_argument("spec", help="path of the YAML system spec")
-    p.add_argument("--out", metavar="DIR",
-                   help="folder for results.json, states.csv, report.md, report.html "
-                        "(default: results/<spec name>)")
+def add_evaluation_arguments(p) -> None:
+    """Add the options shared by every command that evaluates behavioural models.
+
+    ``run`` and ``study`` take the same executor, cache, timeout and output
+    options; :func:`evaluation_options` turns them into keyword arguments.
+    """
     p.add_argument("--executor", choices=["serial", "processes", "dask"], default="processes",
                    help="how behavioural runs are executed (default: processes, one per core; "
                         "dask starts a local cluster unless --scheduler is given)")
-    p.add_argument("--workers", type=int, metavar="N",
+    p.add_argument("--workers", "--jobs", "-j", dest="workers", type=int, metavar="N",
                    help="worker processes (default: one per core)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="address of a running Dask scheduler (implies --executor dask)")
@@ -309,8 +310,6 @@ def _add(p) -> None:
                    help="per-job timeout in seconds (default: behavior.timeout_s, else 3600)")
     p.add_argument("--retry-failed", action="store_true",
                    help="evaluate again the jobs whose cached result is a failure")
-    p.add_argument("--times", type=float, nargs="+", metavar="T",
-                   help="report times in the spec's time unit (default: mission.times)")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar (default: on a terminal)")
     p.add_argument("--strict", action="store_true",
@@ -318,15 +317,37 @@ def _add(p) -> None:
     p.add_argument("-q", "--quiet", action="store_true", help="print no summary")
 
 
-def _run(args) -> int:
+def evaluation_options(args) -> dict:
+    """Keyword arguments for :func:`run` or :func:`markovsys.study.study` from the options
+    of :func:`add_evaluation_arguments`, checked.
+
+    Raises
+    ------
+    MarkovsysError
+        For a timeout that is not > 0 or fewer than one worker.
+    """
     if args.timeout is not None and not args.timeout > 0:
         raise MarkovsysError(f"--timeout must be > 0 s, got {args.timeout!r}")
     if args.workers is not None and args.workers < 1:
-        raise MarkovsysError(f"--workers must be >= 1, got {args.workers!r}")
-    cache = None if args.no_cache else (args.cache or _USE_DEFAULT)
-    result = run(args.spec, out_dir=args.out, executor=args.executor, workers=args.workers,
-                 scheduler=args.scheduler, cache=cache, timeout_s=args.timeout,
-                 retry_failed=args.retry_failed, times=args.times, progress=args.progress)
+        raise MarkovsysError(f"--workers must be >= 1 (--jobs is the same), got {args.workers!r}")
+    return dict(out_dir=args.out, executor=args.executor, workers=args.workers,
+                scheduler=args.scheduler,
+                cache=None if args.no_cache else (args.cache or _USE_DEFAULT),
+                timeout_s=args.timeout, retry_failed=args.retry_failed, progress=args.progress)
+
+
+def _add(p) -> None:
+    p.add_argument("spec", help="path of the YAML system spec")
+    p.add_argument("--out", metavar="DIR",
+                   help="folder for results.json, states.csv, report.md, report.html "
+                        "(default: results/<spec name>)")
+    p.add_argument("--times", type=float, nargs="+", metavar="T",
+                   help="report times in the spec's time unit (default: mission.times)")
+    add_evaluation_arguments(p)
+
+
+def _run(args) -> int:
+    result = run(args.spec, times=args.times, **evaluation_options(args))
     if not args.quiet:
         from .report import summary_text
 

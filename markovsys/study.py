@@ -93,7 +93,6 @@ References
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import math
 import os
@@ -109,6 +108,7 @@ from .cache import CachedResult, ResultCache, job_key
 from .chain import Chain, build_chain
 from .classify import TRUNCATED, check_metrics, class_names, classify
 from .errors import BehaviorError, EvaluationError, MarkovsysError, SpecError
+from .run import _USE_DEFAULT  # one sentinel for "the default cache beside the spec"
 from .evaluation import EvaluationResult, evaluate, model_ref, plan_jobs
 from .executors import Executor, Task, make_executor
 from .metrics import class_probabilities, expected_availability, expected_performance
@@ -136,7 +136,6 @@ __all__ = [
     "default_study_dir",
 ]
 
-_USE_DEFAULT = object()
 BASELINE = "baseline"
 
 
@@ -930,39 +929,19 @@ def study(spec_or_path: Spec | str | os.PathLike, *, out_dir: str | os.PathLike 
 
 # ------------------------------------------------------------------ the CLI command
 def _add(p) -> None:
+    from .run import add_evaluation_arguments
+
     p.add_argument("spec", help="path of the YAML system spec (with 'behavior' and 'study')")
     p.add_argument("--out", metavar="DIR",
                    help="folder for the tables, plots and reports (default: "
                         "results/<spec name>/study)")
-    p.add_argument("--jobs", "-j", type=int, metavar="N",
-                   help="worker processes (default: one per core)")
-    p.add_argument("--executor", choices=["serial", "processes", "dask"], default="processes",
-                   help="how behavioural runs are executed (default: processes)")
-    p.add_argument("--scheduler", metavar="ADDR",
-                   help="address of a running Dask scheduler (implies --executor dask)")
-    p.add_argument("--cache", metavar="PATH",
-                   help="SQLite result cache (default: <spec>.cache.sqlite beside the spec)")
-    p.add_argument("--no-cache", action="store_true", help="keep no results between runs")
-    p.add_argument("--timeout", type=float, metavar="S",
-                   help="per-run timeout in seconds (default: behavior.timeout_s)")
-    p.add_argument("--retry-failed", action="store_true",
-                   help="run again the jobs whose cached result is a failure")
-    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                   help="progress bar (default: on a terminal)")
-    p.add_argument("--strict", action="store_true",
-                   help="exit with 1 if any behavioural run failed")
-    p.add_argument("-q", "--quiet", action="store_true", help="print no summary")
+    add_evaluation_arguments(p)
 
 
 def _run(args) -> int:
-    if args.timeout is not None and not args.timeout > 0:
-        raise MarkovsysError(f"--timeout must be > 0 s, got {args.timeout!r}")
-    if args.jobs is not None and args.jobs < 1:
-        raise MarkovsysError(f"--jobs must be >= 1, got {args.jobs!r}")
-    cache = None if args.no_cache else (args.cache or _USE_DEFAULT)
-    result = study(args.spec, out_dir=args.out, executor=args.executor, workers=args.jobs,
-                   scheduler=args.scheduler, cache=cache, timeout_s=args.timeout,
-                   retry_failed=args.retry_failed, progress=args.progress)
+    from .run import evaluation_options
+
+    result = study(args.spec, **evaluation_options(args))
     if not args.quiet:
         from .study_report import summary_text
 
