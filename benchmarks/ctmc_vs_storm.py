@@ -28,8 +28,8 @@ components (some with 2 or 3 units) with probabilistic, ``*N``, ``*all`` and
 chained cascades, no repair, truncated at k = 3 and 4 events, at 8 h and
 20,000 h; ``king-air``: ``specs/king-air-200.yaml`` at 8 h and 20,000 h.
 ``MODEL:METHOD`` forces a solve method; the default list ends with
-``indep-16:uniformization``, the general path on a chain ``auto`` solves in
-product form.
+``indep-n:uniformization`` (n = 16, 18, 20), the general path on chains that
+``auto`` solves in product form.
 
 Targets: max |p_ours - p_storm| <= 1e-9 on every state; ours (build + solve)
 <= 0.5 x Storm's (build + check) for chains of 65,536 states or more; n = 20
@@ -58,7 +58,8 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))  # storm_peer
 
 MODELS = ["indep-12", "indep-16", "indep-18", "indep-20", "cascade30-3", "cascade30-4",
-          "king-air", "indep-16:uniformization"]
+          "king-air", "indep-16:uniformization", "indep-18:uniformization",
+          "indep-20:uniformization"]
 RATES = (1e-4, 2e-4, 5e-5)
 TOLERANCE = 1e-9
 
