@@ -491,8 +491,6 @@ class _HashIndex:
         h = self._hash(codes) if h is None else h
         return (h >> np.uint64(64 - self.bits)).astype(np.int64)
 
-    def _filter_index(self, h):
-        return (h >> np.uint64(64 - self._FILTER_BITS)).astype(np.int64)
 
     def add(self, codes, idx):
         # codes: distinct, non-negative, not in the table yet
@@ -510,7 +508,7 @@ class _HashIndex:
     def _insert(self, codes, idx):
         self.n += codes.size
         h = self._hash(codes)
-        self.filter[self._filter_index(h)] = True
+        self.filter[h >> np.uint64(64 - self._FILTER_BITS)] = True
         slot = self._slots(codes, h)
         todo = np.arange(codes.size)
         while todo.size:
@@ -526,16 +524,17 @@ class _HashIndex:
     def __call__(self, codes):
         out = np.full(codes.size, -1, dtype=np.int64)
         h = self._hash(codes)
-        todo = np.flatnonzero(self.filter[self._filter_index(h)])
-        slot = np.zeros(codes.size, dtype=np.int64)
-        slot[todo] = self._slots(codes[todo], h[todo])
-        while todo.size:
-            s = slot[todo]
-            k = self.keys[s]
-            hit = k == codes[todo]
-            out[todo[hit]] = self.vals[s[hit]]
-            todo = todo[~hit & (k >= 0)]
-            slot[todo] = (slot[todo] + 1) & self.mask
+        where = np.flatnonzero(self.filter[h >> np.uint64(64 - self._FILTER_BITS)])
+        del h
+        # probe for the codes that pass the filter only, on compressed arrays
+        want = codes[where]
+        slot = self._slots(want)
+        while where.size:
+            k = self.keys[slot]
+            hit = k == want
+            out[where[hit]] = self.vals[slot[hit]]
+            go_on = ~hit & (k >= 0)
+            where, want, slot = where[go_on], want[go_on], (slot[go_on] + 1) & self.mask
         return out
 
 
