@@ -25,8 +25,10 @@ is the one entry point and picks a method (``method="auto"``):
     steady-state detection (once ``||p P^{k+1} - p P^k||_1`` times the
     remaining number of steps is below :data:`STEADY_STATE_TOLERANCE`, the
     remaining Poisson weight goes to the current vector; Malhotra, Muppala &
-    Trivedi 1994). All terms are non-negative, so it is accurate for stiff
-    chains too; its cost grows with ``Λ t`` unless the chain settles.
+    Trivedi 1994). Each iterate is projected back onto sum 1, and the CSR
+    matrix-vector product runs in row blocks on threads (scipy's kernel
+    releases the GIL). All terms are non-negative, so it is accurate for
+    stiff chains too; its cost grows with ``Λ t`` unless the chain settles.
 ``sparse``
     On request only: ``expm_multiply`` [AlMohy2011]_, which never forms
     ``exp(Q t)``.
