@@ -1,7 +1,12 @@
 """Storm (via stormpy) as an independent reference for transient probabilities.
 
 Shared by the tests and the benchmarks: it reads markovsys' PRISM export, lets
-Storm build the state space and computes ``P=? [F[t,t] phi]`` for every state.
+Storm build the state space and computes ``P=? [F[t,t] phi]`` for every state
+(:func:`storm_transient`, one query per state: small chains only). For large
+chains, :func:`storm_build` (PRISM, states mapped through Storm's state
+valuations read in bulk) or :func:`storm_build_drn` (our generator as DRN, for
+cascades) and :func:`storm_transient_all` (Storm's transient solver for all
+states at once) give the whole distribution in one call per time.
 """
 
 import io
