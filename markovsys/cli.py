@@ -56,10 +56,23 @@ def _validate(args):
     from .chain import build_chain
 
     chain = build_chain(spec)
+    checked = []
+    if spec.behavior is not None:
+        # load the model and let it check its options and design, as `run` does
+        from .evaluation import spec_model
+
+        model, _ = spec_model(spec)
+        checked.append(f"model {model.name!r} version {model.version} loads")
+    if spec.study is not None:
+        from .study import study_config
+
+        study_config(spec)
+        checked.append("study section valid")
     print(f"{args.spec}: valid markovsys spec {spec.name!r}: {len(spec.components)} components, "
           f"{len(spec.modes)} failure modes, {len(spec.cascades)} cascades; "
           f"{chain.n_states} states, {chain.n_transitions} transitions"
-          + (" (with 'truncated')" if chain.truncated is not None else ""))
+          + (" (with 'truncated')" if chain.truncated is not None else "")
+          + "".join(f"; {c}" for c in checked))
     return EXIT_OK
 
 
@@ -149,7 +162,10 @@ def _solve_add(p):
     p.add_argument("--format", choices=["table", "text", "json", "csv", "latex", "markdown"],
                    default="table",
                    help="table/text, json, csv; with --symbolic: text, latex or markdown")
-    p.add_argument("--method", choices=["auto", "dense", "sparse"], default="auto")
+    p.add_argument("--method", default="auto",
+                   choices=["auto", "dense", "product", "uniformization", "sparse"],
+                   help="solver (default auto: dense expm up to 1,200 states, product form "
+                        "for independent groups, else uniformization)")
     p.add_argument("--symbolic", action="store_true",
                    help="print closed-form p_k(t) (small chains only; no numerical solve)")
 
@@ -226,6 +242,10 @@ def main(argv=None) -> int:
         return run(args)
     except MarkovsysError as exc:
         print(f"markovsys {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except (MemoryError, RecursionError, OverflowError) as exc:
+        print(f"markovsys {args.command}: error: the input is too large or too deep to "
+              f"handle ({type(exc).__name__}: {exc}); nothing was written", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print(f"markovsys {args.command}: interrupted", file=sys.stderr)

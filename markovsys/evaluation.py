@@ -293,7 +293,31 @@ def spec_model(spec) -> tuple[BehaviorModel, ModelRef]:
 
     if isinstance(model, TableModel):
         check_table_options(spec.behavior.options, spec)
+    check_spec_design(model, spec)
     return model, ref
+
+
+def check_spec_design(model: BehaviorModel, spec, design: Mapping[str, Any] | None = None):
+    """Let a model reject a bad design before any job runs.
+
+    A model may define ``check_design(self, design, options)`` that raises on a
+    design it cannot evaluate (an unknown variable name, a value out of range).
+    Its message becomes a :class:`SpecError` at ``behavior.design``, so a typo
+    in the spec is reported once, with its line, instead of failing every state.
+    """
+    check = getattr(model, "check_design", None)
+    if check is None:
+        return
+    design = dict(spec.behavior.design if design is None else design)
+    try:
+        check(design, dict(spec.behavior.options))
+    except Exception as exc:  # any error of the model's own check is a design error
+        key = "behavior.design"
+        for name in design:
+            if repr(name) in str(exc) or f"'{name}'" in str(exc):
+                key = f"behavior.design.{name}"
+                break
+        raise spec.error(key, f"model {model.name!r} rejects the design: {exc}") from None
 
 
 def _retry(res: CachedResult, timeout_s: float | None, retry_failed: bool) -> bool:

@@ -554,7 +554,7 @@ class DaskExecutor(Executor):
                     n_workers=n, threads_per_worker=1, processes=processes,
                     dashboard_address=None)
                 self._client = distributed.Client(self._cluster)
-        except (OSError, TimeoutError) as exc:
+        except (OSError, TimeoutError, ValueError, TypeError) as exc:
             if self._cluster is not None:
                 self._cluster.close()
             raise EvaluationError(f"cannot connect to the Dask scheduler {scheduler!r}: "

@@ -26,6 +26,11 @@ with these attributes:
     returns a mapping of metric name to a finite float, or an
     :class:`Evaluation` (metrics plus optional time series for plots).
 
+``check_design(self, design, options)`` (optional)
+    Raises on a design the model cannot evaluate (an unknown variable, a value
+    out of range). It is called once before any job runs, and its message is
+    reported at ``behavior.design`` in the spec.
+
 The ``truncated`` state is never evaluated. A model that raises, returns a
 non-finite metric or runs past the timeout fails that one evaluation only.
 

@@ -326,8 +326,13 @@ def evaluation_options(args) -> dict:
     MarkovsysError
         For a timeout that is not > 0 or fewer than one worker.
     """
-    if args.timeout is not None and not args.timeout > 0:
-        raise MarkovsysError(f"--timeout must be > 0 s, got {args.timeout!r}")
+    if args.timeout is not None and not 0 < args.timeout < 1e9:
+        raise MarkovsysError(f"--timeout must be > 0 s and finite, got "
+                             f"{args.timeout!r}")
+    if args.cache and not args.no_cache:
+        folder = os.path.dirname(os.path.abspath(args.cache))
+        if not os.path.isdir(folder):
+            raise MarkovsysError(f"--cache {args.cache}: the folder {folder} does not exist")
     if args.workers is not None and args.workers < 1:
         raise MarkovsysError(f"--workers must be >= 1 (--jobs is the same), got {args.workers!r}")
     return dict(out_dir=args.out, executor=args.executor, workers=args.workers,

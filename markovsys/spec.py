@@ -369,8 +369,13 @@ def loads_spec(text: str, source: str = "<string>") -> Spec:
         raise SpecError("not a text file (it contains NUL bytes); a spec is a YAML text file",
                         file=source)
     try:
-        data = yaml.load(text, Loader=_SpecLoader)  # a SafeLoader: plain data only
         node = yaml.compose(text, Loader=_SpecLoader)
+        marks: dict[str, tuple[int, int]] = {}
+        if node is not None:
+            _collect_marks(node, "", marks, source, set())
+        data = yaml.load(text, Loader=_SpecLoader)  # a SafeLoader: plain data only
+    except RecursionError:
+        raise SpecError("the YAML is nested too deeply to be a spec", file=source) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
         problem = getattr(exc, "problem", None) or str(exc)
@@ -382,9 +387,6 @@ def loads_spec(text: str, source: str = "<string>") -> Spec:
             line=mark.line + 1 if mark else None,
             column=mark.column + 1 if mark else None,
         ) from None
-    marks: dict[str, tuple[int, int]] = {}
-    if node is not None:
-        _collect_marks(node, "", marks, source)
     if data is None:
         raise SpecError(
             "the spec is empty; expected a mapping with at least 'markovsys: 1', 'name' and "
@@ -408,7 +410,15 @@ def _join(path: str, key) -> str:
     return f"{path}.{key}" if path else str(key)
 
 
-def _collect_marks(node, path, marks, source):
+def _collect_marks(node, path, marks, source, seen_nodes):
+    if id(node) in seen_nodes and isinstance(node, (yaml.MappingNode, yaml.SequenceNode)):
+        # an alias to a collection: specs need none, and following them lets a
+        # small file expand without bound ("billion laughs")
+        raise SpecError("YAML aliases of mappings or lists (*name) are not supported in a "
+                        "spec; write the values out", file=source,
+                        line=node.start_mark.line + 1, column=node.start_mark.column + 1,
+                        key_path=path or None)
+    seen_nodes.add(id(node))
     marks[path] = (node.start_mark.line + 1, node.start_mark.column + 1)
     if isinstance(node, yaml.MappingNode):
         seen = {}
@@ -426,11 +436,11 @@ def _collect_marks(node, path, marks, source):
             seen[key] = knode.start_mark.line + 1
             sub = _join(path, key)
             marks[sub] = (knode.start_mark.line + 1, knode.start_mark.column + 1)
-            _collect_marks(vnode, sub, marks, source)
+            _collect_marks(vnode, sub, marks, source, seen_nodes)
             marks[sub] = (knode.start_mark.line + 1, knode.start_mark.column + 1)
     elif isinstance(node, yaml.SequenceNode):
         for i, item in enumerate(node.value):
-            _collect_marks(item, _join(path, i), marks, source)
+            _collect_marks(item, _join(path, i), marks, source, seen_nodes)
 
 
 def _path_str(parts) -> str:
@@ -467,8 +477,11 @@ def _describe_schema_error(err) -> str:
         if "then" in list(err.absolute_path):
             return (f"expected 'component.mode', optionally with '*N' or '*all', got "
                     f"{err.instance!r}")
-        if isinstance(err.instance, str) and "." in err.validator_value:
+        if list(err.absolute_path)[-1:] == ["on"]:
             return f"expected a reference 'component.mode', got {err.instance!r}"
+        if list(err.absolute_path) == ["name"]:
+            return (f"{err.instance!r} is not a valid spec name (ASCII letters, digits, '_', "
+                    "'.' and '-', starting with a letter or digit)")
         return (f"{err.instance!r} is not a valid name (letters, digits and '_', not starting "
                 "with a digit)")
     if v == "minItems":
@@ -524,11 +537,16 @@ def spec_from_mapping(data: Any, source: str = "<mapping>", _marks=None) -> Spec
             if has_rate == has_mtbf:
                 fail(mpath, "give exactly one of 'rate' (per time unit) and 'mtbf' "
                             f"(in {time_unit}); got {'both' if has_rate else 'neither'}")
+            for key in ("rate", "mtbf", "repair_rate"):
+                val = m.get(key)
+                try:
+                    ok = val is None or (math.isfinite(float(val)) and float(val) < 1e100)
+                except OverflowError:
+                    ok = False
+                if not ok:
+                    fail(f"{mpath}.{key}", f"must be a finite number below 1e100, got "
+                                           f"{str(val)[:40]}")
             rate = float(m["rate"]) if has_rate else 1.0 / float(m["mtbf"])
-            for key, val in (("rate", m.get("rate")), ("mtbf", m.get("mtbf")),
-                             ("repair_rate", m.get("repair_rate"))):
-                if val is not None and not math.isfinite(float(val)):
-                    fail(f"{mpath}.{key}", f"must be a finite number, got {val!r}")
             if not (rate > 0 and math.isfinite(rate)):
                 fail(f"{mpath}.{'rate' if has_rate else 'mtbf'}",
                      f"gives the rate {rate!r}; it must be finite and > 0")

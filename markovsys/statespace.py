@@ -9,9 +9,11 @@ each failed unit of a repairable mode is repaired at ``repair_rate``.
 
 Truncation
 ----------
-The *events* of a state are the fewest failure events that lead to it from
-``nominal`` (a cascade belongs to the event that triggers it; repairs are not
-events). With ``max_events = K`` the enumerated states are those of at most K
+The *events* of a state are the fewest failure events on any path that leads
+to it from ``nominal`` (a cascade belongs to the event that triggers it;
+repairs are not events, so a state reached only through a repair, such as one
+pump repaired while the bus that took all pumps down is still failed, has the
+events of the state it was repaired from). With ``max_events = K`` the enumerated states are those of at most K
 events; in the ``sequence`` order, the sequences whose set of failed modes has
 at most K events. Every transition into a state that is not enumerated goes to
 the absorbing state ``truncated``. Because both orders truncate the same
@@ -30,7 +32,8 @@ State order
 -----------
 Index 0 is ``nominal`` and ``truncated`` (if any) is last. In the
 ``aggregated`` order the states are sorted by their events, and states of
-equal events by their mixed-radix code ``sum_m counts[m] * stride[m]`` with
+equal events by their mixed-radix code (those reached only through repairs
+after the others of their events, by code) ``sum_m counts[m] * stride[m]`` with
 ``stride[0] = 1`` and ``stride[m + 1] = stride[m] * (count of mode m's
 component + 1)``, so mode 0 is the least significant digit (for single-unit
 components ``a, b, c`` the order is ``nominal, a, b, c, a+b, a+c, b+c,
@@ -60,6 +63,7 @@ References
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass
 
@@ -342,6 +346,7 @@ def enumerate_states(spec: Spec, method: str = "auto") -> StateSpace:
         raise ChainError(f"unknown enumeration method {method!r}; expected one of "
                          f"{', '.join(ENUMERATION_METHODS)}")
     model = _Model(spec)
+    _check_size(spec, model)
     if method == "reference":
         agg = _enumerate_aggregated_reference(spec, model)
     else:
@@ -351,15 +356,40 @@ def enumerate_states(spec: Spec, method: str = "auto") -> StateSpace:
     return _enumerate_sequences(spec, model, agg)
 
 
+def _check_size(spec: Spec, model: _Model) -> None:
+    """Refuse before enumerating when even the bound on the states is too large.
+
+    Without ``max_events`` every count vector of the components can be reached,
+    so their number ``prod_c C(count_c + modes_c, modes_c)`` bounds the states;
+    enumerating a huge space level by level would take very long before
+    reaching ``max_states``.
+    """
+    if spec.state_space.max_events is not None:
+        return
+    bound = 1
+    for count, modes in zip(model.comp_count, model.comp_modes):
+        bound *= math.comb(count + len(modes), len(modes))
+        if bound > spec.state_space.max_states:
+            raise ChainError(
+                f"{spec.source}: state_space: the state space of {spec.name!r} may have up to {bound:.3g} states (component "
+                f"counts and modes, no max_events), above max_states = "
+                f"{spec.state_space.max_states}; set state_space.max_events or raise "
+                "state_space.max_states")
+
+
 def _too_many(spec, n):
     raise ChainError(
-        f"the state space of {spec.name!r} exceeds max_states = {spec.state_space.max_states} "
+        f"{spec.source}: state_space: the state space of {spec.name!r} exceeds max_states = {spec.state_space.max_states} "
         f"(reached {n} states); lower state_space.max_events or raise state_space.max_states"
     )
 
 
 def _enumerate_aggregated_reference(spec: Spec, model: _Model) -> StateSpace:
-    """Breadth-first Python enumeration of the aggregated space (the reference)."""
+    """Level-by-level Python enumeration of the aggregated space (the reference).
+
+    Level ``d`` is found from level ``d - 1`` by failures, then closed under
+    repairs (a repair costs no event), so every state gets its fewest events.
+    """
     nm = len(model.keys)
     kmax = spec.state_space.max_events
     limit = spec.state_space.max_states
@@ -368,31 +398,48 @@ def _enumerate_aggregated_reference(spec: Spec, model: _Model) -> StateSpace:
     states = [start]
     events = [0]
     pending = []  # (src, target counts, rate, kind, mode)
-    head = 0
-    while head < len(states):
-        s = states[head]
-        d = events[head]
-        for m in range(nm):
-            w = model.working(s, model.comp_of[m])
-            if w > 0:
-                base = w * model.rate[m]
-                for p, added in model.outcomes(s, m):
+    level_start, d = 0, 0
+    while level_start < len(states):
+        # close level d under repairs: their targets have d events too
+        head = level_start
+        while head < len(states):
+            s = states[head]
+            for m in range(nm):
+                if s[m] > 0 and model.repair[m]:
                     t = list(s)
-                    for a in added:
-                        t[a] += 1
+                    t[m] -= 1
                     t = tuple(t)
-                    pending.append((head, t, base * p, 0, m))
-                    if t not in index and (kmax is None or d + 1 <= kmax):
+                    if t not in index:
                         index[t] = len(states)
                         states.append(t)
-                        events.append(d + 1)
+                        events.append(d)
                         if len(states) > limit:
                             _too_many(spec, len(states))
-            if s[m] > 0 and model.repair[m]:
-                t = list(s)
-                t[m] -= 1
-                pending.append((head, tuple(t), s[m] * model.repair[m], 1, m))
-        head += 1
+            head += 1
+        level_end = len(states)
+        for head in range(level_start, level_end):
+            s = states[head]
+            for m in range(nm):
+                w = model.working(s, model.comp_of[m])
+                if w > 0:
+                    base = w * model.rate[m]
+                    for p, added in model.outcomes(s, m):
+                        t = list(s)
+                        for a in added:
+                            t[a] += 1
+                        t = tuple(t)
+                        pending.append((head, t, base * p, 0, m))
+                        if t not in index and (kmax is None or d + 1 <= kmax):
+                            index[t] = len(states)
+                            states.append(t)
+                            events.append(d + 1)
+                            if len(states) > limit:
+                                _too_many(spec, len(states))
+                if s[m] > 0 and model.repair[m]:
+                    t = list(s)
+                    t[m] -= 1
+                    pending.append((head, tuple(t), s[m] * model.repair[m], 1, m))
+        level_start, d = level_end, d + 1
     return _assemble(states, None, events, pending, index, nm)
 
 
@@ -619,8 +666,29 @@ def _enumerate_aggregated_vectorized(spec: Spec, model: _Model) -> StateSpace:
     unresolved = []  # (part number, positions, codes) of repair targets not found yet
     to_truncated = []  # (part number, positions) of failures beyond max_events
 
+    repairable = [m for m in range(nm) if model.repair[m]]
     d = 0
     while frontier.shape[0]:
+        if repairable:
+            # close the level under repairs: their targets have d events too
+            part, part_codes = frontier, frontier_codes
+            while part.shape[0]:
+                # look up every repair target, then sort only the few that are new
+                found = [index.missing(part_codes[part[:, m] > 0] - codec.strides[m])
+                         for m in repairable]
+                found = [f for f in found if f.size]
+                if not found:
+                    break
+                extra = np.unique(np.concatenate(found))
+                total += extra.size
+                if total > limit:
+                    _too_many(spec, total)
+                index.add(extra, offset + frontier.shape[0])
+                part, part_codes = codec.decode(extra, small), extra
+                frontier_codes = np.concatenate([frontier_codes, extra])
+                frontier = np.concatenate([frontier, part])
+                level_counts[-1] = frontier
+                level_events[-1] = np.full(frontier.shape[0], d, dtype=np.int64)
         discover = kmax is None or d + 1 <= kmax
         working = np.empty((frontier.shape[0], ncomp), dtype=np.int64)
         for c in range(ncomp):

@@ -125,7 +125,8 @@ class TestVectorizedEnumeration:
                              "cascades: [{on: u00.f, then: [u63.f]}]\n"
                              "state_space: {max_events: 1}\n")
         vec = assert_same_space(spec)
-        assert vec.counts.shape[0] == 1 + 64 + 1
+        # nominal, u01..u63 alone, u00+u63 (the cascade), u00 alone (u63 repaired), truncated
+        assert vec.counts.shape[0] == 1 + 63 + 1 + 1 + 1
         assert state_codes(spec, vec.counts[-2:-1]).dtype == object
 
     def test_index_zero_is_nominal_and_truncated_is_last(self):

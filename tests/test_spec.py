@@ -21,6 +21,20 @@ def expected_fragment(path):
     return first[len("# expect: "):]
 
 
+def check_like_validate(path):
+    """What ``markovsys validate`` checks, through the library verbs."""
+    spec = ms.load_spec(path)
+    ms.build_chain(spec)
+    if spec.behavior is not None:
+        from markovsys.evaluation import spec_model
+
+        spec_model(spec)
+    if spec.study is not None:
+        from markovsys.study import study_config
+
+        study_config(spec)
+
+
 class TestLoadSpec:
     def test_king_air_spec_has_the_papers_modes_and_periods(self):
         spec = ms.load_spec(ROOT / "specs" / "king-air-200.yaml")
@@ -87,8 +101,8 @@ cascades:
 class TestMalformedCorpus:
     @pytest.mark.parametrize("path", MALFORMED, ids=lambda p: p.stem)
     def test_library_error_names_the_problem(self, path):
-        with pytest.raises(ms.SpecError) as info:
-            ms.load_spec(path)
+        with pytest.raises(ms.MarkovsysError) as info:
+            check_like_validate(path)
         msg = str(info.value)
         assert expected_fragment(path) in msg
         assert str(path) in msg

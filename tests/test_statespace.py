@@ -152,3 +152,41 @@ class TestProperties:
         for i, row in enumerate(seq.space.counts):
             lumped[:, index[tuple(row)]] += ps[:, i]
         assert np.abs(lumped - pa).max() <= 1e-10
+
+
+class TestRepairReachability:
+    """Regression: states reached only through a repair were sent to ``truncated``."""
+
+    SPEC = """
+components:
+  - {name: bus, modes: [{name: failed, rate: 1.0e-3, repair_rate: 0.1}]}
+  - {name: pump, count: 2, modes: [{name: failed, rate: 1.0e-2, repair_rate: 0.5}]}
+cascades: [{on: bus.failed, then: ['pump.failed*all']}]
+"""
+
+    @pytest.mark.parametrize("method", ["reference", "vectorized"])
+    def test_repairing_a_pump_under_a_failed_bus_is_a_state(self, method):
+        spec = ms.loads_spec("markovsys: 1\nname: t\n" + self.SPEC)
+        chain = ms.build_chain(spec, enumeration=method)
+        assert chain.truncated is None
+        assert "bus.failed+pump.failed" in chain.labels
+        st = chain.state(chain.index("bus.failed+pump.failed"))
+        assert st.events == 1  # one failure event (the bus), then a repair
+        q = chain.generator.toarray()
+        src = chain.index("bus.failed+pump.failed*2")
+        assert q[src, chain.index("bus.failed+pump.failed")] == pytest.approx(2 * 0.5)
+
+    def test_truncation_keeps_repair_only_states_of_allowed_events(self):
+        spec = ms.loads_spec("markovsys: 1\nname: t\n" + self.SPEC
+                             + "state_space: {max_events: 1}\n")
+        chain = ms.build_chain(spec)
+        assert "bus.failed+pump.failed" in chain.labels
+        assert "bus.failed" in chain.labels  # both pumps repaired, bus still failed
+
+    def test_steady_state_of_the_full_repairable_chain(self):
+        chain = ms.build_chain(ms.loads_spec("markovsys: 1\nname: t\n" + self.SPEC))
+        pi = ms.steady_state(chain)
+        assert sum(pi.values()) == pytest.approx(1.0, abs=1e-12)
+        far = ms.solve(chain, [500.0]).at(500.0)
+        for k in pi:
+            assert far[k] == pytest.approx(pi[k], abs=1e-9)

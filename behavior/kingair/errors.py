@@ -1,9 +1,9 @@
 """Exceptions of the King Air 200 behavioural model [Agte2010]_.
 
 Every error raised on purpose by :mod:`behavior.kingair` derives from
-:class:`KingAirError`, so a caller can catch the whole model with one clause.
-The root will later be re-parented to the engine's exception root; catch
-:class:`KingAirError`, not its current base class.
+:class:`KingAirError`, so a caller can catch the whole model with one clause;
+it is a :class:`markovsys.errors.BehaviorError`, so the engine's single
+exception root covers the model too.
 
 References
 ----------
@@ -12,10 +12,12 @@ References
 
 from __future__ import annotations
 
+from markovsys.errors import BehaviorError
+
 __all__ = ["KingAirError", "DesignError", "WeightsError", "AeroError"]
 
 
-class KingAirError(Exception):
+class KingAirError(BehaviorError):
     """Root of the King Air model's exceptions."""
 
 

@@ -266,6 +266,17 @@ class KingAirClimbingTurn:
     version = "1"
     reacts_to = FAILURE_MODES
 
+    def check_design(self, design, options):
+        """Raise :class:`~behavior.kingair.errors.DesignError` for unknown or out-of-range
+        design variables (called once by the engine before any job runs)."""
+        from behavior.kingair.design import Design
+
+        Design.from_mapping(dict(design or {}))
+        unknown = set(options or {}) - {"cache_dir", "source"}
+        if unknown:
+            raise KingAirError(f"unknown options {sorted(unknown)}; this model takes "
+                               "'cache_dir' and 'source' ('chain' or 'reference')")
+
     def evaluate(self, failed_modes, design, options):
         """Metrics of one state (see :func:`evaluate`)."""
         import math
