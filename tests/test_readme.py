@@ -23,3 +23,15 @@ def test_quick_start_has_exactly_two_commands():
 def test_ci_runs_exactly_the_readme_test_command():
     ci = (ROOT / ".ci" / "run").read_text().splitlines()
     assert quick_start_commands()[1] in ci
+
+
+def test_the_spec_example_in_the_readme_is_a_valid_spec():
+    import markovsys as ms
+
+    text = (ROOT / "README.md").read_text()
+    block = text.split("## Spec format (version 1)", 1)[1]
+    yaml_text = re.search(r"```yaml\n(.*?)\n```", block, flags=re.S).group(1)
+    spec = ms.loads_spec(yaml_text, source="README.md")
+    chain = ms.build_chain(spec)
+    assert chain.n_states > 1
+    assert "bus.failed+pump.failed*3" in chain.labels
