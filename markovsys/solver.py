@@ -567,7 +567,10 @@ def solve(chain: Chain, times: Sequence[float] | None = None, method: str = "aut
         times = chain.spec.mission.times
     t = _check_times(times)
     if t.size == 0:
-        raise SolverError("no times to solve at: pass times or set mission.times in the spec")
+        line, _ = chain.spec.locate("mission.times")
+        where = f"{chain.spec.source}:{line}: mission.times: " if line else f"{chain.spec.source}: "
+        raise SolverError(f"{where}no times to solve at: pass times or set mission.times in "
+                          "the spec")
     how = _pick_transient(chain, method)
     worker = {"dense": _solve_dense, "sparse": _solve_sparse,
               "uniformization": _solve_uniformization, "product": _solve_product}[how]

@@ -516,6 +516,8 @@ def spec_from_mapping(data: Any, source: str = "<mapping>", _marks=None) -> Spec
                 err = sub
         fail(_path_str(err.absolute_path), _describe_schema_error(err))
 
+    if type(data["markovsys"]) is not int:
+        fail("markovsys", f"must be the integer 1, got {data['markovsys']!r}")
     time_unit = data.get("time_unit", "h")
     components = []
     comp_names: dict[str, int] = {}

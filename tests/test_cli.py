@@ -59,6 +59,15 @@ class TestSolve:
         assert main(["solve", KING_AIR, "--times", "-5"]) == 2
         assert ">= 0" in capsys.readouterr().err
 
+    def test_no_times_names_the_key(self, tmp_path, capsys):
+        spec = tmp_path / "s.yaml"
+        spec.write_text("markovsys: 1\nname: s\ncomponents:\n"
+                        "  - {name: a, modes: [{name: f, rate: 1.0e-2}]}\n"
+                        "mission: {times: []}\n")
+        assert main(["solve", str(spec)]) == 2
+        err = capsys.readouterr().err
+        assert f"{spec}:5: mission.times: no times" in err
+
     def test_unknown_option_exit_2(self):
         proc = run("solve", KING_AIR, "--frobnicate")
         assert proc.returncode == 2
