@@ -47,6 +47,7 @@ from .chain import Chain
 from .errors import BehaviorError, EvaluationError, ModelSpecError
 from .executors import Executor, Task, make_executor
 from .plugins import BehaviorModel, ModelRef, check_model, load_model, relevant_modes
+from .statespace import aggregated_label
 from .progress import Progress
 
 __all__ = ["Job", "StateResult", "EvaluationResult", "plan_jobs", "evaluate",
@@ -81,8 +82,7 @@ class Job:
     @property
     def label(self) -> str:
         """The failed modes as a state label (``nominal`` when none)."""
-        return "+".join(k if n == 1 else f"{k}*{n}"
-                        for k, n in sorted(self.failed_modes.items())) or "nominal"
+        return aggregated_label(list(self.failed_modes.values()), list(self.failed_modes))
 
 
 @dataclass(frozen=True)

@@ -30,7 +30,7 @@ import numpy as np
 from .errors import MarkovsysError
 
 __all__ = ["to_dict", "write_report", "summary_text", "markdown", "html_report",
-           "plot_class_probabilities", "closed_form"]
+           "plot_class_probabilities", "closed_form", "text_table", "markdown_table"]
 
 #: States listed in the printed summary (the most probable ones beyond this).
 SUMMARY_MAX_STATES = 40
@@ -206,7 +206,8 @@ def _tables(result, limit):
     return out
 
 
-def _text_table(headers, rows) -> str:
+def text_table(headers, rows) -> str:
+    """A plain-text table: headers, a rule, one line per row (shared by every report)."""
     widths = [max(len(str(h)), *(len(str(r[i])) for r in rows)) if rows else len(str(h))
               for i, h in enumerate(headers)]
     lines = ["  ".join(str(h).ljust(w) for h, w in zip(headers, widths)),
@@ -219,7 +220,8 @@ def _md_cell(c) -> str:
     return str(c).replace("|", "\\|").replace("\n", " ")
 
 
-def _md_table(headers, rows) -> str:
+def markdown_table(headers, rows) -> str:
+    """A Markdown table (``|`` in cells escaped; shared by every report)."""
     lines = ["| " + " | ".join(_md_cell(h) for h in headers) + " |",
              "|" + "|".join("---" for _ in headers) + "|"]
     lines += ["| " + " | ".join(_md_cell(c) for c in r) + " |" for r in rows]
@@ -249,7 +251,7 @@ def summary_text(result, limit: int | None = SUMMARY_MAX_STATES) -> str:
     """The plain-text summary that ``markovsys run`` prints."""
     parts = ["\n".join(_header_lines(result))]
     for title, headers, rows, note in _tables(result, limit):
-        parts.append(f"{title}\n{_text_table(headers, rows)}" + (f"\n({note})" if note else ""))
+        parts.append(f"{title}\n{text_table(headers, rows)}" + (f"\n({note})" if note else ""))
     if result.files:
         parts.append("written: " + ", ".join(result.files.values()))
     return "\n\n".join(parts)
@@ -260,7 +262,7 @@ def markdown(result) -> str:
     parts = [f"# markovsys run: {result.spec.name}", "\n".join(f"- {x}" for x in
                                                                 _header_lines(result))]
     for title, headers, rows, note in _tables(result, REPORT_MAX_STATES):
-        parts.append(f"## {title}\n\n{_md_table(headers, rows)}" + (f"\n\n_{note}_" if note
+        parts.append(f"## {title}\n\n{markdown_table(headers, rows)}" + (f"\n\n_{note}_" if note
                                                                       else ""))
     formulas = closed_form(result, "markdown")
     if formulas:

@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from .errors import MarkovsysError
+from .report import markdown_table, text_table
 
 __all__ = ["to_dict", "write_study_report", "summary_text", "markdown", "html_report",
            "plot_scatter", "plot_series", "plot_tornado", "tables"]
@@ -238,14 +239,6 @@ def tables(result) -> list[tuple[str, list[str], list[list[str]], str]]:
     return out
 
 
-def _text_table(headers, rows) -> str:
-    widths = [max(len(str(h)), *(len(str(r[i])) for r in rows)) if rows else len(str(h))
-              for i, h in enumerate(headers)]
-    lines = ["  ".join(str(h).ljust(w) for h, w in zip(headers, widths)),
-             "  ".join("-" * w for w in widths)]
-    lines += ["  ".join(str(c).ljust(w) for c, w in zip(r, widths)) for r in rows]
-    return "\n".join(line.rstrip() for line in lines)
-
 
 def _header_lines(result) -> list[str]:
     r, ev = result.runs, result.evaluations[_BASELINE]
@@ -267,7 +260,7 @@ def summary_text(result) -> str:
     for title, headers, rows, note in tables(result):
         if title.startswith("State probabilities") and len(rows) > 40:
             continue
-        parts.append(f"{title}\n{_text_table(headers, rows)}" + (f"\n({note})" if note else ""))
+        parts.append(f"{title}\n{text_table(headers, rows)}" + (f"\n({note})" if note else ""))
     if result.files:
         parts.append("written: " + os.path.dirname(next(iter(result.files.values()))) + "/{"
                      + ",".join(result.files) + "}")
@@ -410,19 +403,13 @@ def _plots(result) -> list[tuple[str, str, bytes]]:
     return out
 
 
-def _md_cell(c) -> str:
-    return str(c).replace("|", "\\|").replace("\n", " ")
-
-
 def markdown(result, plots=None) -> str:
     """``report.md``: the tables as Markdown, the plots as links to the PNG files."""
     parts = [f"# markovsys study: {result.spec.name}",
              "\n".join(f"- {x}" for x in _header_lines(result))]
     for title, headers, rows, note in tables(result):
-        lines = ["| " + " | ".join(_md_cell(h) for h in headers) + " |",
-                 "|" + "|".join("---" for _ in headers) + "|"]
-        lines += ["| " + " | ".join(_md_cell(c) for c in r) + " |" for r in rows]
-        parts.append(f"## {title}\n\n" + "\n".join(lines) + (f"\n\n_{note}_" if note else ""))
+        parts.append(f"## {title}\n\n" + markdown_table(headers, rows)
+                     + (f"\n\n_{note}_" if note else ""))
     for name, caption, _ in plots or ():
         parts.append(f"![{caption}]({name})\n\n_{caption}_")
     parts.append("Method: behavioural-Markov modelling and the ±10 % design study after "
