@@ -320,7 +320,9 @@ def check_spec_design(model: BehaviorModel, spec, design: Mapping[str, Any] | No
         raise spec.error(key, f"model {model.name!r} rejects the design: {exc}") from None
 
 
-def _retry(res: CachedResult, timeout_s: float | None, retry_failed: bool) -> bool:
+def needs_retry(res: CachedResult, timeout_s: float | None, retry_failed: bool) -> bool:
+    """Whether a cached result is evaluated again: a failure when ``retry_failed``, or a
+    timeout when the timeout now allowed is longer than the time it was given."""
     if res.ok:
         return False
     if retry_failed:
@@ -428,7 +430,7 @@ def evaluate_designs(chain: Chain, designs: Sequence[Mapping[str, Any] | None],
     try:
         known = db.get_many(unique) if db is not None else {}
         todo = [j for j in unique.values()
-                if j.key not in known or _retry(known[j.key], timeout_s, retry_failed)]
+                if j.key not in known or needs_retry(known[j.key], timeout_s, retry_failed)]
         results: dict[str, tuple[CachedResult, bool]] = {
             k: (r, True) for k, r in known.items()}
         described = ""

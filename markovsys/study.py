@@ -109,7 +109,7 @@ from .chain import Chain, build_chain
 from .classify import TRUNCATED, check_metrics, class_names, classify
 from .errors import BehaviorError, EvaluationError, MarkovsysError, SpecError
 from .run import _USE_DEFAULT  # one sentinel for "the default cache beside the spec"
-from .evaluation import EvaluationResult, evaluate, model_ref, plan_jobs
+from .evaluation import EvaluationResult, evaluate, model_ref, needs_retry, plan_jobs
 from .executors import Executor, Task, make_executor
 from .metrics import class_probabilities, expected_availability, expected_performance
 from .plugins import relevant_modes
@@ -648,18 +648,6 @@ def default_study_dir(spec: Spec) -> str:
     return os.path.join("results", spec.name, "study")
 
 
-def _retry(res: CachedResult, timeout_s, retry_failed) -> bool:
-    # the runner's rule (markovsys.evaluation): reuse results, rerun failures on request and
-    # timeouts when the new timeout is longer
-    if res.ok:
-        return False
-    if retry_failed:
-        return True
-    if res.failure == "timeout":
-        return timeout_s is None or timeout_s > res.elapsed_s * 1.05
-    return False
-
-
 def _prefetch(model, ref, work, db, executor, workers, scheduler, timeout_s, retry_failed,
               progress, stderr):
     """Run every missing job of ``work`` (ordered key -> Task fields) through one executor.
@@ -667,7 +655,8 @@ def _prefetch(model, ref, work, db, executor, workers, scheduler, timeout_s, ret
     Returns (n_evaluated, n_cached, executor description, executor or None).
     """
     known = db.get_many(work)
-    todo = [k for k in work if k not in known or _retry(known[k], timeout_s, retry_failed)]
+    todo = [k for k in work
+            if k not in known or needs_retry(known[k], timeout_s, retry_failed)]
     if not todo:
         return 0, len(work), "", None
     ex = executor if isinstance(executor, Executor) else make_executor(
