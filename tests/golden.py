@@ -1,0 +1,173 @@
+"""Golden outputs of every command, to pin behaviour across refactors.
+
+``python tests/golden.py capture DIR`` runs the command line on a fixed set of
+specs (the King Air, the pumping station, the README example and seeded random
+specs with the ``table`` model) and writes what each command printed or wrote
+to ``DIR/<case>.json``. ``tests/test_golden.py`` runs the same commands on the
+code under test and compares them to the files in ``tests/data/golden/``,
+captured on the commit before the package was re-laid out (issue 10): numbers
+to 1e-12 (relative, or absolute below 1), text exactly, exit codes exactly.
+
+Timings, executor descriptions, paths and the package version are dropped: they
+are not behaviour.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import os
+import pathlib
+import random
+import sys
+import tempfile
+
+import yaml
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+VOLATILE = {"elapsed_s", "executor", "cache", "cache_path", "markovsys", "source", "files",
+            "elapsed"}
+
+
+def random_spec(seed: int) -> dict:
+    """A seeded random spec with a ``table`` model, classes and intervals."""
+    rnd = random.Random(seed)
+    comps = []
+    for i in range(rnd.randint(1, 4)):
+        modes = []
+        for j in range(rnd.randint(1, 2)):
+            m = {"name": f"m{j}", "rate": round(10 ** rnd.uniform(-4, 0), 6)}
+            if rnd.random() < 0.4:
+                m["repair_rate"] = round(10 ** rnd.uniform(-3, 0), 6)
+            modes.append(m)
+        c = {"name": f"c{i}", "modes": modes}
+        if rnd.random() < 0.4:
+            c["count"] = rnd.randint(2, 3)
+        comps.append(c)
+    keys = [f"{c['name']}.{m['name']}" for c in comps for m in c["modes"]]
+    order = rnd.choice(["aggregated", "aggregated", "sequence"])
+    spec = {"markovsys": 1, "name": f"random-{seed}", "time_unit": "h", "components": comps,
+            "state_space": {"max_events": rnd.randint(1, 3), "order": order},
+            "mission": {"times": [1.0, 10.0, 100.0],
+                        "intervals": [{"name": "a", "duration": 5.0, "metric": "g",
+                                       "at_least": 0.5},
+                                      {"name": "b", "duration": 50.0, "metric": "g",
+                                       "at_least": 0.8}]}}
+    if len(keys) > 1 and rnd.random() < 0.5:
+        on = rnd.choice(keys)
+        then = rnd.choice([k for k in keys if k != on])
+        spec["cascades"] = [{"on": on, "then": [then + rnd.choice(["", "*all"])],
+                             "probability": rnd.choice([1.0, 0.5])}]
+    states = {k: {"g": round(rnd.uniform(0, 1), 3), "h": round(rnd.uniform(-5, 5), 3)}
+              for k in keys}
+    spec["behavior"] = {"model": "table",
+                        "options": {"states": states, "default": {"g": 0.1, "h": -1.0}},
+                        "design": {"x": 1.0}}
+    spec["classes"] = [{"name": "system_loss", "when": {"metric": "g", "below": 0.3}},
+                       {"name": "mission_loss", "when": {"metric": "g", "below": 0.7}},
+                       {"name": "operational"}]
+    spec["study"] = {"metric": "g", "periods": [10.0, 100.0],
+                     "probabilities": rnd.choice(["end", "average"])}
+    return spec
+
+
+def readme_spec() -> str:
+    """The spec example of the README, as text (PyYAML would read its ``on:`` as True)."""
+    import re
+
+    text = (ROOT / "README.md").read_text()
+    block = text.split("## Spec format (version 1)", 1)[1]
+    return re.search(r"```yaml\n(.*?)\n```", block, flags=re.S).group(1)
+
+
+def reduced_king_air() -> dict:
+    data = yaml.safe_load((ROOT / "specs" / "king-air-200.yaml").read_text())
+    data["study"]["variables"] = {"wing_sweep_deg": data["study"]["variables"]["wing_sweep_deg"]}
+    data["study"]["plots"]["series"]["designs"] = ["baseline"]
+    data["study"]["plots"]["series"]["states"] = ["left_engine.failed"]
+    return data
+
+
+#: case name -> (spec mapping or path, commands)
+def cases() -> dict:
+    plain = ["validate", "states", "solve", "export-prism", "export-graphml", "export-dot"]
+    out = {
+        "king-air": (reduced_king_air(), plain + ["run", "study"]),
+        "pumping-station": (ROOT / "examples" / "pumping_station" / "station.yaml",
+                            plain + ["run"]),
+        "readme": (readme_spec(), plain),
+    }
+    for seed in range(8):
+        out[f"random-{seed}"] = (random_spec(seed), plain + ["run", "study"])
+    return out
+
+
+def _strip(obj):
+    if isinstance(obj, dict):
+        return {k: _strip(v) for k, v in obj.items() if k not in VOLATILE}
+    if isinstance(obj, list):
+        return [_strip(v) for v in obj]
+    return obj
+
+
+def _cli(argv):
+    from markovsys.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main([str(a) for a in argv])
+    return code, out.getvalue()
+
+
+def _tables(folder: pathlib.Path) -> dict:
+    """The machine-readable files of a report folder (JSON and CSV), volatile keys dropped."""
+    got = {}
+    for p in sorted(folder.iterdir()):
+        if p.suffix == ".json":
+            got[p.name] = _strip(json.loads(p.read_text()))
+        elif p.suffix == ".csv":
+            got[p.name] = list(csv.reader(io.StringIO(p.read_text())))
+    return got
+
+
+def run_case(name: str, spec, commands, work: pathlib.Path) -> dict:
+    """Every command of one case; returns {command: {"code", "stdout" or "files"}}."""
+    if isinstance(spec, (dict, str)):
+        path = work / f"{name}.yaml"
+        path.write_text(spec if isinstance(spec, str) else yaml.safe_dump(spec, sort_keys=False))
+    else:
+        path = pathlib.Path(spec)
+    got = {}
+    for cmd in commands:
+        if cmd.startswith("export-"):
+            code, text = _cli(["export", path, "--to", cmd.split("-", 1)[1]])
+            got[cmd] = {"code": code, "stdout": text}
+        elif cmd in ("states", "solve"):
+            code, text = _cli([cmd, path, "--format", "json"])
+            got[cmd] = {"code": code, "stdout": json.loads(text)}
+        elif cmd == "validate":
+            code, text = _cli([cmd, path])
+            got[cmd] = {"code": code, "stdout": text.split(":", 1)[-1]}
+        else:
+            out = work / f"{name}-{cmd}"
+            code, _ = _cli([cmd, path, "--out", out, "--no-cache", "-q", "--workers", "2"])
+            got[cmd] = {"code": code, "files": _tables(out)}
+    return got
+
+
+def capture(folder: pathlib.Path) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, (spec, commands) in cases().items():
+            got = run_case(name, spec, commands, pathlib.Path(tmp))
+            (folder / f"{name}.json").write_text(json.dumps(got, indent=1, sort_keys=True))
+            print(name, {k: v["code"] for k, v in got.items()}, file=sys.stderr)
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 3 or sys.argv[1] != "capture":
+        sys.exit("usage: python tests/golden.py capture DIR")
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    capture(pathlib.Path(sys.argv[2]).resolve())

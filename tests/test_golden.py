@@ -1,0 +1,70 @@
+"""Every command behaves as it did before the package was re-laid out (issue 10).
+
+The files in ``tests/data/golden/`` were written by ``python tests/golden.py
+capture`` on the commit before the re-layout; here the same commands run on the
+code under test. Numbers agree to 1e-12 (relative, absolute below 1), text and
+exit codes exactly.
+"""
+
+import json
+import math
+import pathlib
+
+import pytest
+
+import golden
+
+DATA = pathlib.Path(__file__).parent / "data" / "golden"
+CASES = golden.cases()
+
+
+def _diff(want, got, path="$"):
+    """The first difference between two JSON values, or None."""
+    if isinstance(want, dict) and isinstance(got, dict):
+        if set(want) != set(got):
+            return f"{path}: keys {sorted(set(want) ^ set(got))} differ"
+        for k in want:
+            d = _diff(want[k], got[k], f"{path}.{k}")
+            if d:
+                return d
+        return None
+    if isinstance(want, list) and isinstance(got, list):
+        if len(want) != len(got):
+            return f"{path}: length {len(want)} != {len(got)}"
+        for i, (a, b) in enumerate(zip(want, got)):
+            d = _diff(a, b, f"{path}[{i}]")
+            if d:
+                return d
+        return None
+    if isinstance(want, str) and isinstance(got, str):
+        try:  # CSV cells carry numbers as text
+            a, b = float(want), float(got)
+        except ValueError:
+            return None if want == got else f"{path}: {want!r} != {got!r}"
+        return _diff(a, b, path)
+    if (isinstance(want, (int, float)) and isinstance(got, (int, float))
+            and not isinstance(want, bool) and not isinstance(got, bool)):
+        if math.isnan(want) and math.isnan(got):
+            return None
+        if want == got or abs(want - got) <= 1e-12 * max(1.0, abs(want)):
+            return None
+        return f"{path}: {want!r} != {got!r}"
+    return None if want == got else f"{path}: {want!r} != {got!r}"
+
+
+def test_diff_finds_a_planted_change():
+    assert _diff({"a": [1.0, "x"]}, {"a": [1.0 + 1e-9, "x"]}) is not None
+    assert _diff({"a": [1.0, "2.5"]}, {"a": [1.0, "2.5000001"]}) is not None
+    assert _diff({"a": [1.0, "x"]}, {"a": [1.0, "x"], "b": 1}) is not None
+    assert _diff({"a": [1.0, "x"]}, {"a": [1.0 + 1e-14, "x"]}) is None
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_commands_match_the_golden_outputs(name, tmp_path):
+    spec, commands = CASES[name]
+    want = json.loads((DATA / f"{name}.json").read_text())
+    got = json.loads(json.dumps(golden.run_case(name, spec, commands, tmp_path)))
+    assert set(got) == set(want)
+    for cmd in commands:
+        assert _diff(want[cmd], got[cmd], f"{name}:{cmd}") is None, _diff(want[cmd], got[cmd],
+                                                                          f"{name}:{cmd}")
