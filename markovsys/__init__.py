@@ -10,20 +10,20 @@ References
    AIAA 2010-2997.
 """
 
-from .chain import Chain, State, build_chain
+from .chain.generator import Chain, State, build_chain
 from .errors import (BehaviorError, ChainError, EvaluationError, MarkovsysError, MetricsError,
                      SolverError, SpecError)
-from .metrics import (availability, class_probabilities, expected_availability,
+from .assessment.metrics import (availability, class_probabilities, expected_availability,
                       expected_performance, performance_vector, reliability, unknown_probability)
-from .solver import Solution, interval_averages, solve, steady_state
-from .spec import Spec, load_spec, loads_spec, spec_from_mapping
+from .solvers.numeric import Solution, interval_averages, solve, steady_state
+from .spec.load import Spec, load_spec, loads_spec, spec_from_mapping
 
 __version__ = "0.1.0"
 
 # sympy takes a while to import: the symbolic verbs load on first use, so that the
 # CLI and every evaluation worker start without it.
-_LAZY = {"SymbolicError": "symbolic", "SymbolicSolution": "symbolic",
-         "format_symbolic": "symbolic", "solve_symbolic": "symbolic"}
+_LAZY = {"SymbolicError": "solvers.symbolic", "SymbolicSolution": "solvers.symbolic",
+         "format_symbolic": "solvers.symbolic", "solve_symbolic": "solvers.symbolic"}
 
 
 def __getattr__(name):

@@ -17,6 +17,7 @@ from typing import Callable
 
 from . import __version__
 from .errors import MarkovsysError
+from .labels import failed_terms
 
 __all__ = ["main", "COMMANDS", "command"]
 
@@ -39,13 +40,13 @@ def _spec_arg(p):
 
 
 def _load(path):
-    from .spec import load_spec
+    from .spec.load import load_spec
 
     return load_spec(path)
 
 
 def _chain(args):
-    from .chain import build_chain
+    from .chain.generator import build_chain
 
     return build_chain(_load(args.spec))
 
@@ -53,13 +54,13 @@ def _chain(args):
 # ---------------------------------------------------------------- validate
 def _validate(args):
     spec = _load(args.spec)
-    from .chain import build_chain
+    from .chain.generator import build_chain
 
     chain = build_chain(spec)
     checked = []
     if spec.behavior is not None:
         # load the model and let it check its options and design, as `run` does
-        from .evaluation import spec_model
+        from .evaluation.runner import spec_model
 
         model, _ = spec_model(spec)
         checked.append(f"model {model.name!r} version {model.version} loads")
@@ -86,7 +87,7 @@ def _states(args):
     for i in range(chain.n_states):
         st = chain.state(i)
         rows.append({"index": i, "label": st.label, "events": st.events,
-                     "failed": [k if n == 1 else f"{k}*{n}" for k, n in sorted(st.failed.items())]})
+                     "failed": failed_terms(st.failed)})
     if args.format == "json":
         print(json.dumps({"states": rows}, indent=2))
     elif args.format == "csv":
@@ -114,7 +115,7 @@ command("states", "list the generated states", _states_add, _states)
 def _solve(args):
     chain = _chain(args)
     if args.symbolic:
-        from .symbolic import format_symbolic, solve_symbolic
+        from .solvers.symbolic import format_symbolic, solve_symbolic
 
         fmt = {"table": "text", "text": "text", "latex": "latex", "markdown": "markdown"}.get(
             args.format)
@@ -123,7 +124,7 @@ def _solve(args):
                                  f"{args.format}; use --format text|latex|markdown")
         print(format_symbolic(solve_symbolic(chain), fmt=fmt))
         return EXIT_OK
-    from .solver import solve
+    from .solvers.numeric import solve
 
     if args.format in ("latex", "markdown"):
         raise MarkovsysError(f"--format {args.format} needs --symbolic")
@@ -175,7 +176,7 @@ command("solve", "state probabilities at the mission times", _solve_add, _solve)
 
 # ---------------------------------------------------------------- export
 def _export(args):
-    from .export import export
+    from .reports.export import export
 
     text = export(_chain(args), args.to)
     if args.output and args.output != "-":

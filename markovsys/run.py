@@ -2,11 +2,11 @@
 
 The verbs of [Agte2010]_ in order: load the spec, build the chain, solve it at
 the mission times, evaluate every state with the behavioural model (cached,
-in parallel, fault-isolated; :mod:`markovsys.evaluation`), classify the states
-(:mod:`markovsys.classify`), and compute the system metrics -- class
+in parallel, fault-isolated; :mod:`markovsys.evaluation.runner`), classify the states
+(:mod:`markovsys.assessment.classify`), and compute the system metrics -- class
 probabilities, expected performance EG (eq. 2) for every metric, expected
 availability EA (eq. 1) over ``mission.intervals`` with interval-averaged
-probabilities -- and write the report (:mod:`markovsys.report`).
+probabilities -- and write the report (:mod:`markovsys.reports.run_report`).
 
 States whose evaluation failed are class ``unknown`` and the ``truncated``
 state is class ``truncated``; EG leaves both out and their probabilities are
@@ -49,13 +49,13 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from .chain import Chain, build_chain
-from .classify import (TRUNCATED, UNKNOWN, check_metrics, class_names, classify)
+from .chain.generator import Chain, build_chain
+from .assessment.classify import (TRUNCATED, UNKNOWN, check_metrics, class_names, classify)
 from .errors import MarkovsysError, SpecError
-from .evaluation import EvaluationResult, evaluate, spec_model
-from .metrics import class_probabilities, expected_availability, expected_performance
-from .solver import Solution, interval_averages, solve
-from .spec import Spec, load_spec
+from .evaluation.runner import EvaluationResult, evaluate, spec_model
+from .assessment.metrics import class_probabilities, expected_availability, expected_performance
+from .solvers.numeric import Solution, interval_averages, solve
+from .spec.load import Spec, load_spec
 
 __all__ = ["IntervalResult", "RunResult", "run", "default_cache_path", "default_out_dir"]
 
@@ -195,7 +195,7 @@ def run(spec_or_path: Spec | str | os.PathLike, *, out_dir: str | os.PathLike | 
         The result cache (default: :func:`default_cache_path`); ``None`` for none.
     timeout_s : float, optional
         Per-job timeout in seconds; default ``behavior.timeout_s`` of the spec,
-        else one hour (:data:`markovsys.evaluation.DEFAULT_TIMEOUT_S`).
+        else one hour (:data:`markovsys.evaluation.runner.DEFAULT_TIMEOUT_S`).
     retry_failed : bool
         Evaluate again the jobs whose cached result is a failure.
     times : sequence of float, optional
@@ -281,7 +281,7 @@ def run(spec_or_path: Spec | str | os.PathLike, *, out_dir: str | os.PathLike | 
                        cp[UNKNOWN], cp[TRUNCATED], eg, eg_unknown, ea, tuple(intervals))
     files = {}
     if write:
-        from .report import write_report
+        from .reports.run_report import write_report
 
         files = write_report(result, out)
     from dataclasses import replace
@@ -354,7 +354,7 @@ def _add(p) -> None:
 def _run(args) -> int:
     result = run(args.spec, times=args.times, **evaluation_options(args))
     if not args.quiet:
-        from .report import summary_text
+        from .reports.run_report import summary_text
 
         print(summary_text(result))
     if args.strict and result.evaluation.n_failed:

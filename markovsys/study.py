@@ -11,7 +11,7 @@ state; then, for each period of interest,
   only in expectation (insensitive nominally, sensitive over a lifetime) stand
   out -- where robustness is cheap;
 * failure-rate sensitivities at the baseline design: exact derivatives of EG,
-  of the class probabilities and of EA (:mod:`markovsys.sensitivity`) with the
+  of the class probabilities and of EA (:mod:`markovsys.solvers.sensitivity`) with the
   paper's +10 % forward difference beside them, and the importance ranking of
   the failure modes by their effect on the loss probability.
 
@@ -58,13 +58,13 @@ probability (``dclass_dx``, ``dclass_range``).
 
 How the runs are executed
 -------------------------
-Every (design, state) pair is a job of :mod:`markovsys.evaluation`, keyed by
+Every (design, state) pair is a job of :mod:`markovsys.evaluation.runner`, keyed by
 the model, its options, the design and the relevant failed modes, so runs are
 deduplicated across designs and states, cached in the SQLite result cache and
 resumed after an interruption. All missing jobs of all designs go to one
 executor queue (the first job of every design first, so that parallel workers
 build different designs' models instead of the same one twice); then each
-design is assembled by :func:`markovsys.evaluation.evaluate`, which finds
+design is assembled by :func:`markovsys.evaluation.runner.evaluate`, which finds
 every result in the cache.
 
 Examples
@@ -104,21 +104,21 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .cache import CachedResult, ResultCache, job_key
-from .chain import Chain, build_chain
-from .classify import TRUNCATED, check_metrics, class_names, classify
+from .evaluation.cache import CachedResult, ResultCache, job_key
+from .chain.generator import Chain, build_chain
+from .assessment.classify import TRUNCATED, check_metrics, class_names, classify
 from .errors import BehaviorError, EvaluationError, MarkovsysError, SpecError
 from .run import _USE_DEFAULT  # one sentinel for "the default cache beside the spec"
-from .evaluation import EvaluationResult, evaluate, model_ref, needs_retry, plan_jobs
-from .executors import Executor, Task, make_executor
-from .metrics import class_probabilities, expected_availability, expected_performance
-from .plugins import relevant_modes
-from .progress import Progress
-from .sensitivity import (AvailabilitySensitivity, ModeImportance, RateSensitivity,
+from .evaluation.runner import EvaluationResult, evaluate, model_ref, needs_retry, plan_jobs
+from .evaluation.executors import Executor, Task, make_executor
+from .assessment.metrics import class_probabilities, expected_availability, expected_performance
+from .evaluation.plugins import relevant_modes
+from .evaluation.progress import Progress
+from .solvers.sensitivity import (AvailabilitySensitivity, ModeImportance, RateSensitivity,
                           availability_sensitivities, importance_ranking, rate_parameters,
                           rate_sensitivities)
-from .solver import interval_averages, solve
-from .spec import Spec, load_spec
+from .solvers.numeric import interval_averages, solve
+from .spec.load import Spec, load_spec
 
 __all__ = [
     "DesignVariable",
@@ -723,7 +723,7 @@ def study(spec_or_path: Spec | str | os.PathLike, *, out_dir: str | os.PathLike 
     progress : bool, optional
         Progress bar on standard error (default: when it is a terminal).
     write : bool
-        Write the tables, plots and reports (:mod:`markovsys.study_report`).
+        Write the tables, plots and reports (:mod:`markovsys.reports.study_report`).
 
     Returns
     -------
@@ -750,7 +750,7 @@ def study(spec_or_path: Spec | str | os.PathLike, *, out_dir: str | os.PathLike 
     if timeout_s is not None and not timeout_s > 0:
         raise MarkovsysError(f"the timeout must be > 0 s, got {timeout_s!r}")
     model, ref = model_ref(spec.behavior.model, spec)
-    from .table_model import TableModel, check_table_options
+    from .evaluation.table_model import TableModel, check_table_options
 
     if isinstance(model, TableModel):
         check_table_options(spec.behavior.options, spec)
@@ -910,7 +910,7 @@ def study(spec_or_path: Spec | str | os.PathLike, *, out_dir: str | os.PathLike 
                          series, runs, tuple(warnings))
     files = {}
     if write:
-        from .study_report import write_study_report
+        from .reports.study_report import write_study_report
 
         files = write_study_report(result, out)
     return dataclasses.replace(result, files=files, elapsed_s=time.monotonic() - start)
@@ -932,7 +932,7 @@ def _run(args) -> int:
 
     result = study(args.spec, **evaluation_options(args))
     if not args.quiet:
-        from .study_report import summary_text
+        from .reports.study_report import summary_text
 
         print(summary_text(result))
     if args.strict and result.runs.n_failed:

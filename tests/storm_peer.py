@@ -16,7 +16,7 @@ import tempfile
 
 import numpy as np
 
-from markovsys.export import prism_variable, to_prism
+from markovsys.reports.export import prism_variable, to_prism
 
 
 def state_expressions(chain, form):
@@ -88,7 +88,7 @@ def storm_build(chain, form="auto"):
     import time
 
     import stormpy
-    from markovsys.statespace import state_codes
+    from markovsys.chain.statespace import state_codes
 
     form = _form(chain, form)
     text = to_prism(chain, form)

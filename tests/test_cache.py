@@ -1,4 +1,4 @@
-"""Tests of markovsys.cache: keys, storage, several processes, and invalidation in evaluate."""
+"""Tests of markovsys.evaluation.cache: keys, storage, several processes, and invalidation in evaluate."""
 
 import multiprocessing
 from pathlib import Path
@@ -6,10 +6,10 @@ from pathlib import Path
 import pytest
 
 import markovsys as ms
-from markovsys.cache import CachedResult, ResultCache, canonical_json, job_key
+from markovsys.evaluation.cache import CachedResult, ResultCache, canonical_json, job_key
 from markovsys.errors import EvaluationError
 from markovsys.evaluation import evaluate
-from markovsys.executors import SerialExecutor
+from markovsys.evaluation.executors import SerialExecutor
 
 MODELS = Path(__file__).parent / "models"
 

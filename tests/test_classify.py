@@ -1,4 +1,4 @@
-"""Tests of markovsys.classify, and of classification with EA/EG on a hand-computed spec."""
+"""Tests of markovsys.assessment.classify, and of classification with EA/EG on a hand-computed spec."""
 
 import math
 
@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 import markovsys as ms
-from markovsys.classify import (check_metrics, class_names, classify, rule_holds,
+from markovsys.assessment.classify import (check_metrics, class_names, classify, rule_holds,
                                 rule_metrics)
 from markovsys.errors import SpecError
-from markovsys.executors import SerialExecutor
+from markovsys.evaluation.executors import SerialExecutor
 from markovsys.run import run
 from markovsys.spec import ClassSpec
 

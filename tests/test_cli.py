@@ -115,7 +115,7 @@ class TestExport:
                              "  - {name: a, modes: [{name: f, rate: 1.0}]}\n"
                              "  - {name: b, modes: [{name: f, rate: 1.0}]}\n"
                              "cascades: [{on: a.f, then: [b.f]}]\n")
-        from markovsys.export import to_prism
+        from markovsys.reports.export import to_prism
 
         text = to_prism(ms.build_chain(spec))
         assert "explicit form" in text and 'label "st_0" = s=0;' in text

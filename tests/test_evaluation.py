@@ -1,4 +1,4 @@
-"""Tests of markovsys.evaluation and markovsys.executors: jobs, executors, fault isolation,
+"""Tests of markovsys.evaluation and markovsys.evaluation.executors: jobs, executors, fault isolation,
 resume after SIGKILL, progress."""
 
 import io
@@ -13,14 +13,14 @@ from pathlib import Path
 import pytest
 
 import markovsys as ms
-from markovsys.cache import ResultCache
+from markovsys.evaluation.cache import ResultCache
 from markovsys.evaluation import Job, evaluate, evaluate_designs, plan_jobs
-from markovsys.executors import (DaskExecutor, ProcessExecutor, SerialExecutor, Task,
+from markovsys.evaluation.executors import (DaskExecutor, ProcessExecutor, SerialExecutor, Task,
                                  make_executor)
 from markovsys.errors import BehaviorError, EvaluationError
-from markovsys.plugins import load_model
-from markovsys.progress import Progress, format_duration
-from markovsys.report import to_dict
+from markovsys.evaluation.plugins import load_model
+from markovsys.evaluation.progress import Progress, format_duration
+from markovsys.reports.run_report import to_dict
 from markovsys.run import run
 
 MODELS = Path(__file__).parent / "models"
@@ -306,7 +306,7 @@ class TestWorkerProtocol:
         assert "hello from the model" in err.read_text()
 
     def test_task_outcome_in_process(self):
-        from markovsys.executors import run_task
+        from markovsys.evaluation.executors import run_task
 
         out = run_task(load_model("faulty:Faulty"), Task(7, {"a.failed": 1}, {}, {}))
         assert (out.job_id, out.ok, out.metrics["g"]) == (7, True, 90.0)

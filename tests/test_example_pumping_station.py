@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from markovsys.plugins import load_model
+from markovsys.evaluation.plugins import load_model
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "pumping_station"
 SPEC = EXAMPLE / "station.yaml"

@@ -10,9 +10,9 @@ from hypothesis import strategies as st
 from scipy.stats import poisson
 
 import markovsys as ms
-from markovsys.solver import (DENSE_MAX_STATES, expm_generator, independent_groups,
+from markovsys.solvers.numeric import (DENSE_MAX_STATES, expm_generator, independent_groups,
                               poisson_weights)
-from markovsys.statespace import enumerate_states, state_codes
+from markovsys.chain.statespace import enumerate_states, state_codes
 from specgen import rates, spec_mappings
 
 
@@ -102,7 +102,7 @@ class TestVectorizedEnumeration:
         # large code spaces use the hash table instead of the direct one: force it
         from unittest import mock
 
-        import markovsys.statespace as statespace
+        import markovsys.chain.statespace as statespace
 
         with mock.patch.object(statespace, "_TABLE_MAX_CODES", 0):
             assert_same_space(ms.spec_from_mapping(mapping))

@@ -1,4 +1,4 @@
-"""Tests of markovsys.metrics against hand-computed values."""
+"""Tests of markovsys.assessment.metrics against hand-computed values."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Tests of markovsys.plugins (protocol, registry, loading) and markovsys.table_model."""
+"""Tests of markovsys.evaluation.plugins (protocol, registry, loading) and markovsys.evaluation.table_model."""
 
 import math
 from pathlib import Path
@@ -7,9 +7,10 @@ import pytest
 
 import markovsys as ms
 from markovsys.errors import BehaviorError, SpecError
-from markovsys.plugins import (ENTRY_POINT_GROUP, Evaluation, InvalidResult, available_models,
+from markovsys.evaluation.plugins import (ENTRY_POINT_GROUP, Evaluation, InvalidResult, available_models,
                                check_model, load_model, normalize_result, relevant_modes)
-from markovsys.table_model import TableModel, check_table_options, parse_label
+from markovsys.evaluation.table_model import TableModel, check_table_options
+from markovsys.labels import parse_label
 
 MODELS = Path(__file__).parent / "models"
 
@@ -22,7 +23,7 @@ def models_on_path(monkeypatch):
 class TestAvailableModels:
     def test_builtins_registered_without_import(self):
         names = available_models()
-        assert names["table"] == "markovsys.table_model:TableModel"
+        assert names["table"] == "markovsys.evaluation.table_model:TableModel"
         assert names["kingair-climbing-turn"] == "behavior.kingair.model:KingAirClimbingTurn"
 
 

@@ -5,7 +5,7 @@ import math
 import pytest
 
 import markovsys as ms
-from markovsys.report import closed_form, html_report, markdown
+from markovsys.reports.run_report import closed_form, html_report, markdown
 from markovsys.run import run
 
 SPEC = """
@@ -58,7 +58,7 @@ class TestClosedForm:
         assert result.class_probabilities["loss"][1] == pytest.approx(exact, rel=1e-12)
 
     def test_large_chains_get_none(self, result, monkeypatch):
-        import markovsys.report as report
+        import markovsys.reports.run_report as report
 
         monkeypatch.setattr(report, "CLOSED_FORM_MAX_STATES", 2)
         assert closed_form(result) is None

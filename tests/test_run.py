@@ -11,7 +11,7 @@ import pytest
 import markovsys as ms
 from markovsys.cli import main
 from markovsys.errors import BehaviorError, SpecError
-from markovsys.executors import SerialExecutor
+from markovsys.evaluation.executors import SerialExecutor
 from markovsys.run import default_cache_path, run
 
 MODELS = Path(__file__).parent / "models"

@@ -1,4 +1,4 @@
-"""Tests of markovsys.sensitivity: exact rate derivatives against closed forms (sympy) and
+"""Tests of markovsys.solvers.sensitivity: exact rate derivatives against closed forms (sympy) and
 finite differences, the three methods against each other, EG/EA sensitivities and the
 importance ranking on hand-checkable systems."""
 
@@ -10,7 +10,7 @@ import sympy
 
 import markovsys as ms
 from markovsys.errors import SolverError
-from markovsys.sensitivity import (METHODS, availability_sensitivities, generator_derivative,
+from markovsys.solvers.sensitivity import (METHODS, availability_sensitivities, generator_derivative,
                                    importance_ranking, interval_average_sensitivity,
                                    perturbed_chain, probability_sensitivity, rate_parameters,
                                    rate_sensitivities)

@@ -1,4 +1,4 @@
-"""Tests of markovsys.solver against closed forms, quadrature and each other."""
+"""Tests of markovsys.solvers.numeric against closed forms, quadrature and each other."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""Tests of markovsys.study and markovsys.study_report: the study section, designs, design
+"""Tests of markovsys.study and markovsys.reports.study_report: the study section, designs, design
 sensitivities, the study command end to end on a tiny user model (numbers checked against
 closed forms), cache reuse and resumption, failures, a reduced King Air study, and the
 HTML report rendered in headless Chromium."""
@@ -18,7 +18,7 @@ import pytest
 import yaml
 
 import markovsys as ms
-from markovsys.cache import ResultCache
+from markovsys.evaluation.cache import ResultCache
 from markovsys.cli import main
 from markovsys.errors import SpecError
 from markovsys.study import (DesignVariable, design_sensitivities, study, study_config,
@@ -41,7 +41,7 @@ class Tiny:
         g = 100.0 * x - 20.0 * n * y - (30.0 * x * x if "b.failed" in failed_modes else 0.0)
         m = {"g": g, "bank_deg": 15.0 - 3.0 * n, "lost": 1.0 if g < 0 else 0.0}
         if options.get("series"):
-            from markovsys.plugins import Evaluation
+            from markovsys.evaluation.plugins import Evaluation
             t = [0.1 * i for i in range(50)]
             return Evaluation(m, {"time_s": t, "beta_deg": [0.1 * n * v for v in t],
                                   "phi_deg": [15.0 - n * v for v in t]})

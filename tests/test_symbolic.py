@@ -1,4 +1,4 @@
-"""Tests of markovsys.symbolic: closed forms against the numerical solver.
+"""Tests of markovsys.solvers.symbolic: closed forms against the numerical solver.
 
 References: the numerical solver (:func:`markovsys.solve`, dense ``expm``) and,
 for derivatives, the exact Fréchet derivative of the matrix exponential
@@ -14,7 +14,7 @@ import sympy
 
 import markovsys as ms
 from markovsys.cli import main
-from markovsys.symbolic import SymbolicError, _convolution_terms, _ring, format_symbolic
+from markovsys.solvers.symbolic import SymbolicError, _convolution_terms, _ring, format_symbolic
 
 KING_AIR = Path(__file__).resolve().parents[1] / "specs" / "king-air-200.yaml"
 RTOL = 1e-12

@@ -257,7 +257,7 @@ class KingAirClimbingTurn:
 
     ``options`` may hold ``cache_dir`` (aircraft cache folder), ``source``
     (``"chain"`` or ``"reference"``) and ``series`` (true: return a
-    :class:`markovsys.plugins.Evaluation` with the time series).
+    :class:`markovsys.evaluation.plugins.Evaluation` with the time series).
     Raw metrics of a lost aircraft can be non-finite (a diverged state); they
     are then replaced by the filtered values so the engine gets finite floats.
     """
@@ -296,7 +296,7 @@ class KingAirClimbingTurn:
         if not math.isfinite(metrics["bank_raw_deg"]):
             metrics["bank_raw_deg"] = metrics["bank_deg"]
         if opts.get("series"):
-            from markovsys.plugins import Evaluation
+            from markovsys.evaluation.plugins import Evaluation
 
             return Evaluation(metrics, {
                 "time_s": r.time_s, "sideslip_deg": r.sideslip_deg,

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 
-from markovsys.plugins import Evaluation
+from markovsys.evaluation.plugins import Evaluation
 
 __all__ = ["PumpingStation", "operating_point_m3_per_s"]
 
@@ -76,7 +76,7 @@ def operating_point_m3_per_s(n_pumps, h0_m, qmax_m3_per_s, hs_m, k_s2_per_m5):
 
 
 class PumpingStation:
-    """The pumping-station behavioural model (protocol of :mod:`markovsys.plugins`)."""
+    """The pumping-station behavioural model (protocol of :mod:`markovsys.evaluation.plugins`)."""
 
     name = "pumping-station"
     version = "1"

@@ -240,7 +240,7 @@ class TestModel:
         assert m["lost"] in (0.0, 1.0)
 
     def test_plugin_protocol(self, cache_dir):
-        from markovsys.plugins import check_model
+        from markovsys.evaluation.plugins import check_model
 
         p = check_model(model.KingAirClimbingTurn())
         assert p.name == "kingair-climbing-turn" and p.version == "1"

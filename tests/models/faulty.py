@@ -72,7 +72,7 @@ class WithSeries(Faulty):
     name = "with-series"
 
     def evaluate(self, failed_modes, design, options):
-        from markovsys.plugins import Evaluation
+        from markovsys.evaluation.plugins import Evaluation
 
         metrics = super().evaluate(failed_modes, design, options)
         return Evaluation(metrics, {"time_s": [0.0, 1.0, 2.0], "y": [1.0, math.nan, 3.0]})

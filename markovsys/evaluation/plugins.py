@@ -49,7 +49,7 @@ or broken model raises :class:`~markovsys.errors.BehaviorError` naming it.
 
 Examples
 --------
->>> from markovsys.plugins import load_model, Evaluation
+>>> from markovsys.evaluation.plugins import load_model, Evaluation
 >>> model = load_model("table")
 >>> model.name
 'table'
@@ -77,7 +77,7 @@ from dataclasses import dataclass, field
 from importlib import metadata
 from typing import Any, Mapping, Protocol, Sequence, runtime_checkable
 
-from .errors import BehaviorError
+from ..errors import BehaviorError
 
 __all__ = [
     "ENTRY_POINT_GROUP",
@@ -162,7 +162,7 @@ def available_models() -> dict[str, str]:
     Examples
     --------
     >>> available_models()["table"]
-    'markovsys.table_model:TableModel'
+    'markovsys.evaluation.table_model:TableModel'
     """
     return {ep.name: ep.value for ep in metadata.entry_points(group=ENTRY_POINT_GROUP)}
 
@@ -309,7 +309,7 @@ def normalize_result(raw) -> Evaluation:
     >>> normalize_result({"flow": float("nan")})
     Traceback (most recent call last):
     ...
-    markovsys.plugins.InvalidResult: metric 'flow' is nan (metrics must be finite numbers)
+    markovsys.evaluation.plugins.InvalidResult: metric 'flow' is nan (metrics must be finite numbers)
     """
     series = None
     if isinstance(raw, Evaluation):

@@ -16,7 +16,7 @@ use one cache file at the same time.
 Examples
 --------
 >>> import tempfile, os
->>> from markovsys.cache import ResultCache, CachedResult, job_key
+>>> from markovsys.evaluation.cache import ResultCache, CachedResult, job_key
 >>> k = job_key("table", "1", {}, {"x": 1.0}, {"pump.failed": 2})
 >>> len(k)
 64
@@ -43,7 +43,7 @@ import time
 from dataclasses import dataclass
 from typing import Any, Iterable, Mapping, Sequence
 
-from .errors import EvaluationError
+from ..errors import EvaluationError
 
 __all__ = ["CachedResult", "ResultCache", "job_key", "canonical_json", "SCHEMA_VERSION"]
 

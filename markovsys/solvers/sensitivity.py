@@ -10,7 +10,7 @@ Assumptions
 Every transition rate of the generator is linear in each rate parameter: a
 failure transition of mode ``m`` has rate ``w * lambda_m * p`` (``w`` working
 units, ``p`` a cascade probability) and a repair transition ``n * mu_m``
-(:mod:`markovsys.statespace`). So ``Q = Q_rest + lambda_m E_m`` with
+(:mod:`markovsys.chain.statespace`). So ``Q = Q_rest + lambda_m E_m`` with
 ``E_m = dQ/dlambda_m`` independent of ``lambda_m`` (:func:`generator_derivative`),
 and ``lambda_m E_m`` is the *partial generator* of mode ``m`` (its transitions
 only). The behavioural results ``G_k`` do not depend on the rates.
@@ -30,7 +30,7 @@ in the direction ``E``. Three ways to compute it are offered (``method``):
     the scaled step ``h = t / 2^s`` (``||Q h|| <= 1/2``) and followed by ``s``
     doublings ``L(2h) = e(h) L(h) + L(h) e(h)``, ``e(2h) = e(h)^2`` with
     ``e`` projected back onto the stochastic matrices after every square, as
-    :func:`markovsys.solver.expm_generator` does; this keeps stiff chains
+    :func:`markovsys.solvers.numeric.expm_generator` does; this keeps stiff chains
     (``||Q|| t`` of 1e8, fast repair) exact.
 ``"frechet"`` (dense)
     :func:`scipy.linalg.expm_frechet`, the algorithm of Al-Mohy & Higham
@@ -103,10 +103,10 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .chain import Chain, build_chain
-from .errors import SolverError
-from .metrics import expected_availability, expected_performance
-from .solver import interval_averages, solve
+from ..chain.generator import Chain, build_chain
+from ..errors import SolverError
+from ..assessment.metrics import expected_availability, expected_performance
+from .numeric import interval_averages, solve
 
 __all__ = [
     "RateParameter",
@@ -514,7 +514,7 @@ def interval_average_sensitivity(chain: Chain, durations: Sequence[float],
     """Exact derivatives of the interval averages of ``p`` with respect to rates.
 
     Intervals are consecutive from ``t = 0`` as in
-    :func:`markovsys.solver.interval_averages`; interval ``m`` averages ``p``
+    :func:`markovsys.solvers.numeric.interval_averages`; interval ``m`` averages ``p``
     over ``[D_{m-1}, D_m]`` (the probabilities of eq. 1 of [Agte2010]_).
 
     Parameters

@@ -16,7 +16,7 @@ without ``classes:`` classifies every evaluated state ``evaluated``.
 
 Examples
 --------
->>> from markovsys.spec import ClassSpec
+>>> from markovsys.spec.load import ClassSpec
 >>> classes = (ClassSpec("loss", {"metric": "flow", "below": 10}),
 ...            ClassSpec("degraded", {"any": [{"metric": "flow", "below": 100},
 ...                                           {"metric": "head", "at_most": 5}]}),
@@ -36,11 +36,11 @@ from __future__ import annotations
 import operator
 from typing import Any, Iterator, Mapping, Sequence
 
+from ..labels import TRUNCATED, UNKNOWN
+
 __all__ = ["UNKNOWN", "TRUNCATED", "UNCLASSIFIED", "EVALUATED", "classify", "rule_holds",
            "rule_metrics", "class_names", "check_metrics"]
 
-UNKNOWN = "unknown"
-TRUNCATED = "truncated"
 UNCLASSIFIED = "unclassified"
 EVALUATED = "evaluated"
 
@@ -104,7 +104,7 @@ def rule_metrics(classes: Sequence, prefix: str = "classes") -> list[tuple[str, 
 
     Examples
     --------
-    >>> from markovsys.spec import ClassSpec
+    >>> from markovsys.spec.load import ClassSpec
     >>> rule_metrics([ClassSpec("x", {"any": [{"metric": "a", "below": 1}]}), ClassSpec("y")])
     [('classes[0].when.any[0].metric', 'a')]
     """

@@ -2,7 +2,7 @@
 
 Each job is one behavioural run of [Agte2010]_ (one state, one design). Jobs
 run in *worker processes* that markovsys starts itself (``python -m
-markovsys.executors``), never in the calling process, so that
+markovsys.evaluation.executors``), never in the calling process, so that
 
 * a job that runs past its timeout is really stopped: its worker is killed
   (``SIGKILL``) and replaced, and the rest of the run goes on;
@@ -50,7 +50,7 @@ from collections import deque
 from dataclasses import dataclass
 from typing import Any, Iterable, Iterator, Mapping
 
-from .errors import BehaviorError, EvaluationError
+from ..errors import BehaviorError, EvaluationError
 from .plugins import InvalidResult, ModelRef, normalize_result
 
 __all__ = ["Task", "Outcome", "Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor",
@@ -142,7 +142,7 @@ def run_task(model, task: Task) -> Outcome:
 
     Examples
     --------
-    >>> from markovsys.table_model import TableModel
+    >>> from markovsys.evaluation.table_model import TableModel
     >>> run_task(TableModel(), Task(0, {}, {}, {"default": {"g": 1.0}})).metrics
     {'g': 1.0}
     >>> run_task(TableModel(), Task(1, {}, {}, {})).failure
@@ -266,7 +266,7 @@ class _Worker:
 
     def __init__(self, stderr=None):
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "markovsys.executors"], stdin=subprocess.PIPE,
+            [sys.executable, "-m", "markovsys.evaluation.executors"], stdin=subprocess.PIPE,
             stdout=subprocess.PIPE, stderr=stderr, bufsize=0, env=_worker_env(), close_fds=True)
         self.task: Task | None = None
         self.jobs_done = 0
@@ -318,7 +318,7 @@ class _Worker:
             # before the job began: the interpreter or the model's import is at fault, not
             # the job, so this must stop the run instead of being cached as the job's failure
             return _failed(self.task.job_id, "crash",
-                           f"the worker process ({sys.executable} -m markovsys.executors) exited "
+                           f"the worker process ({sys.executable} -m markovsys.evaluation.executors) exited "
                            f"before starting the job ({how}); see its standard error",
                            fatal=True)
         return _failed(self.task.job_id, "crash",
@@ -631,7 +631,7 @@ def make_executor(name: str = "processes", *, workers: int | None = None,
 
 if __name__ == "__main__":
     # run the loop from the imported module, so that pickled classes are
-    # markovsys.executors.Outcome, not __main__.Outcome
-    from markovsys.executors import _worker_main as _main
+    # markovsys.evaluation.executors.Outcome, not __main__.Outcome
+    from markovsys.evaluation.executors import _worker_main as _main
 
     _main()

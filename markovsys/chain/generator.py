@@ -1,6 +1,6 @@
 """The continuous-time Markov chain of a spec: states, generator and graph.
 
-:func:`build_chain` enumerates the state space (:mod:`markovsys.statespace`)
+:func:`build_chain` enumerates the state space (:mod:`markovsys.chain.statespace`)
 and assembles the generator ``Q`` (rows sum to zero, ``dp/dt = p Q``) as a
 ``scipy.sparse`` CSR matrix [Agte2010]_. The networkx graph is built on first
 use only, so large chains never pay for it.
@@ -19,9 +19,9 @@ from typing import TYPE_CHECKING, Mapping
 import numpy as np
 import scipy.sparse as sp
 
-from .spec import Spec
-from .statespace import (TRUNCATED, StateSpace, aggregated_label, enumerate_states,
-                         sequence_label)
+from ..spec.load import Spec
+from ..labels import TRUNCATED, aggregated_label, sequence_label
+from .statespace import StateSpace, enumerate_states
 
 if TYPE_CHECKING:  # networkx is imported when a graph is asked for
     import networkx as nx
@@ -188,7 +188,7 @@ def build_chain(spec: Spec, enumeration: str = "auto") -> Chain:
     """Generate the CTMC of a spec.
 
     The aggregated state space is enumerated with numpy, level by level (see
-    :mod:`markovsys.statespace`); the generator is assembled once as CSR
+    :mod:`markovsys.chain.statespace`); the generator is assembled once as CSR
     (float64 values, int32 indices when they fit, sorted column indices).
     Labels and the networkx graph are built on first use only.
 
@@ -197,7 +197,7 @@ def build_chain(spec: Spec, enumeration: str = "auto") -> Chain:
     spec : Spec
         A spec from :func:`markovsys.load_spec`.
     enumeration : {"auto", "vectorized", "reference"}
-        Passed to :func:`markovsys.statespace.enumerate_states`
+        Passed to :func:`markovsys.chain.statespace.enumerate_states`
         (``reference`` is the slow breadth-first Python oracle).
 
     Returns

@@ -69,11 +69,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ChainError
-from .spec import Spec
+from ..errors import ChainError
+from ..labels import NOMINAL, TRUNCATED, aggregated_label, sequence_label
+from ..spec.load import Spec
 
-__all__ = ["StateSpace", "enumerate_states", "aggregated_label", "sequence_label",
-           "state_codes", "NOMINAL", "TRUNCATED", "ENUMERATION_METHODS"]
+__all__ = ["StateSpace", "enumerate_states", "state_codes", "ENUMERATION_METHODS"]
 
 #: Values of ``method`` for :func:`enumerate_states`.
 ENUMERATION_METHODS = ("auto", "vectorized", "reference")
@@ -81,8 +81,6 @@ ENUMERATION_METHODS = ("auto", "vectorized", "reference")
 # Code spaces up to this size get a direct code -> index table (int64, 8 bytes each).
 _TABLE_MAX_CODES = 1 << 25
 
-NOMINAL = "nominal"
-TRUNCATED = "truncated"
 
 
 @dataclass(frozen=True)
@@ -279,31 +277,6 @@ class _Model:
             else:
                 return
         results.append((rows, counts, prob))
-
-
-def aggregated_label(counts, keys) -> str:
-    """Label of an aggregated state: ``nominal`` or sorted ``comp.mode[*n]`` joined by ``+``.
-
-    Examples
-    --------
-    >>> aggregated_label([0, 2, 1], ["a.x", "pump.failed", "bus.failed"])
-    'bus.failed+pump.failed*2'
-    >>> aggregated_label([0, 0], ["a.x", "b.y"])
-    'nominal'
-    """
-    parts = sorted(k if n == 1 else f"{k}*{n}" for k, n in zip(keys, counts) if n > 0)
-    return "+".join(parts) if parts else NOMINAL
-
-
-def sequence_label(sequence, keys) -> str:
-    """Label of a sequence state: the failed modes joined by ``>`` in order of occurrence.
-
-    Examples
-    --------
-    >>> sequence_label([1, 0], ["a.x", "b.y"])
-    'b.y>a.x'
-    """
-    return ">".join(keys[i] for i in sequence) if len(sequence) else NOMINAL
 
 
 def enumerate_states(spec: Spec, method: str = "auto") -> StateSpace:

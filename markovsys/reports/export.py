@@ -33,8 +33,8 @@ import re
 import networkx as nx
 import numpy as np
 
-from .chain import Chain
-from .errors import MarkovsysError
+from ..chain.generator import Chain
+from ..errors import MarkovsysError
 
 __all__ = ["to_prism", "to_graphml", "to_dot", "prism_variable", "EXPORT_FORMATS"]
 

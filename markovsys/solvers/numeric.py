@@ -75,10 +75,11 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components
 
-from .chain import Chain, build_chain
-from .errors import SolverError
-from .spec import Mission
-from .statespace import state_codes
+from ..chain.generator import Chain, build_chain
+from ..errors import SolverError
+from ..labels import failed_terms
+from ..spec.load import Mission
+from ..chain.statespace import state_codes
 
 __all__ = ["Solution", "solve", "interval_averages", "steady_state", "expm_generator",
            "expm_and_integral", "poisson_weights", "independent_groups", "DENSE_MAX_STATES",
@@ -146,7 +147,7 @@ class Solution:
             st = self.chain.state(i)
             states.append({
                 "label": st.label,
-                "failed": [k if n == 1 else f"{k}*{n}" for k, n in sorted(st.failed.items())],
+                "failed": failed_terms(st.failed),
                 "probability": [float(v) for v in self.probabilities[:, i]],
             })
         return {"times": list(self.times), "time_unit": self.chain.spec.time_unit,

@@ -27,7 +27,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import MarkovsysError
+from ..errors import MarkovsysError
+from ..labels import failed_terms
 
 __all__ = ["to_dict", "write_report", "summary_text", "markdown", "html_report",
            "plot_class_probabilities", "closed_form", "text_table", "markdown_table"]
@@ -46,12 +47,12 @@ CLOSED_FORM_MAX_STATES = 16
 def closed_form(result, fmt: str = "markdown") -> str | None:
     """The closed-form p_k(t) and class probabilities of a small chain, or ``None``.
 
-    Uses :func:`markovsys.symbolic.solve_symbolic`; when the chain has no closed
+    Uses :func:`markovsys.solvers.symbolic.solve_symbolic`; when the chain has no closed
     form (or is too large for one) the text says why instead.
     """
     if result.chain.n_states > CLOSED_FORM_MAX_STATES:
         return None
-    from .symbolic import SymbolicError, format_symbolic, solve_symbolic
+    from ..solvers.symbolic import SymbolicError, format_symbolic, solve_symbolic
 
     try:
         sol = solve_symbolic(result.chain, max_states=CLOSED_FORM_MAX_STATES,
@@ -71,12 +72,12 @@ def _num(v) -> Any:
 
 
 def _failed_list(failed) -> list[str]:
-    return [k if n == 1 else f"{k}*{n}" for k, n in sorted(failed.items())]
+    return failed_terms(failed)
 
 
 def to_dict(result) -> dict:
     """The JSON form of a :class:`markovsys.run.RunResult` (``nan`` becomes ``null``)."""
-    from . import __version__
+    from .. import __version__
 
     spec, chain, ev, sol = result.spec, result.chain, result.evaluation, result.solution
     states = []
@@ -291,8 +292,8 @@ def _figure_png(fig) -> bytes:
 
 def plot_class_probabilities(result, points: int = 60) -> bytes:
     """PNG of the class probabilities over time, log-log (mission times marked)."""
-    from .metrics import class_probabilities
-    from .solver import DENSE_MAX_STATES, solve
+    from ..assessment.metrics import class_probabilities
+    from ..solvers.numeric import DENSE_MAX_STATES, solve
 
     tmax = max(result.times)
     if tmax <= 0:

@@ -42,8 +42,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import MarkovsysError
-from .report import markdown_table, text_table
+from ..errors import MarkovsysError
+from .run_report import markdown_table, text_table
 
 __all__ = ["to_dict", "write_study_report", "summary_text", "markdown", "html_report",
            "plot_scatter", "plot_series", "plot_tornado", "tables"]
@@ -81,7 +81,7 @@ def _p(v) -> str:
 # ------------------------------------------------------------------ JSON
 def to_dict(result) -> dict:
     """The JSON form of a :class:`markovsys.study.StudyResult` (``nan`` becomes ``null``)."""
-    from . import __version__
+    from .. import __version__
 
     spec, chain, cfg = result.spec, result.chain, result.config
     designs = []

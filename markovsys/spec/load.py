@@ -3,7 +3,7 @@
 A spec describes components, their failure modes and rates, cascades, repair,
 how far to enumerate the state space, and the mission [Agte2010]_. It is parsed
 with a ``yaml.SafeLoader`` (YAML 1.2 booleans, so ``on`` stays a key), checked against the JSON Schema shipped in
-``markovsys/schema/spec-v1.json`` and then against the rules a schema cannot
+``markovsys/spec/schema/spec-v1.json`` and then against the rules a schema cannot
 express (unique names, references in cascades, exactly one of ``rate`` and
 ``mtbf``). Every error names the file, the line and column and the key path.
 
@@ -30,7 +30,7 @@ from typing import Any, Mapping
 import jsonschema
 import yaml
 
-from .errors import SpecError
+from ..errors import SpecError
 
 __all__ = [
     "Mode",
@@ -276,7 +276,7 @@ class Spec:
 
 def spec_schema() -> dict:
     """The JSON Schema of spec format version 1 (a fresh copy)."""
-    text = resources.files("markovsys").joinpath("schema/spec-v1.json").read_text("utf-8")
+    text = resources.files("markovsys.spec").joinpath("schema/spec-v1.json").read_text("utf-8")
     return json.loads(text)
 
 

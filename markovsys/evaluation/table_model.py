@@ -38,58 +38,11 @@ References
 
 from __future__ import annotations
 
-import re
 from typing import Any, Callable, Mapping
 
+from ..labels import format_failed, parse_label
+
 __all__ = ["TableModel", "parse_label", "check_table_options"]
-
-_PART = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*\.[A-Za-z_][A-Za-z0-9_]*)(?:\*([1-9][0-9]*))?$")
-
-
-def parse_label(label: str) -> dict[str, int]:
-    """The failed modes of an aggregated state label.
-
-    Parameters
-    ----------
-    label : str
-        ``nominal`` or ``comp.mode[*N]`` parts joined by ``+``.
-
-    Returns
-    -------
-    dict of str to int
-        Failed units per mode key, sorted by key.
-
-    Raises
-    ------
-    ValueError
-        If the label is not of that form (the message says why).
-
-    Examples
-    --------
-    >>> parse_label("pump.failed*2+bus.failed")
-    {'bus.failed': 1, 'pump.failed': 2}
-    >>> parse_label("nominal")
-    {}
-    """
-    text = str(label).strip()
-    if text == "nominal":
-        return {}
-    if text == "truncated":
-        raise ValueError("'truncated' is never evaluated; it cannot have a row")
-    if ">" in text:
-        raise ValueError(f"{text!r} is a sequence label; the table is keyed by the set of failed "
-                         "modes, e.g. 'a.failed+b.failed'")
-    out: dict[str, int] = {}
-    for part in text.split("+"):
-        m = _PART.match(part.strip())
-        if not m:
-            raise ValueError(f"{part.strip()!r} in {text!r} is not 'component.mode' or "
-                             "'component.mode*N'")
-        key, n = m.group(1), int(m.group(2) or 1)
-        if key in out:
-            raise ValueError(f"{key!r} appears twice in {text!r}")
-        out[key] = n
-    return dict(sorted(out.items()))
 
 
 def _metrics(row, what: str) -> dict[str, float]:
@@ -185,6 +138,6 @@ class TableModel:
         if key in rows:
             return dict(rows[key])
         if default is None:
-            label = "+".join(k if n == 1 else f"{k}*{n}" for k, n in key) or "nominal"
+            label = format_failed(key)
             raise ValueError(f"state {label!r} is not in the table and there is no default row")
         return dict(default)

@@ -75,8 +75,8 @@ import sympy
 from sympy import QQ
 from sympy.polys.matrices import DomainMatrix
 
-from .chain import Chain
-from .errors import SolverError
+from ..chain.generator import Chain
+from ..errors import SolverError
 
 __all__ = [
     "SymbolicError",
@@ -1132,7 +1132,7 @@ def _independent_parts(chain):
     """
     from dataclasses import replace
 
-    from .chain import build_chain
+    from ..chain.generator import build_chain
 
     spec = chain.spec
     if (len(spec.components) < 2 or spec.cascades or chain.truncated is not None

@@ -13,7 +13,7 @@ and ``pump.failed*3`` when the model reacts only to the pumps), and in the
 ``sequence`` order all sequences of the same set share one job, since the
 model sees counts, not order. The ``truncated`` state is never evaluated.
 
-Each job is keyed by :func:`markovsys.cache.job_key` (model name and version,
+Each job is keyed by :func:`markovsys.evaluation.cache.job_key` (model name and version,
 options, design, relevant failed modes). Results are stored in the cache one
 by one as they arrive, so a run that is killed and started again evaluates
 only what was missing and gives the same answer.
@@ -43,11 +43,11 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from .cache import CachedResult, ResultCache, job_key
-from .chain import Chain
-from .errors import BehaviorError, EvaluationError, ModelSpecError
+from ..chain.generator import Chain
+from ..errors import BehaviorError, EvaluationError, ModelSpecError
 from .executors import Executor, Task, make_executor
 from .plugins import BehaviorModel, ModelRef, check_model, load_model, relevant_modes
-from .statespace import aggregated_label
+from ..labels import format_failed
 from .progress import Progress
 
 __all__ = ["Job", "StateResult", "EvaluationResult", "plan_jobs", "evaluate",
@@ -82,7 +82,7 @@ class Job:
     @property
     def label(self) -> str:
         """The failed modes as a state label (``nominal`` when none)."""
-        return aggregated_label(list(self.failed_modes.values()), list(self.failed_modes))
+        return format_failed(self.failed_modes)
 
 
 @dataclass(frozen=True)
@@ -100,7 +100,7 @@ class StateResult:
     message : str
         Why the evaluation failed.
     failure : str
-        Kind of failure (see :class:`markovsys.executors.Outcome`).
+        Kind of failure (see :class:`markovsys.evaluation.executors.Outcome`).
     job : str or None
         Cache key of the job (``None`` for ``truncated``).
     cached : bool
@@ -206,7 +206,7 @@ def plan_jobs(chain: Chain, model: BehaviorModel, options: Mapping[str, Any] | N
     Examples
     --------
     >>> import markovsys as ms
-    >>> from markovsys.table_model import TableModel
+    >>> from markovsys.evaluation.table_model import TableModel
     >>> spec = ms.loads_spec('''
     ... markovsys: 1
     ... name: two

@@ -31,8 +31,8 @@ from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
-from .chain import Chain
-from .errors import MetricsError
+from ..chain.generator import Chain
+from ..errors import MetricsError
 
 __all__ = [
     "performance_vector",

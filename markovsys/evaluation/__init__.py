@@ -1,0 +1,13 @@
+"""Layer 4, evaluating states with a behavioural model: the plugin protocol, the job runner,
+the executors (serial, processes, Dask), the result cache and the built-in ``table`` model.
+
+Imports the chain and spec layers (never the solvers: behaviour does not depend on rates).
+"""
+
+from .plugins import BehaviorModel, Evaluation, available_models, load_model
+from .runner import (DEFAULT_TIMEOUT_S, EvaluationResult, Job, StateResult, evaluate,
+                     evaluate_designs, model_ref, plan_jobs, spec_model)
+
+__all__ = ["BehaviorModel", "Evaluation", "available_models", "load_model",
+           "DEFAULT_TIMEOUT_S", "EvaluationResult", "Job", "StateResult", "evaluate",
+           "evaluate_designs", "model_ref", "plan_jobs", "spec_model"]
