@@ -18,7 +18,7 @@ from .assessment.metrics import (availability, class_probabilities, expected_ava
 from .solvers.numeric import Solution, interval_averages, solve, steady_state
 from .spec.load import Spec, load_spec, loads_spec, spec_from_mapping
 
-__version__ = "0.1.0"
+from ._version import __version__  # noqa: E402
 
 # sympy takes a while to import: the symbolic verbs load on first use, so that the
 # CLI and every evaluation worker start without it.
