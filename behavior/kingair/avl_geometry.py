@@ -141,6 +141,86 @@ def _body_oml(x: np.ndarray, radius: np.ndarray, zc: np.ndarray) -> np.ndarray:
     return np.vstack([xs, zs])
 
 
+def _wing_surface(design: Design, geom: Geometry, nchord: int, nspan_wing: int) -> dict:
+    """The wing: NACA 230xx sections (as coordinates), flap and aileron controls."""
+    d, ws = design, geom.wing_sections
+    wing = _surface(ws, nchord=nchord, nspan_total=nspan_wing)
+    wing["yduplicate"] = 0.0
+    wing["airfoils"] = [naca230_coordinates(s.tc) for s in ws]
+    i_side = 1
+    i_flap = _section_index(ws, d.flap_span_frac)
+    i_a0 = _section_index(ws, d.aileron_span_start_frac)
+    i_a1 = _section_index(ws, d.aileron_span_end_frac)
+    wing["control_assignments"] = {
+        "flap": _control(list(range(i_side, i_flap + 1)), d.flap_chord_frac, 1.0, 1.0),
+        "aileron": _control(list(range(i_a0, i_a1 + 1)), d.aileron_chord_frac, -1.0, -1.0),
+    }
+    return wing
+
+
+def _htail_surface(design: Design, geom: Geometry, nchord: int) -> dict:
+    """The horizontal tail: NACA 00xx sections and the elevator control."""
+    hs = geom.htail_sections
+    htail = _surface(hs, nchord=nchord, nspan_total=8)
+    htail["yduplicate"] = 0.0
+    htail["naca"] = np.array([_naca00(s.tc) for s in hs])
+    htail["control_assignments"] = {
+        "elevator": _control([0, 1], design.elevator_chord_frac, 1.0, 1.0)}
+    return htail
+
+
+def _fin_surface(design: Design, geom: Geometry, nchord: int) -> dict:
+    """The fin (sections running up z): NACA 00xx sections and the rudder control."""
+    vs = geom.vtail_sections
+    fin = _surface(vs, nchord=nchord, nspan_total=7, along="z")
+    fin["naca"] = np.array([_naca00(s.tc) for s in vs])
+    fin["control_assignments"] = {"rudder": _control([0, 1], design.rudder_chord_frac, -1.0, 1.0)}
+    return fin
+
+
+def _fuselage_body(design: Design) -> dict:
+    """The fuselage as a slender body: axisymmetric equivalent of the elliptic
+    sections, radius ``sqrt(width height) / 2``."""
+    xf = np.linspace(0.0, design.fuselage_length_ft, 41)
+    wf, hf, zf = fuselage_section(design, xf)
+    rf = 0.5 * np.sqrt(wf * hf)
+    return {
+        "nvb": 28,
+        "bspace": 1.0,
+        "scale": np.ones(3),
+        "translate": np.zeros(3),
+        "body_oml": _body_oml(xf, rf, zf),
+    }
+
+
+def _nacelle_radius_ft(x_ft: np.ndarray, length_ft: float, radius_ft: float) -> np.ndarray:
+    """Nacelle radius along its length: ellipsoidal nose over 1.5 radii, cylinder,
+    conical aft third (to 20 % of the radius at the end)."""
+    nose_len, tail_start = 1.5 * radius_ft, 0.65 * length_ft
+    return np.where(
+        x_ft < nose_len,
+        radius_ft * np.sqrt(np.clip(1.0 - (1.0 - x_ft / nose_len) ** 2, 0.0, 1.0)),
+        np.where(x_ft > tail_start,
+                 radius_ft * (1.0 - 0.8 * (x_ft - tail_start) / (length_ft - tail_start)),
+                 radius_ft),
+    )
+
+
+def _nacelle_body(geom: Geometry) -> dict:
+    """The right nacelle as a slender body at its spinner, mirrored to the left."""
+    g = geom
+    xn = np.linspace(0.0, g.nacelle_length_ft, 25)
+    rr = _nacelle_radius_ft(xn, g.nacelle_length_ft, 0.5 * g.nacelle_diameter_ft)
+    return {
+        "nvb": 14,
+        "bspace": 1.0,
+        "scale": np.ones(3),
+        "translate": np.array([g.nacelle_nose_x_ft, g.nacelle_y_ft, g.nacelle_z_ft]),
+        "yduplicate": 0.0,
+        "body_oml": _body_oml(xn, rr, np.zeros_like(xn)),
+    }
+
+
 def avl_input(
     design: Design,
     geom: Geometry,
@@ -177,59 +257,11 @@ def avl_input(
         of :data:`CONTROL_NAMES`.
     """
     d, g = design, geom
-
-    ws = g.wing_sections
-    wing = _surface(ws, nchord=nchord, nspan_total=nspan_wing)
-    wing["yduplicate"] = 0.0
-    wing["airfoils"] = [naca230_coordinates(s.tc) for s in ws]
-    i_side = 1
-    i_flap = _section_index(ws, d.flap_span_frac)
-    i_a0 = _section_index(ws, d.aileron_span_start_frac)
-    i_a1 = _section_index(ws, d.aileron_span_end_frac)
-    wing["control_assignments"] = {
-        "flap": _control(list(range(i_side, i_flap + 1)), d.flap_chord_frac, 1.0, 1.0),
-        "aileron": _control(list(range(i_a0, i_a1 + 1)), d.aileron_chord_frac, -1.0, -1.0),
-    }
-
-    hs = g.htail_sections
-    htail = _surface(hs, nchord=nchord, nspan_total=8)
-    htail["yduplicate"] = 0.0
-    htail["naca"] = np.array([_naca00(s.tc) for s in hs])
-    htail["control_assignments"] = {"elevator": _control([0, 1], d.elevator_chord_frac, 1.0, 1.0)}
-
-    vs = g.vtail_sections
-    fin = _surface(vs, nchord=nchord, nspan_total=7, along="z")
-    fin["naca"] = np.array([_naca00(s.tc) for s in vs])
-    fin["control_assignments"] = {"rudder": _control([0, 1], d.rudder_chord_frac, -1.0, 1.0)}
-
-    # fuselage: axisymmetric equivalent of the elliptic sections, r = sqrt(w h)/2
-    xf = np.linspace(0.0, d.fuselage_length_ft, 41)
-    wf, hf, zf = fuselage_section(d, xf)
-    rf = 0.5 * np.sqrt(wf * hf)
-    fuselage = {
-        "nvb": 28,
-        "bspace": 1.0,
-        "scale": np.ones(3),
-        "translate": np.zeros(3),
-        "body_oml": _body_oml(xf, rf, zf),
-    }
-    # nacelle: ellipsoidal nose over 1.5 radii, cylinder, conical aft third
-    ln, rn = g.nacelle_length_ft, 0.5 * g.nacelle_diameter_ft
-    xn = np.linspace(0.0, ln, 25)
-    nose_len, tail_start = 1.5 * rn, 0.65 * ln
-    rr = np.where(
-        xn < nose_len,
-        rn * np.sqrt(np.clip(1.0 - (1.0 - xn / nose_len) ** 2, 0.0, 1.0)),
-        np.where(xn > tail_start, rn * (1.0 - 0.8 * (xn - tail_start) / (ln - tail_start)), rn),
-    )
-    nacelle = {
-        "nvb": 14,
-        "bspace": 1.0,
-        "scale": np.ones(3),
-        "translate": np.array([g.nacelle_nose_x_ft, g.nacelle_y_ft, g.nacelle_z_ft]),
-        "yduplicate": 0.0,
-        "body_oml": _body_oml(xn, rr, np.zeros_like(xn)),
-    }
+    wing = _wing_surface(d, g, nchord, nspan_wing)
+    htail = _htail_surface(d, g, nchord)
+    fin = _fin_surface(d, g, nchord)
+    fuselage = _fuselage_body(d)
+    nacelle = _nacelle_body(g)
 
     return {
         "title": f"King Air 200 {d.design_hash()[:12]}",
