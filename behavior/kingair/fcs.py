@@ -173,6 +173,152 @@ def _fn(name, expr, output=None):
             f"{out}    </fcs_function>")
 
 
+_ON = "fcs/kingair/controllers-on"  # 0 during trim, 1 in flight
+
+
+def _input_properties_xml() -> str:
+    """The ``<property>`` declarations of :data:`INPUT_PROPERTIES` with their defaults."""
+    return "\n".join(f'  <property value="{v:.7g}">{k}</property>'
+                     for k, v in INPUT_PROPERTIES.items())
+
+
+def _pilot_commands_xml(ail_rad: float, elev_rad: float, rud_rad: float) -> str:
+    """The pilot (trim) commands: normalised command plus trim, scaled to radians
+    by the deflection limits ``*_rad``."""
+    return "\n".join([
+        _fn("fcs/kingair/elevator-pilot-rad",
+            f"        <product><value>{elev_rad:.6g}</value><sum>"
+            "<property>fcs/elevator-cmd-norm</property>"
+            "<property>fcs/pitch-trim-cmd-norm</property></sum></product>"),
+        _fn("fcs/kingair/aileron-pilot-rad",
+            f"        <product><value>{ail_rad:.6g}</value><sum>"
+            "<property>fcs/aileron-cmd-norm</property>"
+            "<property>fcs/roll-trim-cmd-norm</property></sum></product>"),
+        _fn("fcs/kingair/rudder-pilot-rad",
+            f"        <product><value>{rud_rad:.6g}</value><sum>"
+            "<property>fcs/rudder-cmd-norm</property>"
+            "<property>fcs/yaw-trim-cmd-norm</property></sum></product>"),
+    ])
+
+
+def _channel_selection_xml() -> str:
+    """Which loops fly: integrators held during trim, rudder working, bank through
+    the ailerons or through a sideslip command (module notes)."""
+    return "\n".join([
+        _fn("fcs/kingair/integrators-hold",
+            f"        <difference><value>1</value><property>{_ON}</property></difference>"),
+        _fn("fcs/kingair/rudder-works",
+            "        <difference><value>1</value>"
+            "<property>fcs/kingair/rudder-failed</property></difference>"),
+        _fn("fcs/kingair/bank-via-ailerons",
+            "        <difference><value>1</value>"
+            "<property>fcs/kingair/ailerons-failed</property></difference>"),
+        # ailerons failed: bank through a sideslip command, unless the state has
+        # nothing left to yaw with symmetrically (state 7: no control of bank)
+        _fn("fcs/kingair/bank-via-sideslip",
+            "        <product><property>fcs/kingair/ailerons-failed</property>"
+            "<difference><value>1</value><product>"
+            "<property>fcs/kingair/rudder-failed</property>"
+            "<property>fcs/kingair/left-engine-failed</property></product></difference>"
+            "</product>"),
+    ])
+
+
+def _airspeed_channel_xml(g: ControllerGains) -> str:
+    """Airspeed with the elevator: outer PI loop to a pitch-attitude command about
+    the trim attitude, inner attitude and pitch-rate loop to the elevator."""
+    return "\n".join([
+        _summer("fcs/kingair/speed-error-kt",
+                ["fcs/kingair/airspeed-cmd-kcas", "-velocities/vc-kts"], (-40.0, 40.0)),
+        # outer loop: slow (positive error) lowers the pitch-attitude command
+        _pid("fcs/kingair/speed-pid", "fcs/kingair/speed-error-kt",
+             g.speed_kp_rad_per_kt, g.speed_ki_rad_per_kt_s, 0.3),
+        _summer("fcs/kingair/theta-cmd-rad",
+                ["fcs/kingair/theta-trim-rad", "-fcs/kingair/speed-pid"]),
+        # inner loop: nose above the command needs positive (trailing-edge-down) elevator
+        _summer("fcs/kingair/theta-error-rad",
+                ["attitude/theta-rad", "-fcs/kingair/theta-cmd-rad"], (-0.5, 0.5)),
+        _gain("fcs/kingair/pitch-attitude-rad", "fcs/kingair/theta-error-rad",
+              g.pitch_attitude_rad_per_rad),
+        _gain("fcs/kingair/pitch-damping-rad", "velocities/q-rad_sec",
+              g.pitch_rate_rad_per_rad_s),
+        _fn("fcs/kingair/elevator-loop-rad",
+            f"        <product><property>{_ON}</property><sum>"
+            "<property>fcs/kingair/pitch-attitude-rad</property>"
+            "<property>fcs/kingair/pitch-damping-rad</property></sum></product>"),
+        _summer("fcs/kingair/elevator-cmd-rad",
+                ["fcs/kingair/elevator-pilot-rad", "fcs/kingair/elevator-loop-rad"]),
+    ])
+
+
+def _bank_channel_xml(g: ControllerGains) -> str:
+    """Bank: PI plus roll-rate damping to the ailerons, and the bank-to-sideslip
+    command used when the ailerons have failed."""
+    return "\n".join([
+        _summer("fcs/kingair/bank-error-rad",
+                ["fcs/kingair/bank-cmd-rad", "-attitude/phi-rad"], (-1.0, 1.0)),
+        # ailerons: positive aileron rolls right
+        _pid("fcs/kingair/aileron-bank-pid", "fcs/kingair/bank-error-rad",
+             g.aileron_kp, g.aileron_ki, 0.6),
+        _gain("fcs/kingair/aileron-roll-damping", "velocities/p-rad_sec",
+              -g.roll_rate_rad_per_rad_s),
+        _fn("fcs/kingair/aileron-loop-rad",
+            f"        <product><property>{_ON}</property><sum>"
+            "<property>fcs/kingair/aileron-bank-pid</property>"
+            "<property>fcs/kingair/aileron-roll-damping</property></sum></product>"),
+        _summer("fcs/kingair/aileron-cmd-rad",
+                ["fcs/kingair/aileron-pilot-rad", "fcs/kingair/aileron-loop-rad"]),
+        # without ailerons: negative sideslip (wind from the left) rolls right
+        # through the dihedral effect (Clbeta < 0)
+        _pid("fcs/kingair/sideslip-bank-pid", "fcs/kingair/bank-error-rad",
+             -g.sideslip_bank_kp, -g.sideslip_bank_ki, g.sideslip_cmd_max_rad),
+        _gain("fcs/kingair/sideslip-roll-damping", "velocities/p-rad_sec",
+              g.sideslip_roll_rate),
+        _fn("fcs/kingair/beta-cmd-rad",
+            "        <product><property>fcs/kingair/bank-via-sideslip</property><sum>"
+            "<property>fcs/kingair/sideslip-bank-pid</property>"
+            "<property>fcs/kingair/sideslip-roll-damping</property></sum></product>"),
+    ])
+
+
+def _sideslip_yaw_damper_channel_xml(g: ControllerGains) -> str:
+    """Sideslip to its command with the rudder (PI) or the throttles, and the yaw
+    damper on the yaw rate in excess of the coordinated-turn rate."""
+    return "\n".join([
+        _summer("fcs/kingair/beta-error-rad",
+                ["aero/beta-rad", "-fcs/kingair/beta-cmd-rad"], (-0.5, 0.5)),
+        # rudder: sideslip above the command needs nose right = negative rudder
+        _pid("fcs/kingair/rudder-beta-pid", "fcs/kingair/beta-error-rad",
+             -g.beta_rudder_kp, -g.beta_rudder_ki, 0.6),
+        # throttles: sideslip above the command needs more left thrust
+        _pid("fcs/kingair/thrust-beta-pid", "fcs/kingair/beta-error-rad",
+             g.beta_thrust_kp, g.beta_thrust_ki, 1.0),
+        # yaw rate in excess of the coordinated-turn rate (g/V) sin(phi) cos(theta)
+        _fn("fcs/kingair/excess-yaw-rate-rad_sec",
+            "        <difference><property>velocities/r-rad_sec</property><product>"
+            "<value>32.174</value><quotient><value>1</value><max><value>50</value>"
+            "<property>velocities/vtrue-fps</property></max></quotient>"
+            "<sin><property>attitude/phi-rad</property></sin>"
+            "<cos><property>attitude/theta-rad</property></cos></product></difference>"),
+        _gain("fcs/kingair/yaw-damper-rad", "fcs/kingair/excess-yaw-rate-rad_sec",
+              g.yaw_damper_rad_per_rad_s),
+        _fn("fcs/kingair/rudder-loop-rad",
+            f"        <product><property>{_ON}</property><sum>"
+            "<property>fcs/kingair/rudder-beta-pid</property>"
+            "<property>fcs/kingair/yaw-damper-rad</property></sum></product>"),
+        _summer("fcs/kingair/rudder-cmd-rad",
+                ["fcs/kingair/rudder-pilot-rad", "fcs/kingair/rudder-loop-rad"]),
+        # yaw damping with the throttles: yawing right needs more right thrust
+        _gain("fcs/kingair/thrust-yaw-damping", "fcs/kingair/excess-yaw-rate-rad_sec",
+              -g.thrust_yaw_damping_per_rad_s),
+        _fn("fcs/kingair/throttle-diff-norm",
+            f"        <product><property>{_ON}</property>"
+            "<property>fcs/kingair/rudder-failed</property><sum>"
+            "<property>fcs/kingair/thrust-beta-pid</property>"
+            "<property>fcs/kingair/thrust-yaw-damping</property></sum></product>"),
+    ])
+
+
 def autopilot_system_xml(
     max_deflection_deg: tuple[float, float, float, float],
     gains: ControllerGains = DEFAULT_GAINS,
@@ -197,132 +343,18 @@ def autopilot_system_xml(
     """
     import math
 
-    g = gains
     ail_rad, elev_rad, rud_rad = (math.radians(v) for v in max_deflection_deg[:3])
-    pilot = "\n".join([
-        _fn("fcs/kingair/elevator-pilot-rad",
-            f"        <product><value>{elev_rad:.6g}</value><sum>"
-            "<property>fcs/elevator-cmd-norm</property>"
-            "<property>fcs/pitch-trim-cmd-norm</property></sum></product>"),
-        _fn("fcs/kingair/aileron-pilot-rad",
-            f"        <product><value>{ail_rad:.6g}</value><sum>"
-            "<property>fcs/aileron-cmd-norm</property>"
-            "<property>fcs/roll-trim-cmd-norm</property></sum></product>"),
-        _fn("fcs/kingair/rudder-pilot-rad",
-            f"        <product><value>{rud_rad:.6g}</value><sum>"
-            "<property>fcs/rudder-cmd-norm</property>"
-            "<property>fcs/yaw-trim-cmd-norm</property></sum></product>"),
-    ])
-    props = "\n".join(f'  <property value="{v:.7g}">{k}</property>'
-                      for k, v in INPUT_PROPERTIES.items())
-    on = "fcs/kingair/controllers-on"
-    sel = "\n".join([
-        _fn("fcs/kingair/integrators-hold",
-            f"        <difference><value>1</value><property>{on}</property></difference>"),
-        _fn("fcs/kingair/rudder-works",
-            "        <difference><value>1</value>"
-            "<property>fcs/kingair/rudder-failed</property></difference>"),
-        _fn("fcs/kingair/bank-via-ailerons",
-            "        <difference><value>1</value>"
-            "<property>fcs/kingair/ailerons-failed</property></difference>"),
-        # ailerons failed: bank through a sideslip command, unless the state has
-        # nothing left to yaw with symmetrically (state 7: no control of bank)
-        _fn("fcs/kingair/bank-via-sideslip",
-            "        <product><property>fcs/kingair/ailerons-failed</property>"
-            "<difference><value>1</value><product>"
-            "<property>fcs/kingair/rudder-failed</property>"
-            "<property>fcs/kingair/left-engine-failed</property></product></difference>"
-            "</product>"),
-    ])
-    speed = "\n".join([
-        _summer("fcs/kingair/speed-error-kt",
-                ["fcs/kingair/airspeed-cmd-kcas", "-velocities/vc-kts"], (-40.0, 40.0)),
-        # outer loop: slow (positive error) lowers the pitch-attitude command
-        _pid("fcs/kingair/speed-pid", "fcs/kingair/speed-error-kt",
-             g.speed_kp_rad_per_kt, g.speed_ki_rad_per_kt_s, 0.3),
-        _summer("fcs/kingair/theta-cmd-rad",
-                ["fcs/kingair/theta-trim-rad", "-fcs/kingair/speed-pid"]),
-        # inner loop: nose above the command needs positive (trailing-edge-down) elevator
-        _summer("fcs/kingair/theta-error-rad",
-                ["attitude/theta-rad", "-fcs/kingair/theta-cmd-rad"], (-0.5, 0.5)),
-        _gain("fcs/kingair/pitch-attitude-rad", "fcs/kingair/theta-error-rad",
-              g.pitch_attitude_rad_per_rad),
-        _gain("fcs/kingair/pitch-damping-rad", "velocities/q-rad_sec",
-              g.pitch_rate_rad_per_rad_s),
-        _fn("fcs/kingair/elevator-loop-rad",
-            f"        <product><property>{on}</property><sum>"
-            "<property>fcs/kingair/pitch-attitude-rad</property>"
-            "<property>fcs/kingair/pitch-damping-rad</property></sum></product>"),
-        _summer("fcs/kingair/elevator-cmd-rad",
-                ["fcs/kingair/elevator-pilot-rad", "fcs/kingair/elevator-loop-rad"]),
-    ])
-    bank = "\n".join([
-        _summer("fcs/kingair/bank-error-rad",
-                ["fcs/kingair/bank-cmd-rad", "-attitude/phi-rad"], (-1.0, 1.0)),
-        # ailerons: positive aileron rolls right
-        _pid("fcs/kingair/aileron-bank-pid", "fcs/kingair/bank-error-rad",
-             g.aileron_kp, g.aileron_ki, 0.6),
-        _gain("fcs/kingair/aileron-roll-damping", "velocities/p-rad_sec",
-              -g.roll_rate_rad_per_rad_s),
-        _fn("fcs/kingair/aileron-loop-rad",
-            f"        <product><property>{on}</property><sum>"
-            "<property>fcs/kingair/aileron-bank-pid</property>"
-            "<property>fcs/kingair/aileron-roll-damping</property></sum></product>"),
-        _summer("fcs/kingair/aileron-cmd-rad",
-                ["fcs/kingair/aileron-pilot-rad", "fcs/kingair/aileron-loop-rad"]),
-        # without ailerons: negative sideslip (wind from the left) rolls right
-        # through the dihedral effect (Clbeta < 0)
-        _pid("fcs/kingair/sideslip-bank-pid", "fcs/kingair/bank-error-rad",
-             -g.sideslip_bank_kp, -g.sideslip_bank_ki, g.sideslip_cmd_max_rad),
-        _gain("fcs/kingair/sideslip-roll-damping", "velocities/p-rad_sec",
-              g.sideslip_roll_rate),
-        _fn("fcs/kingair/beta-cmd-rad",
-            "        <product><property>fcs/kingair/bank-via-sideslip</property><sum>"
-            "<property>fcs/kingair/sideslip-bank-pid</property>"
-            "<property>fcs/kingair/sideslip-roll-damping</property></sum></product>"),
-    ])
-    beta = "\n".join([
-        _summer("fcs/kingair/beta-error-rad",
-                ["aero/beta-rad", "-fcs/kingair/beta-cmd-rad"], (-0.5, 0.5)),
-        # rudder: sideslip above the command needs nose right = negative rudder
-        _pid("fcs/kingair/rudder-beta-pid", "fcs/kingair/beta-error-rad",
-             -g.beta_rudder_kp, -g.beta_rudder_ki, 0.6),
-        # throttles: sideslip above the command needs more left thrust
-        _pid("fcs/kingair/thrust-beta-pid", "fcs/kingair/beta-error-rad",
-             g.beta_thrust_kp, g.beta_thrust_ki, 1.0),
-        # yaw rate in excess of the coordinated-turn rate (g/V) sin(phi) cos(theta)
-        _fn("fcs/kingair/excess-yaw-rate-rad_sec",
-            "        <difference><property>velocities/r-rad_sec</property><product>"
-            "<value>32.174</value><quotient><value>1</value><max><value>50</value>"
-            "<property>velocities/vtrue-fps</property></max></quotient>"
-            "<sin><property>attitude/phi-rad</property></sin>"
-            "<cos><property>attitude/theta-rad</property></cos></product></difference>"),
-        _gain("fcs/kingair/yaw-damper-rad", "fcs/kingair/excess-yaw-rate-rad_sec",
-              g.yaw_damper_rad_per_rad_s),
-        _fn("fcs/kingair/rudder-loop-rad",
-            f"        <product><property>{on}</property><sum>"
-            "<property>fcs/kingair/rudder-beta-pid</property>"
-            "<property>fcs/kingair/yaw-damper-rad</property></sum></product>"),
-        _summer("fcs/kingair/rudder-cmd-rad",
-                ["fcs/kingair/rudder-pilot-rad", "fcs/kingair/rudder-loop-rad"]),
-        # yaw damping with the throttles: yawing right needs more right thrust
-        _gain("fcs/kingair/thrust-yaw-damping", "fcs/kingair/excess-yaw-rate-rad_sec",
-              -g.thrust_yaw_damping_per_rad_s),
-        _fn("fcs/kingair/throttle-diff-norm",
-            f"        <product><property>{on}</property>"
-            "<property>fcs/kingair/rudder-failed</property><sum>"
-            "<property>fcs/kingair/thrust-beta-pid</property>"
-            "<property>fcs/kingair/thrust-yaw-damping</property></sum></product>"),
-    ])
     return "\n".join([
         '<?xml version="1.0"?>',
         "<!-- King Air climbing-turn controllers, written by behavior.kingair.fcs -->",
         '<system name="kingair-autopilot">',
-        props,
-        '  <channel name="channel selection">', sel, pilot, "  </channel>",
-        '  <channel name="airspeed with elevator">', speed, "  </channel>",
-        '  <channel name="bank">', bank, "  </channel>",
-        '  <channel name="sideslip and yaw damper">', beta, "  </channel>",
+        _input_properties_xml(),
+        '  <channel name="channel selection">', _channel_selection_xml(),
+        _pilot_commands_xml(ail_rad, elev_rad, rud_rad), "  </channel>",
+        '  <channel name="airspeed with elevator">', _airspeed_channel_xml(gains), "  </channel>",
+        '  <channel name="bank">', _bank_channel_xml(gains), "  </channel>",
+        '  <channel name="sideslip and yaw damper">', _sideslip_yaw_damper_channel_xml(gains),
+        "  </channel>",
         "</system>",
         "",
     ])
