@@ -291,6 +291,100 @@ def _fuselage_integrals(design: Design, n: int = 400) -> tuple[float, float, flo
     return wet, vol, vol_p
 
 
+def _wing_section(design: Design, wing: Planform, eta: float) -> Section:
+    """The wing section at span fraction ``eta``: leading edge on the swept,
+    dihedralled line; chord, incidence and t/c interpolated root to tip."""
+    d = design
+    y = eta * (0.5 * d.wing_span_ft)
+    return Section(
+        x_le_ft=wing.root_le_x_ft + y * math.tan(math.radians(wing.sweep_le_deg)),
+        y_le_ft=y,
+        z_le_ft=wing.root_le_z_ft + y * math.tan(math.radians(d.wing_dihedral_deg)),
+        chord_ft=wing.root_chord_ft * (1.0 - eta * (1.0 - d.wing_taper)),
+        incidence_deg=d.wing_incidence_root_deg
+        + eta * (d.wing_incidence_tip_deg - d.wing_incidence_root_deg),
+        tc=d.wing_tc_root + eta * (d.wing_tc_tip - d.wing_tc_root),
+        span_frac=eta,
+    )
+
+
+def _wing_sections(design: Design, wing: Planform) -> tuple[Section, ...]:
+    """The right-wing AVL sections: root, fuselage side, flap end, aileron start
+    and end, tip (span fractions sorted, duplicates merged)."""
+    d = design
+    semispan = 0.5 * d.wing_span_ft
+    eta_side = min(0.5 * d.fuselage_width_ft / semispan, 0.5 * d.flap_span_frac)
+    etas = sorted(
+        {0.0, eta_side, d.flap_span_frac, d.aileron_span_start_frac, d.aileron_span_end_frac, 1.0}
+    )
+    return tuple(_wing_section(d, wing, e) for e in etas)
+
+
+def _fin(design: Design) -> tuple[Planform, tuple[Section, Section]]:
+    """The fin planform (root leading edge fixed) and its root and tip sections."""
+    d = design
+    vtail = _planform(
+        d.vtail_area_ft2, d.vtail_height_ft, d.vtail_taper, d.vtail_sweep_deg,
+        d.vtail_root_le_x_ft, d.vtail_root_z_ft, single_panel=True,
+    )
+    vt_tan_le = math.tan(math.radians(vtail.sweep_le_deg))
+    vt_tip_le_x = vtail.root_le_x_ft + d.vtail_height_ft * vt_tan_le
+    vt_tip_z = d.vtail_root_z_ft + d.vtail_height_ft
+    sections = (
+        Section(
+            vtail.root_le_x_ft, 0.0, d.vtail_root_z_ft, vtail.root_chord_ft, 0.0, d.vtail_tc, 0.0
+        ),
+        Section(vt_tip_le_x, 0.0, vt_tip_z, vtail.tip_chord_ft, 0.0, d.vtail_tc, 1.0),
+    )
+    return vtail, sections
+
+
+def _t_tail(design: Design, fin_tip: Section) -> tuple[Planform, tuple[Section, Section]]:
+    """The horizontal tail on the fin tip (its root trailing edge at the fin tip
+    trailing edge) and its root and tip sections (right half)."""
+    d = design
+    vt_tip_le_x, vt_tip_z = fin_tip.x_le_ft, fin_tip.z_le_ft
+    ht_root_chord = 2.0 * d.htail_area_ft2 / (d.htail_span_ft * (1.0 + d.htail_taper))
+    ht_root_le_x = vt_tip_le_x + fin_tip.chord_ft - ht_root_chord
+    htail = _planform(
+        d.htail_area_ft2, d.htail_span_ft, d.htail_taper, d.htail_sweep_deg,
+        ht_root_le_x, vt_tip_z, single_panel=False,
+    )
+    ht_tan_le = math.tan(math.radians(htail.sweep_le_deg))
+    ht_semi = 0.5 * d.htail_span_ft
+    sections = (
+        Section(
+            ht_root_le_x, 0.0, vt_tip_z, htail.root_chord_ft, d.htail_incidence_deg, d.htail_tc,
+            0.0,
+        ),
+        Section(
+            ht_root_le_x + ht_semi * ht_tan_le,
+            ht_semi,
+            vt_tip_z + ht_semi * math.tan(math.radians(d.htail_dihedral_deg)),
+            htail.tip_chord_ft,
+            d.htail_incidence_deg,
+            d.htail_tc,
+            1.0,
+        ),
+    )
+    return htail, sections
+
+
+def _nacelle_wetted_area_ft2(design: Design) -> float:
+    """Wetted area of one nacelle: cylinder, conical tail over 35 % of the length,
+    and a rounded nose over 1.5 radii taken as 0.85 of a cylinder of the same
+    length (estimate, between a cone and a cylinder: spinner and intake)."""
+    d = design
+    r = 0.5 * d.nacelle_diameter_ft
+    nose_len, tail_len = 1.5 * r, 0.35 * d.nacelle_length_ft
+    cyl_len = max(d.nacelle_length_ft - nose_len - tail_len, 0.0)
+    return (
+        2.0 * math.pi * r * cyl_len
+        + 0.85 * 2.0 * math.pi * r * nose_len
+        + math.pi * r * math.hypot(r, tail_len)
+    )
+
+
 def geometry(design: Design) -> Geometry:
     """Derive the geometry of ``design``.
 
@@ -316,84 +410,14 @@ def geometry(design: Design) -> Geometry:
         d.wing_area_ft2, d.wing_span_ft, d.wing_taper, d.wing_sweep_deg,
         d.wing_root_le_x_ft, d.wing_root_z_ft, single_panel=False,
     )
-    semispan = 0.5 * d.wing_span_ft
-    tan_le = math.tan(math.radians(wing.sweep_le_deg))
-    tan_dih = math.tan(math.radians(d.wing_dihedral_deg))
-
-    def wing_section(eta: float) -> Section:
-        y = eta * semispan
-        return Section(
-            x_le_ft=wing.root_le_x_ft + y * tan_le,
-            y_le_ft=y,
-            z_le_ft=wing.root_le_z_ft + y * tan_dih,
-            chord_ft=wing.root_chord_ft * (1.0 - eta * (1.0 - d.wing_taper)),
-            incidence_deg=d.wing_incidence_root_deg
-            + eta * (d.wing_incidence_tip_deg - d.wing_incidence_root_deg),
-            tc=d.wing_tc_root + eta * (d.wing_tc_tip - d.wing_tc_root),
-            span_frac=eta,
-        )
-
-    eta_side = min(0.5 * d.fuselage_width_ft / semispan, 0.5 * d.flap_span_frac)
-    etas = sorted(
-        {0.0, eta_side, d.flap_span_frac, d.aileron_span_start_frac, d.aileron_span_end_frac, 1.0}
-    )
-    wing_sections = tuple(wing_section(e) for e in etas)
-
-    # Fin: root leading edge fixed.
-    vtail = _planform(
-        d.vtail_area_ft2, d.vtail_height_ft, d.vtail_taper, d.vtail_sweep_deg,
-        d.vtail_root_le_x_ft, d.vtail_root_z_ft, single_panel=True,
-    )
-    vt_tan_le = math.tan(math.radians(vtail.sweep_le_deg))
-    vt_tip_le_x = vtail.root_le_x_ft + d.vtail_height_ft * vt_tan_le
-    vt_tip_z = d.vtail_root_z_ft + d.vtail_height_ft
-    vtail_sections = (
-        Section(
-            vtail.root_le_x_ft, 0.0, d.vtail_root_z_ft, vtail.root_chord_ft, 0.0, d.vtail_tc, 0.0
-        ),
-        Section(vt_tip_le_x, 0.0, vt_tip_z, vtail.tip_chord_ft, 0.0, d.vtail_tc, 1.0),
-    )
-
-    # T-tail: h.tail root TE at the fin tip TE.
-    ht_root_chord = 2.0 * d.htail_area_ft2 / (d.htail_span_ft * (1.0 + d.htail_taper))
-    ht_root_le_x = vt_tip_le_x + vtail.tip_chord_ft - ht_root_chord
-    htail = _planform(
-        d.htail_area_ft2, d.htail_span_ft, d.htail_taper, d.htail_sweep_deg,
-        ht_root_le_x, vt_tip_z, single_panel=False,
-    )
-    ht_tan_le = math.tan(math.radians(htail.sweep_le_deg))
-    ht_semi = 0.5 * d.htail_span_ft
-    htail_sections = (
-        Section(
-            ht_root_le_x, 0.0, vt_tip_z, htail.root_chord_ft, d.htail_incidence_deg, d.htail_tc,
-            0.0,
-        ),
-        Section(
-            ht_root_le_x + ht_semi * ht_tan_le,
-            ht_semi,
-            vt_tip_z + ht_semi * math.tan(math.radians(d.htail_dihedral_deg)),
-            htail.tip_chord_ft,
-            d.htail_incidence_deg,
-            d.htail_tc,
-            1.0,
-        ),
-    )
-
+    wing_sections = _wing_sections(d, wing)
+    vtail, vtail_sections = _fin(d)
+    htail, htail_sections = _t_tail(d, vtail_sections[1])
     htail_arm = htail.mac_qc_x_ft - wing.mac_qc_x_ft
     vtail_arm = vtail.mac_qc_x_ft - wing.mac_qc_x_ft
     wet, vol, vol_p = _fuselage_integrals(d)
-
-    le_at_engine = wing.root_le_x_ft + d.engine_y_ft * tan_le
-    r = 0.5 * d.nacelle_diameter_ft
-    nose_len, tail_len = 1.5 * r, 0.35 * d.nacelle_length_ft
-    cyl_len = max(d.nacelle_length_ft - nose_len - tail_len, 0.0)
-    # cylinder + cone tail; the rounded nose (spinner and intake) is taken as 0.85 of a
-    # cylinder of the same length (estimate, between a cone and a cylinder).
-    nacelle_wet = (
-        2.0 * math.pi * r * cyl_len
-        + 0.85 * 2.0 * math.pi * r * nose_len
-        + math.pi * r * math.hypot(r, tail_len)
-    )
+    le_at_engine = wing.root_le_x_ft + d.engine_y_ft * math.tan(math.radians(wing.sweep_le_deg))
+    nacelle_wet = _nacelle_wetted_area_ft2(d)
 
     return Geometry(
         wing=wing,
