@@ -420,20 +420,33 @@ def _tank_layout(d: Design, g: Geometry) -> list[tuple[str, float, float, float,
     return tanks
 
 
-def _build_pieces(d: Design, g: Geometry, w: dict[str, float]) -> _Pieces:
-    """Place every component's weight in pieces (see the module notes)."""
-    p = _Pieces()
-    # wing: strips proportional to strip area, own chordwise spread c^2/12 * 0.6
-    y, x, z, c, dy = _wing_strips(g, d)
+_TAIL_STRIPS = 8  # strips per h.tail half and up the fin
+
+
+def _add_along_wing(p: _Pieces, name: str, w_lb: float, d: Design, g: Geometry,
+                    y_ft: np.ndarray, chord_frac: float) -> None:
+    """Spread ``w_lb`` evenly over the stations ``y_ft`` of both wings at
+    ``chord_frac`` of the local chord (on the dihedral line)."""
+    xs = np.array([g.wing_le_x_ft(v) + chord_frac * g.wing_chord_ft(v) for v in y_ft])
+    zs = g.wing.root_le_z_ft + y_ft * math.tan(math.radians(d.wing_dihedral_deg))
+    p.add_distributed(name, w_lb, np.concatenate([xs, xs]), _both_sides(y_ft),
+                      np.concatenate([zs, zs]), np.ones(2 * len(y_ft)))
+
+
+def _add_wing(p: _Pieces, w: dict[str, float], strips) -> None:
+    """The wing: strips in proportion to strip area, own chordwise spread c^2/12 * 0.6."""
+    y, x, z, c, dy = strips
     area = c * dy
     kc = 0.6 * c**2 / 12.0
     p.add_distributed("wing", w["wing"], np.concatenate([x, x]), _both_sides(y),
                       np.concatenate([z, z]), np.concatenate([area, area]),
                       kxx=0.0, kyy=np.concatenate([kc, kc]), kzz=np.concatenate([kc, kc]))
 
-    # horizontal tail: 8 strips per side at 40 % chord
+
+def _add_htail(p: _Pieces, d: Design, g: Geometry, w: dict[str, float]) -> None:
+    """The horizontal tail: strips per side at 40 % chord, in proportion to strip area."""
     ht = g.htail
-    n = 8
+    n = _TAIL_STRIPS
     semi = 0.5 * d.htail_span_ft
     e = np.linspace(0.0, semi, n + 1)
     yh = 0.5 * (e[1:] + e[:-1])
@@ -444,9 +457,11 @@ def _build_pieces(d: Design, g: Geometry, w: dict[str, float]) -> _Pieces:
     p.add_distributed("htail", w["htail"], np.concatenate([xh, xh]), _both_sides(yh),
                       np.concatenate([zh, zh]), np.concatenate([ah, ah]))
 
-    # vertical tail: 8 strips up the fin at 40 % chord
+
+def _add_vtail(p: _Pieces, d: Design, g: Geometry, w: dict[str, float]) -> None:
+    """The fin: strips up the fin at 40 % chord, own chordwise spread c^2/12 * 0.6."""
     vt = g.vtail
-    e = np.linspace(0.0, d.vtail_height_ft, n + 1)
+    e = np.linspace(0.0, d.vtail_height_ft, _TAIL_STRIPS + 1)
     zv = 0.5 * (e[1:] + e[:-1])
     cv = vt.root_chord_ft * (1.0 - zv / d.vtail_height_ft * (1.0 - vt.taper))
     xv = vt.root_le_x_ft + zv * math.tan(math.radians(vt.sweep_le_deg)) + 0.4 * cv
@@ -454,7 +469,10 @@ def _build_pieces(d: Design, g: Geometry, w: dict[str, float]) -> _Pieces:
     p.add_distributed("vtail", w["vtail"], xv, 0.0, vt.root_le_z_ft + zv, cv * np.diff(e),
                       kxx=0.0, kyy=kv, kzz=kv)
 
-    # fuselage shell: 40 stations, mass per station ~ perimeter * dx; elliptic ring inertia
+
+def _add_fuselage(p: _Pieces, d: Design, w: dict[str, float]) -> None:
+    """The fuselage shell (40 stations, mass per station ~ perimeter * dx, elliptic
+    ring inertia) and the pressurisation over the stations between the bulkheads."""
     nf = 40
     e = np.linspace(0.0, d.fuselage_length_ft, nf + 1)
     xf = 0.5 * (e[1:] + e[:-1])
@@ -469,8 +487,10 @@ def _build_pieces(d: Design, g: Geometry, w: dict[str, float]) -> _Pieces:
     p.add_distributed("pressurization", w["pressurization"], xf[press], 0.0, zf[press],
                       perim[press], kxx=0.5 * (a[press] ** 2 + b[press] ** 2))
 
-    # installed engines per side: propeller 20 % at the spinner, engine 65 % over the
-    # first 6 ft, nacelle structure 15 % over the whole length (estimate of the split)
+
+def _add_engines(p: _Pieces, d: Design, g: Geometry, w: dict[str, float]) -> None:
+    """Installed engines per side: propeller 20 % at the spinner, engine 65 % over
+    the first 6 ft, nacelle structure 15 % over the whole length (estimate of the split)."""
     half = 0.5 * w["engines_installed"]
     r_prop = 0.5 * d.prop_diameter_ft
     x0 = g.nacelle_nose_x_ft
@@ -487,67 +507,107 @@ def _build_pieces(d: Design, g: Geometry, w: dict[str, float]) -> _Pieces:
         p.add_distributed("engines_installed", 0.15 * half, xn, yy, zz, np.ones(6),
                           kxx=(0.5 * g.nacelle_diameter_ft) ** 2)
 
-    # main gear retracted into the nacelles (cruise-climb configuration), behind the spar
-    xg = g.wing_le_x_at_engine_ft + 0.6 * g.wing_chord_ft(d.engine_y_ft)
+
+def _main_gear_x_ft(d: Design, g: Geometry) -> float:
+    """x of the main gear retracted into the nacelles, behind the spar (60 % chord)."""
+    return g.wing_le_x_at_engine_ft + 0.6 * g.wing_chord_ft(d.engine_y_ft)
+
+
+def _add_gear(p: _Pieces, d: Design, g: Geometry, w: dict[str, float]) -> None:
+    """Main gear retracted into the nacelles (cruise-climb configuration); nose gear."""
+    xg = _main_gear_x_ft(d, g)
     for sgn in (1.0, -1.0):
         p.add("main_gear", 0.5 * w["main_gear"], xg, sgn * g.nacelle_y_ft, g.nacelle_z_ft - 0.3)
     p.add("nose_gear", w["nose_gear"], d.nose_gear_x_ft, 0.0, -0.35 * d.fuselage_height_ft)
 
-    # fuel system along the tank span at 35 % chord, and in the nacelles
-    yfs = y[y < 0.75 * 0.5 * d.wing_span_ft]
-    xfs = np.array([g.wing_le_x_ft(v) + 0.35 * g.wing_chord_ft(v) for v in yfs])
-    zfs = g.wing.root_le_z_ft + yfs * math.tan(math.radians(d.wing_dihedral_deg))
-    p.add_distributed("fuel_system", w["fuel_system"], np.concatenate([xfs, xfs]),
-                      _both_sides(yfs), np.concatenate([zfs, zfs]), np.ones(2 * len(yfs)))
 
-    # flight controls: 50 % cables/pulleys along the cabin floor, 25 % wing TE, 25 % tail
+def _add_fuel_system(p: _Pieces, d: Design, g: Geometry, w: dict[str, float],
+                     y_ft: np.ndarray) -> None:
+    """The fuel system along the tank span (to 75 % semi-span) at 35 % chord."""
+    yfs = y_ft[y_ft < 0.75 * 0.5 * d.wing_span_ft]
+    _add_along_wing(p, "fuel_system", w["fuel_system"], d, g, yfs, 0.35)
+
+
+def _add_flight_controls(p: _Pieces, d: Design, g: Geometry, w: dict[str, float],
+                         y_ft: np.ndarray) -> None:
+    """Flight controls: 50 % cables and pulleys along the cabin floor, 25 % at the
+    wing trailing edge outboard of the fuselage, 15 % h.tail, 10 % fin."""
+    ht, vt = g.htail, g.vtail
     xc_ = np.linspace(6.0, 38.0, 12)
     p.add_distributed("flight_controls", 0.5 * w["flight_controls"], xc_, 0.0,
                       -0.4 * d.fuselage_height_ft, np.ones(12))
-    ywt = y[y > d.fuselage_width_ft / 2]
-    xwt = np.array([g.wing_le_x_ft(v) + 0.8 * g.wing_chord_ft(v) for v in ywt])
-    zwt = g.wing.root_le_z_ft + ywt * math.tan(math.radians(d.wing_dihedral_deg))
-    p.add_distributed("flight_controls", 0.25 * w["flight_controls"], np.concatenate([xwt, xwt]),
-                      _both_sides(ywt), np.concatenate([zwt, zwt]), np.ones(2 * len(ywt)))
+    ywt = y_ft[y_ft > d.fuselage_width_ft / 2]
+    _add_along_wing(p, "flight_controls", 0.25 * w["flight_controls"], d, g, ywt, 0.8)
     p.add("flight_controls", 0.15 * w["flight_controls"], ht.mac_le_x_ft + 0.7 * ht.mac_ft, 0.0,
           ht.root_le_z_ft, kxx=(0.25 * d.htail_span_ft) ** 2)
     p.add("flight_controls", 0.10 * w["flight_controls"], vt.mac_le_x_ft + 0.7 * vt.mac_ft, 0.0,
           vt.root_le_z_ft + vt.mac_span_ft)
 
-    # hydraulics (gear/brakes): at the nacelles
+
+def _add_hydraulics(p: _Pieces, d: Design, g: Geometry, w: dict[str, float]) -> None:
+    """Hydraulics (gear and brakes): at the nacelles, beside the main gear."""
+    xg = _main_gear_x_ft(d, g)
     for sgn in (1.0, -1.0):
         p.add("hydraulics", 0.5 * w["hydraulics"], xg, sgn * g.nacelle_y_ft, g.nacelle_z_ft)
 
-    # avionics: 60 % nose bay (x 1.5-5 ft), 40 % instrument panel (x 6-7 ft)
+
+def _add_avionics(p: _Pieces, w: dict[str, float]) -> None:
+    """Avionics: 60 % in the nose bay (x 1.5-5 ft), 40 % in the instrument panel (x 6-7 ft)."""
     p.add_distributed("avionics", 0.6 * w["avionics"], np.linspace(1.5, 5.0, 4), 0.0, -0.3,
                       np.ones(4))
     p.add("avionics", 0.4 * w["avionics"], 6.5, 0.0, 0.3, kxx=1.0)
 
-    # electrical: 40 % starter-generators at the engines, 60 % along the fuselage
+
+def _add_electrical(p: _Pieces, g: Geometry, w: dict[str, float]) -> None:
+    """Electrical: 40 % starter-generators at the engines, 60 % along the fuselage."""
+    x0 = g.nacelle_nose_x_ft
     for sgn in (1.0, -1.0):
         p.add("electrical", 0.2 * w["electrical"], x0 + 5.0, sgn * g.nacelle_y_ft, g.nacelle_z_ft)
     p.add_distributed("electrical", 0.6 * w["electrical"], np.linspace(2.0, 30.0, 10), 0.0, 0.0,
                       np.ones(10))
 
-    # air conditioning / pressurisation packs 55 % aft fuselage, 15 % nose; anti-ice boots
-    # 20 % along the wing leading edge, 10 % on the tail leading edges
+
+def _add_air_conditioning_anti_ice(p: _Pieces, d: Design, g: Geometry, w: dict[str, float],
+                                   y_ft: np.ndarray) -> None:
+    """Air conditioning and pressurisation packs 55 % aft fuselage, 15 % nose;
+    anti-ice boots 20 % along the wing leading edge, 10 % on the tail leading edges."""
+    ht = g.htail
     p.add_distributed("air_conditioning_anti_ice", 0.55 * w["air_conditioning_anti_ice"],
                       np.linspace(27.0, 31.0, 3), 0.0, -0.5, np.ones(3))
     p.add("air_conditioning_anti_ice", 0.15 * w["air_conditioning_anti_ice"], 3.0, 0.0, -0.5)
-    yle = y[y > d.fuselage_width_ft / 2]
-    xle = np.array([g.wing_le_x_ft(v) + 0.05 * g.wing_chord_ft(v) for v in yle])
-    zle = g.wing.root_le_z_ft + yle * math.tan(math.radians(d.wing_dihedral_deg))
-    p.add_distributed("air_conditioning_anti_ice", 0.20 * w["air_conditioning_anti_ice"],
-                      np.concatenate([xle, xle]), _both_sides(yle), np.concatenate([zle, zle]),
-                      np.ones(2 * len(yle)))
+    yle = y_ft[y_ft > d.fuselage_width_ft / 2]
+    _add_along_wing(p, "air_conditioning_anti_ice", 0.20 * w["air_conditioning_anti_ice"],
+                    d, g, yle, 0.05)
     p.add("air_conditioning_anti_ice", 0.10 * w["air_conditioning_anti_ice"], ht.root_le_x_ft,
           0.0, ht.root_le_z_ft, kxx=(0.3 * d.htail_span_ft) ** 2)
 
-    # furnishings: seats, lining, galley and lavatory along the cabin, low in the fuselage
+
+def _add_furnishings(p: _Pieces, d: Design, w: dict[str, float]) -> None:
+    """Furnishings: seats, lining, galley and lavatory along the cabin, low in the fuselage."""
     xfur = np.linspace(d.pressurized_start_x_ft + 1.0, d.pressurized_end_x_ft - 0.5, 10)
     p.add_distributed("furnishings", w["furnishings"], xfur, 0.0, -0.25 * d.fuselage_height_ft,
                       np.ones(10), kxx=(0.35 * d.fuselage_width_ft) ** 2,
                       kzz=(0.35 * d.fuselage_width_ft) ** 2)
+
+
+def _build_pieces(d: Design, g: Geometry, w: dict[str, float]) -> _Pieces:
+    """Place every component's weight ``w`` [lb] in pieces (see the module notes)."""
+    p = _Pieces()
+    strips = _wing_strips(g, d)
+    y_ft = strips[0]  # wing strip centres: the stations of the wing-mounted systems
+    _add_wing(p, w, strips)
+    _add_htail(p, d, g, w)
+    _add_vtail(p, d, g, w)
+    _add_fuselage(p, d, w)
+    _add_engines(p, d, g, w)
+    _add_gear(p, d, g, w)
+    _add_fuel_system(p, d, g, w, y_ft)
+    _add_flight_controls(p, d, g, w, y_ft)
+    _add_hydraulics(p, d, g, w)
+    _add_avionics(p, w)
+    _add_electrical(p, g, w)
+    _add_air_conditioning_anti_ice(p, d, g, w, y_ft)
+    _add_furnishings(p, d, w)
     return p
 
 
