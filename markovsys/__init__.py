@@ -1,7 +1,8 @@
 """markovsys: reliability-first behavioural-Markov modelling [Agte2010]_.
 
 The flow is a chain of verbs, each callable on its own:
-``load_spec -> build_chain -> solve -> (evaluate) -> metrics -> report``.
+``load_spec -> build_chain -> solve -> evaluate -> assess -> report``; ``run``
+does all of them for one design and ``study`` for every design of a study.
 
 References
 ----------
@@ -10,38 +11,50 @@ References
    AIAA 2010-2997.
 """
 
+from ._version import __version__
+from .assessment.assess import Assessment, IntervalResult, assess
+from .assessment.metrics import (availability, class_probabilities, expected_availability,
+                                 expected_performance, performance_vector, reliability,
+                                 unknown_probability)
 from .chain.generator import Chain, State, build_chain
 from .errors import (BehaviorError, ChainError, EvaluationError, MarkovsysError, MetricsError,
                      SolverError, SpecError)
-from .assessment.metrics import (availability, class_probabilities, expected_availability,
-                      expected_performance, performance_vector, reliability, unknown_probability)
-from .solvers.numeric import Solution, interval_averages, solve, steady_state
+from .evaluation.plugins import Evaluation
+from .evaluation.runner import EvaluationResult, evaluate
+from .solvers.numeric import IntervalAverages, Solution, interval_averages, solve, steady_state
 from .spec.load import Spec, load_spec, loads_spec, spec_from_mapping
 
-from ._version import __version__  # noqa: E402
-
-# sympy takes a while to import: the symbolic verbs load on first use, so that the
-# CLI and every evaluation worker start without it.
+# sympy, matplotlib and the workflows take a while to import: these load on first use,
+# so that the CLI and every evaluation worker start without them.
 _LAZY = {"SymbolicError": "solvers.symbolic", "SymbolicSolution": "solvers.symbolic",
-         "format_symbolic": "solvers.symbolic", "solve_symbolic": "solvers.symbolic"}
+         "format_symbolic": "solvers.symbolic", "solve_symbolic": "solvers.symbolic",
+         "run": "run", "RunResult": "run", "study": "study", "StudyResult": "study",
+         "report": "reports.run_report", "study_report": "reports.study_report"}
 
 
 def __getattr__(name):
     if name in _LAZY:
         import importlib
 
-        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        module = importlib.import_module(f".{_LAZY[name]}", __name__)
+        value = getattr(module, {"report": "write_report",
+                                 "study_report": "write_study_report"}.get(name, name))
         globals()[name] = value
         return value
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
+
 __all__ = [
-    "Chain", "State", "build_chain",
-    "MarkovsysError", "SpecError", "ChainError", "SolverError", "MetricsError",
-    "BehaviorError", "EvaluationError",
+    "__version__",
+    "load_spec", "loads_spec", "spec_from_mapping", "Spec",
+    "build_chain", "Chain", "State",
+    "solve", "Solution", "interval_averages", "IntervalAverages", "steady_state",
+    "SymbolicError", "SymbolicSolution", "format_symbolic", "solve_symbolic",
+    "evaluate", "EvaluationResult", "Evaluation",
+    "assess", "Assessment", "IntervalResult",
     "availability", "class_probabilities", "expected_availability", "expected_performance",
     "performance_vector", "reliability", "unknown_probability",
-    "Solution", "solve", "interval_averages", "steady_state",
-    "Spec", "load_spec", "loads_spec", "spec_from_mapping",
-    "SymbolicError", "SymbolicSolution", "format_symbolic", "solve_symbolic",
+    "report", "study_report", "run", "RunResult", "study", "StudyResult",
+    "MarkovsysError", "SpecError", "ChainError", "SolverError", "MetricsError",
+    "BehaviorError", "EvaluationError",
 ]

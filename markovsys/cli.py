@@ -1,9 +1,11 @@
-"""The ``markovsys`` command line: a thin layer over the library verbs.
+"""The ``markovsys`` command line: a thin layer over the library verbs, on top of every layer.
 
 Every library error (:class:`markovsys.MarkovsysError`) becomes a one-paragraph
 message on standard error and exit code 2; nothing prints a traceback for bad
-input. Commands are registered in :data:`COMMANDS`; each has an ``add``
-(arguments) and a ``run`` (action) function, so later modules add their own.
+input. All argument parsing lives here. The commands are listed in
+:data:`COMMANDS`, each with an ``add`` (arguments) and a ``run`` (action)
+function; the library modules know nothing of the command line. Heavy modules
+(the workflows, sympy, matplotlib) are imported by the command that needs them.
 """
 
 from __future__ import annotations
@@ -12,28 +14,19 @@ import argparse
 import csv
 import io
 import json
+import os
 import sys
 from typing import Callable
 
-from . import __version__
+from ._version import __version__
 from .errors import MarkovsysError
 from .labels import failed_terms
 
-__all__ = ["main", "COMMANDS", "command"]
+__all__ = ["main", "build_parser", "COMMANDS"]
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
 EXIT_BAD_INPUT = 2
-
-#: name -> (help, add_arguments, run)
-COMMANDS: dict[str, tuple[str, Callable, Callable]] = {}
-
-
-def command(name: str, help: str, add: Callable, run: Callable) -> None:
-    """Register a subcommand: ``add(parser)`` declares its arguments, ``run(args)`` returns
-    the exit code."""
-    COMMANDS[name] = (help, add, run)
-
 
 def _spec_arg(p):
     p.add_argument("spec", help="path of the YAML system spec")
@@ -65,9 +58,6 @@ def _validate(args):
         model, _ = spec_model(spec)
         checked.append(f"model {model.name!r} version {model.version} loads")
     if spec.study is not None:
-        from .study import study_config
-
-        study_config(spec)
         checked.append("study section valid")
     print(f"{args.spec}: valid markovsys spec {spec.name!r}: {len(spec.components)} components, "
           f"{len(spec.modes)} failure modes, {len(spec.cascades)} cascades; "
@@ -77,7 +67,6 @@ def _validate(args):
     return EXIT_OK
 
 
-command("validate", "check a spec and report its size", _spec_arg, _validate)
 
 
 # ---------------------------------------------------------------- states
@@ -108,7 +97,6 @@ def _states_add(p):
     p.add_argument("--format", choices=["table", "json", "csv"], default="table")
 
 
-command("states", "list the generated states", _states_add, _states)
 
 
 # ---------------------------------------------------------------- solve
@@ -171,7 +159,6 @@ def _solve_add(p):
                    help="print closed-form p_k(t) (small chains only; no numerical solve)")
 
 
-command("solve", "state probabilities at the mission times", _solve_add, _solve)
 
 
 # ---------------------------------------------------------------- export
@@ -196,20 +183,112 @@ def _export_add(p):
     p.add_argument("-o", "--output", help="file to write (default: standard output)")
 
 
-command("export", "write the chain as PRISM, GraphML or dot", _export_add, _export)
+
+
+# ---------------------------------------------------------------- run and study
+def _evaluation_arguments(p) -> None:
+    """The options of every command that evaluates behavioural models (run, study)."""
+    p.add_argument("--executor", choices=["serial", "processes", "dask"], default="processes",
+                   help="how behavioural runs are executed (default: processes, one per core; "
+                        "dask starts a local cluster unless --scheduler is given)")
+    p.add_argument("--workers", "--jobs", "-j", dest="workers", type=int, metavar="N",
+                   help="worker processes (default: one per core)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="address of a running Dask scheduler (implies --executor dask)")
+    p.add_argument("--cache", metavar="PATH",
+                   help="SQLite result cache (default: <spec>.cache.sqlite beside the spec)")
+    p.add_argument("--no-cache", action="store_true", help="keep no results between runs")
+    p.add_argument("--timeout", type=float, metavar="S",
+                   help="per-job timeout in seconds (default: behavior.timeout_s, else 3600)")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="evaluate again the jobs whose cached result is a failure")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="progress bar (default: on a terminal)")
+    p.add_argument("--strict", action="store_true",
+                   help="exit with 1 if any evaluation failed")
+    p.add_argument("-q", "--quiet", action="store_true", help="print no summary")
+
+
+def _evaluation_options(args, spec, default_out) -> dict:
+    """Keyword arguments of :func:`markovsys.run.run` and :func:`markovsys.study.study`
+    from the options of :func:`_evaluation_arguments`, checked, with the CLI's defaults
+    (the cache beside the spec, the results folder).
+
+    Raises
+    ------
+    MarkovsysError
+        For a timeout that is not > 0, a cache folder that does not exist, or
+        fewer than one worker.
+    """
+    from .run import default_cache_path
+
+    if args.timeout is not None and not 0 < args.timeout < 1e9:
+        raise MarkovsysError(f"--timeout must be > 0 s and finite, got "
+                             f"{args.timeout!r}")
+    if args.cache and not args.no_cache:
+        folder = os.path.dirname(os.path.abspath(args.cache))
+        if not os.path.isdir(folder):
+            raise MarkovsysError(f"--cache {args.cache}: the folder {folder} does not exist")
+    if args.workers is not None and args.workers < 1:
+        raise MarkovsysError(f"--workers must be >= 1 (--jobs is the same), got {args.workers!r}")
+    return dict(out=args.out or default_out(spec), executor=args.executor,
+                workers=args.workers, scheduler=args.scheduler,
+                cache=None if args.no_cache else (args.cache or default_cache_path(spec)),
+                timeout_s=args.timeout, retry_failed=args.retry_failed, progress=args.progress)
+
+
+def _run_add(p) -> None:
+    _spec_arg(p)
+    p.add_argument("--out", metavar="DIR",
+                   help="folder for results.json, states.csv, report.md, report.html "
+                        "(default: results/<spec name>)")
+    p.add_argument("--times", type=float, nargs="+", metavar="T",
+                   help="report times in the spec's time unit (default: mission.times)")
+    _evaluation_arguments(p)
+
+
+def _run(args) -> int:
+    from .reports.run_report import summary_text
+    from .run import default_out_dir, run
+
+    spec = _load(args.spec)
+    result = run(spec, times=args.times, **_evaluation_options(args, spec, default_out_dir))
+    if not args.quiet:
+        print(summary_text(result))
+    return EXIT_FAILURE if args.strict and result.evaluation.n_failed else EXIT_OK
+
+
+def _study_add(p) -> None:
+    p.add_argument("spec", help="path of the YAML system spec (with 'behavior' and 'study')")
+    p.add_argument("--out", metavar="DIR",
+                   help="folder for the tables, plots and reports (default: "
+                        "results/<spec name>/study)")
+    _evaluation_arguments(p)
+
+
+def _study(args) -> int:
+    from .reports.study_report import summary_text
+    from .study import default_study_dir, study
+
+    spec = _load(args.spec)
+    result = study(spec, **_evaluation_options(args, spec, default_study_dir))
+    if not args.quiet:
+        print(summary_text(result))
+    return EXIT_FAILURE if args.strict and result.runs.n_failed else EXIT_OK
 
 
 # ---------------------------------------------------------------- main
-def _load_extra_commands():
-    """Import modules that register further commands (run, study), if present."""
-    import importlib
-
-    for mod in ("markovsys.run", "markovsys.study"):
-        try:
-            importlib.import_module(mod)
-        except ModuleNotFoundError as exc:
-            if exc.name != mod:
-                raise
+#: name -> (help, add_arguments, run): every command, in the order ``--help`` lists them.
+COMMANDS: dict[str, tuple[str, Callable, Callable]] = {
+    "validate": ("check a spec and report its size", _spec_arg, _validate),
+    "states": ("list the generated states", _states_add, _states),
+    "solve": ("state probabilities at the mission times", _solve_add, _solve),
+    "export": ("write the chain as PRISM, GraphML or dot", _export_add, _export),
+    "run": ("evaluate every state with the behavioural model, classify, report", _run_add,
+            _run),
+    "study": ("design study: every design x every state, design and failure-rate "
+              "sensitivities, report", _study_add, _study),
+}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -220,8 +299,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every registered command."""
-    _load_extra_commands()
+    """The argument parser with every command."""
     parser = _Parser(prog="markovsys",
                      description="Behavioural-Markov reliability modelling of multi-state systems.")
     parser.add_argument("--version", action="version", version=f"markovsys {__version__}")

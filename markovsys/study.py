@@ -58,14 +58,15 @@ probability (``dclass_dx``, ``dclass_range``).
 
 How the runs are executed
 -------------------------
-Every (design, state) pair is a job of :mod:`markovsys.evaluation.runner`, keyed by
-the model, its options, the design and the relevant failed modes, so runs are
-deduplicated across designs and states, cached in the SQLite result cache and
-resumed after an interruption. All missing jobs of all designs go to one
-executor queue (the first job of every design first, so that parallel workers
-build different designs' models instead of the same one twice); then each
-design is assembled by :func:`markovsys.evaluation.runner.evaluate`, which finds
-every result in the cache.
+``study`` is :func:`markovsys.evaluate` of every design in one pass, then
+:func:`markovsys.assess` of each design, then the sensitivities. Every
+(design, state) pair is a job keyed by the model, its options, the design and
+the relevant failed modes, so runs are deduplicated across designs and states,
+cached in the SQLite result cache and resumed after an interruption; all
+missing jobs of all designs go to one executor queue (the first job of every
+design first, so that parallel workers build different designs' models instead
+of the same one twice). The time series of ``plots.series`` are a second,
+small evaluation with the series options.
 
 Examples
 --------
@@ -80,8 +81,7 @@ Examples
 ...   periods: [10]
 ...   variables: {x: {low: 0.9, baseline: 1.0, high: 1.1}}
 ... ''')
->>> config = study_config(spec)
->>> [d.name for d in study_designs(spec, config)]
+>>> [d.name for d in study_designs(spec, spec.study)]
 ['baseline', 'x-low', 'x-high']
 
 References
@@ -93,32 +93,27 @@ References
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import os
-import shutil
-import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .evaluation.cache import CachedResult, ResultCache, job_key
+from .assessment.assess import Assessment, assess, mission_averages
+from .assessment.classify import check_metrics
+from .assessment.sensitivity import (AvailabilitySensitivity, ModeImportance, RateSensitivity,
+                                     availability_sensitivities, importance_ranking,
+                                     rate_sensitivities)
 from .chain.generator import Chain, build_chain
-from .assessment.classify import TRUNCATED, check_metrics, class_names, classify
-from .errors import BehaviorError, EvaluationError, MarkovsysError, SpecError
-from .run import _USE_DEFAULT  # one sentinel for "the default cache beside the spec"
-from .evaluation.runner import EvaluationResult, evaluate, model_ref, needs_retry, plan_jobs
-from .evaluation.executors import Executor, Task, make_executor
-from .assessment.metrics import class_probabilities, expected_availability, expected_performance
-from .evaluation.plugins import relevant_modes
-from .evaluation.progress import Progress
-from .solvers.sensitivity import (AvailabilitySensitivity, ModeImportance, RateSensitivity,
-                          availability_sensitivities, importance_ranking, rate_parameters,
-                          rate_sensitivities)
-from .solvers.numeric import interval_averages, solve
+from .errors import EvaluationError, SpecError
+from .evaluation.runner import EvaluationResult, evaluate, spec_model
+from .run import open_log
+from .solvers.numeric import Solution, interval_averages, solve
+from .solvers.sensitivity import rate_parameters
 from .spec.load import Spec, load_spec
+from .spec.study import DesignVariable, SeriesPlot, StudyConfig, study_config
 
 __all__ = [
     "DesignVariable",
@@ -137,227 +132,6 @@ __all__ = [
 ]
 
 BASELINE = "baseline"
-
-
-# ------------------------------------------------------------------ configuration
-@dataclass(frozen=True)
-class DesignVariable:
-    """One design variable of the study: its low, baseline and high values.
-
-    Attributes
-    ----------
-    name : str
-        The key the behavioural model reads in ``design`` (with its unit, e.g.
-        ``wing_area_ft2``).
-    low, baseline, high : float
-        ``low < high`` and ``low <= baseline <= high``.
-    label : str
-        For tables and plots (default: the name).
-    """
-
-    name: str
-    low: float
-    baseline: float
-    high: float
-    label: str = ""
-
-    @property
-    def title(self) -> str:
-        """The label, or the name."""
-        return self.label or self.name
-
-
-@dataclass(frozen=True)
-class SeriesPlot:
-    """Which behavioural time series to plot (``study.plots.series``)."""
-
-    states: tuple[str, ...]
-    designs: tuple[str, ...]
-    x: str | None = None
-    y: tuple[str, ...] | None = None
-    options: Mapping[str, Any] = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
-class StudyConfig:
-    """The validated ``study:`` section of a spec (see the module notes).
-
-    Attributes
-    ----------
-    metric : str
-    periods : tuple of float
-    variables : tuple of DesignVariable
-    probabilities : {"end", "average"}
-    rate_perturbation : float
-    rates : tuple of str or None
-    loss_class : str or None
-    scatter_x : str or None
-    series : SeriesPlot or None
-    """
-
-    metric: str
-    periods: tuple[float, ...]
-    variables: tuple[DesignVariable, ...] = ()
-    probabilities: str = "end"
-    rate_perturbation: float = 0.10
-    rates: tuple[str, ...] | None = None
-    loss_class: str | None = None
-    scatter_x: str | None = None
-    series: SeriesPlot | None = None
-
-
-_KEYS = {"metric", "periods", "probabilities", "rate_perturbation", "rates", "loss_class",
-         "variables", "plots"}
-_VAR_KEYS = {"low", "baseline", "high", "label"}
-_PLOT_KEYS = {"scatter_x", "series"}
-_SERIES_KEYS = {"states", "designs", "x", "y", "options"}
-
-
-def _number(spec, path, v) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-        raise spec.error(path, f"expected a finite number, got {v!r}")
-    return float(v)
-
-
-def _mapping(spec, path, v, allowed) -> dict:
-    if not isinstance(v, dict):
-        raise spec.error(path, f"expected a mapping, got {type(v).__name__} {v!r}")
-    extra = sorted(set(v) - allowed)
-    if extra:
-        raise spec.error(f"{path}.{extra[0]}", f"unknown key{'s' if len(extra) > 1 else ''} "
-                                               f"{', '.join(map(repr, extra))}; allowed here: "
-                                               f"{', '.join(sorted(allowed))}")
-    return v
-
-
-def _strings(spec, path, v, what) -> tuple[str, ...]:
-    if isinstance(v, str):
-        v = [v]
-    if not isinstance(v, list) or not v or not all(isinstance(x, str) and x for x in v):
-        raise spec.error(path, f"expected a non-empty list of {what}, got {v!r}")
-    return tuple(v)
-
-
-def study_config(spec: Spec) -> StudyConfig:
-    """Validate and interpret the ``study:`` section of ``spec``.
-
-    Parameters
-    ----------
-    spec : Spec
-
-    Returns
-    -------
-    StudyConfig
-
-    Raises
-    ------
-    SpecError
-        At the file and line of the offending key, saying what is expected.
-    """
-    raw = spec.study
-    if raw is None:
-        raise SpecError("the spec has no 'study' section; add one with at least 'metric' and "
-                        "'periods' (see markovsys.study)", file=spec.source)
-    raw = _mapping(spec, "study", raw, _KEYS)
-    for key in ("metric", "periods"):
-        if key not in raw:
-            raise spec.error("study", f"'{key}' is required but missing")
-    metric = raw["metric"]
-    if not isinstance(metric, str) or not metric:
-        raise spec.error("study.metric", f"expected a metric name, got {metric!r}")
-    periods = raw["periods"]
-    if not isinstance(periods, list) or not periods:
-        raise spec.error("study.periods", f"expected a non-empty list of times in "
-                                          f"{spec.time_unit}, got {periods!r}")
-    pts = []
-    for i, t in enumerate(periods):
-        v = _number(spec, f"study.periods[{i}]", t)
-        if not v > 0:
-            raise spec.error(f"study.periods[{i}]", f"a period must be > 0 {spec.time_unit}, "
-                                                    f"got {t!r}")
-        pts.append(v)
-    if len(set(pts)) != len(pts):
-        raise spec.error("study.periods", f"periods must be distinct, got {periods!r}")
-    how = raw.get("probabilities", "end")
-    if how not in ("end", "average"):
-        raise spec.error("study.probabilities", f"must be 'end' (p at the end of the period) or "
-                                                f"'average' (mean of p over it), got {how!r}")
-    delta = _number(spec, "study.rate_perturbation", raw.get("rate_perturbation", 0.10))
-    if not (delta != 0 and delta > -1):
-        raise spec.error("study.rate_perturbation", f"must be non-zero and > -1 (0.1 for +10 %), "
-                                                    f"got {delta!r}")
-    rates = None
-    if "rates" in raw:
-        rates = _strings(spec, "study.rates", raw["rates"], "mode keys 'component.mode'")
-        valid = [m.key for m in spec.modes] + [m.key + ":repair" for m in spec.modes
-                                                 if m.repair_rate_per_time_unit]
-        for i, r in enumerate(rates):
-            if r not in valid:
-                raise spec.error(f"study.rates[{i}]", f"{r!r} is not a rate of the spec; valid: "
-                                                      f"{', '.join(valid)}")
-    names = [c.name for c in spec.classes]
-    loss = raw.get("loss_class")
-    if loss is not None:
-        if loss not in names:
-            raise spec.error("study.loss_class", f"no class {loss!r}; classes: "
-                                                 f"{', '.join(names) or 'none (add classes:)'}")
-    elif "system_loss" in names:
-        loss = "system_loss"
-    elif names:
-        loss = names[0]
-    variables = []
-    vraw = raw.get("variables", {}) or {}
-    if not isinstance(vraw, dict):
-        raise spec.error("study.variables", "expected a mapping of design variable names to "
-                                            "{low, baseline, high}")
-    for name, v in vraw.items():
-        path = f"study.variables.{name}"
-        if not isinstance(name, str) or not name:
-            raise spec.error("study.variables", f"a variable name must be a string, got {name!r}")
-        v = _mapping(spec, path, v, _VAR_KEYS)
-        for key in ("low", "baseline", "high"):
-            if key not in v:
-                raise spec.error(path, f"'{key}' is required but missing (give low, baseline "
-                                       "and high)")
-        lo, mid, hi = (_number(spec, f"{path}.{k}", v[k]) for k in ("low", "baseline", "high"))
-        if not lo < hi:
-            raise spec.error(f"{path}.high", f"high ({hi:g}) must be greater than low ({lo:g})")
-        if not lo <= mid <= hi:
-            raise spec.error(f"{path}.baseline", f"baseline ({mid:g}) must lie between low "
-                                                 f"({lo:g}) and high ({hi:g})")
-        label = v.get("label", "")
-        if not isinstance(label, str):
-            raise spec.error(f"{path}.label", f"expected a string, got {label!r}")
-        variables.append(DesignVariable(name, lo, mid, hi, label))
-    plots = _mapping(spec, "study.plots", raw.get("plots", {}) or {}, _PLOT_KEYS)
-    scatter_x = plots.get("scatter_x")
-    if scatter_x is not None and (not isinstance(scatter_x, str) or not scatter_x):
-        raise spec.error("study.plots.scatter_x", f"expected a metric name, got {scatter_x!r}")
-    series = None
-    if plots.get("series") is not None:
-        sraw = _mapping(spec, "study.plots.series", plots["series"], _SERIES_KEYS)
-        if "states" not in sraw:
-            raise spec.error("study.plots.series", "'states' is required but missing")
-        states = _strings(spec, "study.plots.series.states", sraw["states"], "state labels")
-        designs = _strings(spec, "study.plots.series.designs",
-                           sraw.get("designs", [BASELINE]), "design names")
-        known = [BASELINE] + [f"{v.name}-{lvl}" for v in variables for lvl in ("low", "high")]
-        for i, d in enumerate(designs):
-            if d not in known:
-                raise spec.error(f"study.plots.series.designs[{i}]",
-                                 f"no design {d!r}; designs: {', '.join(known)}")
-        x = sraw.get("x")
-        if x is not None and not isinstance(x, str):
-            raise spec.error("study.plots.series.x", f"expected a series name, got {x!r}")
-        y = None
-        if "y" in sraw:
-            y = _strings(spec, "study.plots.series.y", sraw["y"], "series names")
-        opts = sraw.get("options", {}) or {}
-        if not isinstance(opts, dict):
-            raise spec.error("study.plots.series.options", f"expected a mapping, got {opts!r}")
-        series = SeriesPlot(states, designs, x, y, dict(opts))
-    return StudyConfig(metric, tuple(pts), tuple(variables), how, delta, rates, loss,
-                       scatter_x, series)
 
 
 # ------------------------------------------------------------------ designs
@@ -580,20 +354,12 @@ class StudyResult:
     chain : Chain
     designs : tuple of DesignPoint
     evaluations : mapping of design name to EvaluationResult
-    state_classes : mapping of design name to tuple of str
-    class_names : tuple of str
-    periods : tuple of float
-    probabilities : ndarray, shape (n_periods, n_states)
-        ``p(T)`` or the period averages (``config.probabilities``).
-    performance : mapping of design name to ndarray
-        The study metric of every state (``nan`` where unknown).
-    expected_performance : mapping of design name to ndarray
-        EG at each period.
-    unknown_probability : mapping of design name to ndarray
-        Probability left out of EG at each period.
-    class_probabilities : mapping of design name to {class: ndarray}
-    expected_availability : mapping of design name to float, or None
-        EA (eq. 1) over ``mission.intervals``.
+    assessments : mapping of design name to Assessment
+        Classes, class probabilities, EG and EA of each design at the periods
+        (also read through the properties ``state_classes``,
+        ``class_probabilities``, ``expected_performance``, ...).
+    solution : Solution
+        ``p(T)`` at the periods, or the period averages (``config.probabilities``).
     design_sensitivities : tuple of DesignSensitivity
     rate_sensitivities : tuple of RateSensitivity
         At the baseline design.
@@ -611,15 +377,8 @@ class StudyResult:
     chain: Chain
     designs: tuple[DesignPoint, ...]
     evaluations: Mapping[str, EvaluationResult]
-    state_classes: Mapping[str, tuple[str, ...]]
-    class_names: tuple[str, ...]
-    periods: tuple[float, ...]
-    probabilities: np.ndarray
-    performance: Mapping[str, np.ndarray]
-    expected_performance: Mapping[str, np.ndarray]
-    unknown_probability: Mapping[str, np.ndarray]
-    class_probabilities: Mapping[str, Mapping[str, np.ndarray]]
-    expected_availability: Mapping[str, float] | None
+    assessments: Mapping[str, Assessment]
+    solution: Solution
     design_sensitivities: tuple[DesignSensitivity, ...]
     rate_sensitivities: tuple[RateSensitivity, ...]
     availability_sensitivities: tuple[AvailabilitySensitivity, ...]
@@ -629,6 +388,55 @@ class StudyResult:
     warnings: tuple[str, ...] = ()
     files: Mapping[str, str] = field(default_factory=dict)
     elapsed_s: float = 0.0
+
+    @property
+    def periods(self) -> tuple[float, ...]:
+        """The periods analysed."""
+        return self.config.periods
+
+    @property
+    def probabilities(self) -> np.ndarray:
+        """``p(T)`` or the period averages, shape (n_periods, n_states)."""
+        return self.solution.probabilities
+
+    @property
+    def class_names(self) -> tuple[str, ...]:
+        """Classes in report order."""
+        return self.assessments[BASELINE].class_names
+
+    @property
+    def state_classes(self) -> dict[str, tuple[str, ...]]:
+        """Class of every state, per design."""
+        return {d: a.state_classes for d, a in self.assessments.items()}
+
+    @property
+    def performance(self) -> dict[str, np.ndarray]:
+        """The study metric of every state (``nan`` where unknown), per design."""
+        return {d: ev.performance(self.config.metric) for d, ev in self.evaluations.items()}
+
+    @property
+    def expected_performance(self) -> dict[str, np.ndarray]:
+        """EG of the study metric at each period, per design."""
+        return {d: a.expected_performance[self.config.metric]
+                for d, a in self.assessments.items()}
+
+    @property
+    def unknown_probability(self) -> dict[str, np.ndarray]:
+        """Probability left out of EG at each period, per design."""
+        return {d: a.performance_unknown_probability[self.config.metric]
+                for d, a in self.assessments.items()}
+
+    @property
+    def class_probabilities(self) -> dict[str, Mapping[str, np.ndarray]]:
+        """Class probabilities at each period, per design."""
+        return {d: a.class_probabilities for d, a in self.assessments.items()}
+
+    @property
+    def expected_availability(self) -> dict[str, float] | None:
+        """EA (eq. 1) over ``mission.intervals`` per design, or ``None`` without intervals."""
+        if not self.spec.mission.intervals:
+            return None
+        return {d: a.expected_availability for d, a in self.assessments.items()}
 
     def design(self, name: str) -> DesignPoint:
         """The design called ``name``."""
@@ -644,86 +452,138 @@ class StudyResult:
 
 # ------------------------------------------------------------------ running
 def default_study_dir(spec: Spec) -> str:
-    """``results/<spec name>/study`` in the working directory."""
+    """``results/<spec name>/study`` in the working directory (the CLI's default ``--out``)."""
     return os.path.join("results", spec.name, "study")
 
 
-def _prefetch(model, ref, work, db, executor, workers, scheduler, timeout_s, retry_failed,
-              progress, stderr):
-    """Run every missing job of ``work`` (ordered key -> Task fields) through one executor.
-
-    Returns (n_evaluated, n_cached, executor description, executor or None).
-    """
-    known = db.get_many(work)
-    todo = [k for k in work
-            if k not in known or needs_retry(known[k], timeout_s, retry_failed)]
-    if not todo:
-        return 0, len(work), "", None
-    ex = executor if isinstance(executor, Executor) else make_executor(
-        executor, workers=workers, scheduler=scheduler, stderr=stderr)
-    tasks = [Task(i, *work[k]) for i, k in enumerate(todo)]
-    bar = Progress(len(todo), label=f"study {model.name}", enabled=progress)
-    try:
-        stream = ex.imap(ref, tasks, timeout_s)
+def _series_states(spec: Spec, chain: Chain, config: StudyConfig) -> None:
+    if config.series is None:
+        return
+    for i, label in enumerate(config.series.states):
         try:
-            for out in stream:
-                key = todo[out.job_id]
-                if out.fatal:
-                    raise BehaviorError(f"a worker process cannot load the model: {out.message}")
-                db.put(CachedResult(key, model.name, model.version, out.status,
-                                    dict(out.metrics), out.series, out.message, out.elapsed_s,
-                                    dict(work[key][0]), failure=out.failure))
-                bar.update(failed=not out.ok)
-        finally:
-            stream.close()
-    except BaseException:
-        if not isinstance(executor, Executor):
-            ex.close()
-        raise
-    finally:
-        bar.close()
-    return len(todo), len(work) - len(todo), ex.describe(), ex
+            chain.index(label)
+        except KeyError as exc:
+            raise spec.error(f"study.plots.series.states[{i}]", str(exc.args[0])) from None
 
 
-def _classify(spec, ev):
+def _evaluate_series(chain, config, designs, run_options) -> tuple[tuple[SeriesRun, ...],
+                                                                   tuple[EvaluationResult, ...]]:
+    """The time series of ``plots.series``: the chosen states of the chosen designs, with
+    the series options merged into ``behavior.options``."""
+    if config.series is None:
+        return (), ()
+    by_name = {d.name: d for d in designs}
+    options = {**chain.spec.behavior.options, **config.series.options}
+    evs = evaluate(chain, designs=[by_name[n].design for n in config.series.designs],
+                   options=options, states=config.series.states,
+                   label="study series", **run_options)
+    runs = tuple(SeriesRun(name, s.label, s.status, s.series, s.message)
+                 for name, ev in zip(config.series.designs, evs) for s in ev.states)
+    return runs, evs
+
+
+def _run_counts(chain, designs, evaluations, elapsed_s) -> RunCounts:
+    jobs: dict[str, tuple[bool, bool]] = {}
+    for ev in evaluations:
+        for s in ev.states:
+            if s.job is not None:
+                jobs[s.job] = (s.ok, s.cached)
+    described = next((ev.executor for ev in evaluations if ev.executor), "")
+    n_pairs = len(designs) * (chain.n_states - (chain.truncated is not None))
+    cache_path = next((ev.cache_path for ev in evaluations if ev.cache_path), None)
+    return RunCounts(n_pairs, len(jobs), sum(not c for _, c in jobs.values()),
+                     sum(c for _, c in jobs.values()), sum(not ok for ok, _ in jobs.values()),
+                     elapsed_s, described, cache_path)
+
+
+def _check_returned(spec, config, model_name, designs, evaluations) -> None:
+    """Every metric the study names is returned by the model (some run must have worked)."""
+    returned = set()
+    for ev in evaluations.values():
+        returned |= set(ev.metric_names)
+    if not returned:
+        name, bad = next((d.name, s) for d in designs for s in evaluations[d.name].states
+                         if s.status == "failed")
+        raise EvaluationError(f"every behavioural run of the study failed, for example state "
+                              f"{bad.label} of design {name}: {bad.message}")
+    check_metrics(spec, returned, model_name)
+    if config.metric not in returned:
+        raise spec.error("study.metric", f"metric {config.metric!r} is not returned by the "
+                                         f"behavioural model {model_name!r}; it returns: "
+                                         f"{', '.join(sorted(returned))}")
+    if config.scatter_x is not None and config.scatter_x not in returned:
+        raise spec.error("study.plots.scatter_x", f"metric {config.scatter_x!r} is not returned "
+                                                  f"by the model; it returns: "
+                                                  f"{', '.join(sorted(returned))}")
+
+
+def _period_solution(chain: Chain, config: StudyConfig) -> Solution:
+    """``p(T)`` at the periods (``end``) or the mean of p over each ``[0, T]`` (``average``)."""
+    if config.probabilities == "end":
+        return solve(chain, config.periods)
+    p = np.vstack([interval_averages(chain, [t]).probabilities[0] for t in config.periods])
+    return Solution(chain, tuple(config.periods), p, "average")
+
+
+def _warnings(designs, evaluations) -> tuple[str, ...]:
     out = []
-    for s in ev.states:
-        if s.status == "truncated":
-            out.append(TRUNCATED)
-        else:
-            out.append(classify(s.metrics if s.ok else None, spec.classes)[0])
+    for d in designs:
+        bad = [s.label for s in evaluations[d.name].states if s.status == "failed"]
+        if bad:
+            out.append(f"design {d.name}: {len(bad)} state(s) failed to evaluate "
+                       f"({', '.join(bad[:4])}{', ...' if len(bad) > 4 else ''}); they are "
+                       "left out of EG")
     return tuple(out)
 
 
-def study(spec_or_path: Spec | str | os.PathLike, *, out_dir: str | os.PathLike | None = None,
-          executor: str | Executor = "processes", workers: int | None = None,
-          scheduler: str | None = None, cache=_USE_DEFAULT, timeout_s: float | None = None,
-          retry_failed: bool = False, progress: bool | None = None,
-          write: bool = True) -> StudyResult:
+def _rate_sensitivities(chain, config, baseline_ev, baseline_classes, names):
+    """Exact rate derivatives of EG, the class probabilities and EA at the baseline design."""
+    spec = chain.spec
+    params = rate_parameters(chain, keys=config.rates) if config.rates else None
+    rsens = rate_sensitivities(chain, baseline_ev.performance(config.metric), config.periods,
+                               state_classes=baseline_classes, class_names=names,
+                               parameters=params, perturbation=config.rate_perturbation,
+                               averaged=config.probabilities == "average")
+    asens = ()
+    if spec.mission.intervals:
+        ivs = spec.mission.intervals
+        gm = np.vstack([baseline_ev.performance(iv.metric) for iv in ivs])
+        asens = availability_sensitivities(chain, [iv.duration for iv in ivs], gm,
+                                           [iv.at_least for iv in ivs], parameters=params,
+                                           perturbation=config.rate_perturbation)
+    return rsens, asens
+
+
+def study(spec_or_path: Spec | str | os.PathLike, *, out: str | os.PathLike | None = None,
+          executor="processes", workers: int | None = None, scheduler: str | None = None,
+          cache=None, timeout_s: float | None = None, retry_failed: bool = False,
+          progress: bool | None = None) -> StudyResult:
     """Run the design study of a spec: every design x every state, then the sensitivities.
+
+    ``study`` is :func:`~markovsys.evaluate` (all designs in one pass) +
+    :func:`~markovsys.assess` per design + the design and rate sensitivities.
 
     Parameters
     ----------
     spec_or_path : Spec or path
         A spec with ``behavior`` and ``study`` sections.
-    out_dir : path, optional
-        Where the report goes (default :func:`default_study_dir`).
+    out : path, optional
+        Folder for the tables, plots and reports (:mod:`markovsys.reports.study_report`);
+        nothing is written without it.
     executor : {"serial", "processes", "dask"} or Executor
     workers : int, optional
         Worker processes (default: one per core).
     scheduler : str, optional
         Dask scheduler address (implies ``executor="dask"``).
     cache : path, ResultCache or None
-        Result cache (default: :func:`markovsys.run.default_cache_path`, shared
-        with ``markovsys run``); ``None`` keeps nothing between runs.
+        Result cache (the CLI's default is :func:`markovsys.run.default_cache_path`,
+        shared with ``markovsys run``); ``None`` keeps nothing between runs.
     timeout_s : float, optional
         Per-run timeout (default ``behavior.timeout_s``).
     retry_failed : bool
         Run again the jobs whose cached result is a failure.
     progress : bool, optional
         Progress bar on standard error (default: when it is a terminal).
-    write : bool
-        Write the tables, plots and reports (:mod:`markovsys.reports.study_report`).
 
     Returns
     -------
@@ -732,8 +592,8 @@ def study(spec_or_path: Spec | str | os.PathLike, *, out_dir: str | os.PathLike 
     Raises
     ------
     SpecError
-        For a missing or malformed ``study`` or ``behavior`` section, or a
-        study metric the model does not return.
+        For a missing or malformed ``study`` or ``behavior`` section, a design
+        the model rejects, or a study metric the model does not return.
     BehaviorError
         If the model cannot be loaded.
     EvaluationError
@@ -745,206 +605,45 @@ def study(spec_or_path: Spec | str | os.PathLike, *, out_dir: str | os.PathLike 
     if spec.behavior is None:
         raise SpecError("markovsys study needs a 'behavior' section naming the behavioural model",
                         file=spec.source)
-    if timeout_s is None:
-        timeout_s = spec.behavior.timeout_s
-    if timeout_s is not None and not timeout_s > 0:
-        raise MarkovsysError(f"the timeout must be > 0 s, got {timeout_s!r}")
-    model, ref = model_ref(spec.behavior.model, spec)
-    from .evaluation.table_model import TableModel, check_table_options
-
-    if isinstance(model, TableModel):
-        check_table_options(spec.behavior.options, spec)
+    model, _ = spec_model(spec)
     chain = build_chain(spec)
     designs = study_designs(spec, config)
-    if config.series is not None:
-        for i, label in enumerate(config.series.states):
-            try:
-                chain.index(label)
-            except KeyError as exc:
-                raise spec.error(f"study.plots.series.states[{i}]", str(exc.args[0])) from None
-
-    # the jobs of every design, the first job of each design first
-    options = dict(spec.behavior.options)
-    planned = {}
-    first, rest = {}, {}
-    for d in designs:
-        sd = dataclasses.replace(spec, behavior=dataclasses.replace(spec.behavior,
-                                                                     design=dict(d.design)))
-        cd = dataclasses.replace(chain, spec=sd, _cache={})
-        jobs = plan_jobs(cd, model, options, d.design)
-        planned[d.name] = cd
-        for i, j in enumerate(jobs):
-            if j.key not in first and j.key not in rest:
-                (first if i == 0 else rest)[j.key] = (dict(j.failed_modes), dict(d.design),
-                                                      options)
-    work = {**first, **rest}
-    series_keys = []
-    if config.series is not None:
-        sopts = {**options, **config.series.options}
-        by_name = {d.name: d for d in designs}
-        for dname in config.series.designs:
-            d = by_name[dname]
-            for label in config.series.states:
-                rel = relevant_modes(chain.state(chain.index(label)).failed,
-                                     getattr(model, "reacts_to", None))
-                key = job_key(model.name, model.version, sopts, d.design, rel)
-                series_keys.append((dname, label, key))
-                work.setdefault(key, (rel, dict(d.design), sopts))
-
-    out = os.fspath(out_dir) if out_dir is not None else default_study_dir(spec)
-    tmp = None
-    if cache is _USE_DEFAULT:
-        from .run import default_cache_path
-
-        cache = default_cache_path(spec)
-    if cache is None:
-        tmp = tempfile.mkdtemp(prefix="markovsys-study-")
-        cache = os.path.join(tmp, "cache.sqlite")
-    own_cache = not isinstance(cache, ResultCache)
-    db = ResultCache(cache) if own_cache else cache
-    log = None
-    ex = None
+    _series_states(spec, chain, config)
     eval_start = time.monotonic()
+    log = open_log(out)
     try:
-        if write:
-            try:
-                os.makedirs(out, exist_ok=True)
-                log = open(os.path.join(out, "evaluation.log"), "a", encoding="utf-8")
-            except OSError as exc:
-                raise MarkovsysError(f"cannot write to {out}: {exc.strerror or exc}") from None
-        n_eval, n_cached, described, ex = _prefetch(
-            model, ref, work, db, executor, workers, scheduler, timeout_s, retry_failed,
-            progress, log)
-        evaluations = {}
-        for d in designs:
-            evaluations[d.name] = evaluate(
-                planned[d.name], spec.behavior.model,
-                executor=ex if ex is not None else "serial", cache=db, timeout_s=timeout_s,
-                retry_failed=False, progress=False, stderr=log)
-        stored = db.get_many(k for _, _, k in series_keys)
-        n_failed = sum(1 for r in db.get_many(work).values() if not r.ok)
+        run_options = dict(executor=executor, workers=workers, scheduler=scheduler, cache=cache,
+                           timeout_s=timeout_s, retry_failed=retry_failed, progress=progress,
+                           stderr=log)
+        evs = evaluate(chain, designs=[d.design for d in designs],
+                       label=f"study {model.name}", **run_options)
+        series, series_evs = _evaluate_series(chain, config, designs, run_options)
     finally:
-        if ex is not None and not isinstance(executor, Executor):
-            ex.close()
         if log is not None:
             log.close()
-        if own_cache:
-            db.close()
-        if tmp is not None:
-            shutil.rmtree(tmp, ignore_errors=True)
-    eval_elapsed = time.monotonic() - eval_start
-    series = tuple(SeriesRun(dn, label, stored[k].status if k in stored else "missing",
-                             stored[k].series if k in stored else None,
-                             stored[k].message if k in stored else "not evaluated")
-                   for dn, label, k in series_keys)
+    evaluations = {d.name: ev for d, ev in zip(designs, evs)}
+    runs = _run_counts(chain, designs, evs + series_evs, time.monotonic() - eval_start)
+    _check_returned(spec, config, model.name, designs, evaluations)
 
-    returned = set()
-    for ev in evaluations.values():
-        returned |= set(ev.metric_names)
-    if not returned:
-        first = next((d.name, s) for d in designs for s in evaluations[d.name].states
-                     if s.status == "failed")
-        raise EvaluationError(f"every behavioural run of the study failed, for example state "
-                              f"{first[1].label} of design {first[0]}: {first[1].message}")
-    check_metrics(spec, returned, model.name)
-    if returned and config.metric not in returned:
-        raise spec.error("study.metric", f"metric {config.metric!r} is not returned by the "
-                                         f"behavioural model {model.name!r}; it returns: "
-                                         f"{', '.join(sorted(returned))}")
-    if returned and config.scatter_x is not None and config.scatter_x not in returned:
-        raise spec.error("study.plots.scatter_x", f"metric {config.scatter_x!r} is not returned "
-                                                  f"by the model; it returns: "
-                                                  f"{', '.join(sorted(returned))}")
-
-    names = tuple(class_names(spec.classes))
-    periods = config.periods
-    if config.probabilities == "end":
-        p = solve(chain, periods).probabilities
-    else:
-        p = np.vstack([interval_averages(chain, [T])[0] for T in periods])
-    state_classes, perf, eg, unknown, cps, nominal = {}, {}, {}, {}, {}, {}
-    ea = {} if spec.mission.intervals else None
-    warnings = []
-    for d in designs:
-        ev = evaluations[d.name]
-        state_classes[d.name] = _classify(spec, ev)
-        g = ev.performance(config.metric)
-        perf[d.name] = g
-        eg[d.name] = expected_performance(p, g)
-        unknown[d.name] = p[:, np.isnan(g)].sum(axis=1)
-        cps[d.name] = class_probabilities(p, state_classes[d.name], names)
-        nominal[d.name] = float(g[0])
-        if ea is not None:
-            durations = [iv.duration for iv in spec.mission.intervals]
-            gm = np.vstack([ev.performance(iv.metric) for iv in spec.mission.intervals])
-            ea[d.name] = expected_availability(interval_averages(chain, durations), durations, gm,
-                                               [iv.at_least for iv in spec.mission.intervals])
-        bad = [s.label for s in ev.states if s.status == "failed"]
-        if bad:
-            warnings.append(f"design {d.name}: {len(bad)} state(s) failed to evaluate "
-                            f"({', '.join(bad[:4])}{', ...' if len(bad) > 4 else ''}); they are "
-                            "left out of EG")
-
-    dsens = design_sensitivities(config.variables, periods, eg, nominal, cps, unknown)
-    params = rate_parameters(chain, keys=config.rates) if config.rates else None
-    base_g = perf[BASELINE]
-    rsens = rate_sensitivities(chain, base_g, periods, state_classes=state_classes[BASELINE],
-                               class_names=names, parameters=params,
-                               perturbation=config.rate_perturbation,
-                               averaged=config.probabilities == "average")
-    asens = ()
-    if spec.mission.intervals:
-        durations = [iv.duration for iv in spec.mission.intervals]
-        gm = np.vstack([evaluations[BASELINE].performance(iv.metric)
-                        for iv in spec.mission.intervals])
-        asens = availability_sensitivities(chain, durations, gm,
-                                           [iv.at_least for iv in spec.mission.intervals],
-                                           parameters=params,
-                                           perturbation=config.rate_perturbation)
-    importance = importance_ranking(rsens, config.loss_class)
-    n_pairs = len(designs) * (chain.n_states - (chain.truncated is not None))
-    runs = RunCounts(n_pairs, len(work), n_eval, n_cached, n_failed, eval_elapsed, described,
-                     None if tmp is not None else getattr(db, "path", None))
-    result = StudyResult(spec, config, chain, designs, evaluations, state_classes, names,
-                         periods, p, perf, eg, unknown, cps, ea, dsens, rsens, asens, importance,
-                         series, runs, tuple(warnings))
+    solution = _period_solution(chain, config)
+    averages = mission_averages(chain)
+    assessments = {name: assess(chain, solution, ev, averages=averages)
+                   for name, ev in evaluations.items()}
+    base = assessments[BASELINE]
+    nominal = {name: float(ev.performance(config.metric)[0]) for name, ev in evaluations.items()}
+    dsens = design_sensitivities(
+        config.variables, config.periods,
+        {n: a.expected_performance[config.metric] for n, a in assessments.items()}, nominal,
+        {n: a.class_probabilities for n, a in assessments.items()},
+        {n: a.performance_unknown_probability[config.metric] for n, a in assessments.items()})
+    rsens, asens = _rate_sensitivities(chain, config, evaluations[BASELINE], base.state_classes,
+                                       base.class_names)
+    result = StudyResult(spec, config, chain, designs, evaluations, assessments, solution, dsens,
+                         rsens, asens, importance_ranking(rsens, config.loss_class), series, runs,
+                         _warnings(designs, evaluations))
     files = {}
-    if write:
+    if out is not None:
         from .reports.study_report import write_study_report
 
-        files = write_study_report(result, out)
-    return dataclasses.replace(result, files=files, elapsed_s=time.monotonic() - start)
-
-
-# ------------------------------------------------------------------ the CLI command
-def _add(p) -> None:
-    from .run import add_evaluation_arguments
-
-    p.add_argument("spec", help="path of the YAML system spec (with 'behavior' and 'study')")
-    p.add_argument("--out", metavar="DIR",
-                   help="folder for the tables, plots and reports (default: "
-                        "results/<spec name>/study)")
-    add_evaluation_arguments(p)
-
-
-def _run(args) -> int:
-    from .run import evaluation_options
-
-    result = study(args.spec, **evaluation_options(args))
-    if not args.quiet:
-        from .reports.study_report import summary_text
-
-        print(summary_text(result))
-    if args.strict and result.runs.n_failed:
-        return 1
-    return 0
-
-
-def _register() -> None:
-    from . import cli
-
-    cli.command("study", "design study: every design x every state, design and failure-rate "
-                         "sensitivities, report", _add, _run)
-
-
-_register()
+        files = write_study_report(result, os.fspath(out))
+    return replace(result, files=files, elapsed_s=time.monotonic() - start)

@@ -59,10 +59,10 @@ class TestResultCache:
         path = tmp_path / "sub" / "c.sqlite"
         with ResultCache(path) as c:
             assert len(c) == 0 and c.get("k") is None
-            c.put(CachedResult("k", "m", "1", "failed", {}, None, "boom", 0.5, {"a.x": 1},
-                               failure="error"))
+            c.put(CachedResult("failed", {}, None, "boom", "error", 0.5, key="k", model="m",
+                               version="1", failed_modes={"a.x": 1}))
             assert c.get("k").message == "boom" and not c.get("k").ok
-            c.put(CachedResult("k", "m", "1", "ok", {"g": 2.0}, {"t": [0.0, 1.0]}))
+            c.put(CachedResult("ok", {"g": 2.0}, {"t": [0.0, 1.0]}, key="k", model="m", version="1"))
         with ResultCache(path) as c:  # persisted
             r = c.get("k")
             assert r.ok and r.metrics == {"g": 2.0} and r.series == {"t": [0.0, 1.0]}
@@ -90,7 +90,7 @@ class TestResultCache:
 def _writer(path, tag):
     c = ResultCache(path)
     for i in range(40):
-        c.put(CachedResult(f"{tag}-{i}", "m", "1", "ok", {"g": float(i)}))
+        c.put(CachedResult("ok", {"g": float(i)}, key=f"{tag}-{i}", model="m", version="1"))
     c.close()
 
 

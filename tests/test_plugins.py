@@ -9,7 +9,8 @@ import markovsys as ms
 from markovsys.errors import BehaviorError, SpecError
 from markovsys.evaluation.plugins import (ENTRY_POINT_GROUP, Evaluation, InvalidResult, available_models,
                                check_model, load_model, normalize_result, relevant_modes)
-from markovsys.evaluation.table_model import TableModel, check_table_options
+from markovsys.evaluation import spec_model
+from markovsys.evaluation.table_model import TableModel
 from markovsys.labels import parse_label
 
 MODELS = Path(__file__).parent / "models"
@@ -165,7 +166,7 @@ class TestTableModel:
 
     def test_check_ok(self):
         spec = ms.loads_spec(SPEC % "pump.failed*2")
-        check_table_options(spec.behavior.options, spec)
+        spec_model(spec)
 
     @pytest.mark.parametrize("label, match", [
         ("valve.stuck", "mode 'valve.stuck', which the spec does not define"),
@@ -173,10 +174,10 @@ class TestTableModel:
     def test_check_bad_label_points_at_line(self, label, match):
         spec = ms.loads_spec(SPEC % label, source="t.yaml")
         with pytest.raises(SpecError, match=match) as info:
-            check_table_options(spec.behavior.options, spec)
+            spec_model(spec)
         assert info.value.line == 12
 
     def test_check_bad_option(self):
         spec = ms.loads_spec(SPEC % "pump.failed" + "    rows: {}\n")
         with pytest.raises(SpecError, match="unknown option"):
-            check_table_options(spec.behavior.options, spec)
+            spec_model(spec)

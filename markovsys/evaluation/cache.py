@@ -22,7 +22,7 @@ Examples
 64
 >>> with tempfile.TemporaryDirectory() as d:
 ...     with ResultCache(os.path.join(d, "c.sqlite")) as cache:
-...         cache.put(CachedResult(k, "table", "1", "ok", {"flow": 1.0}))
+...         cache.put(CachedResult("ok", {"flow": 1.0}, key=k, model="table", version="1"))
 ...         cache.get(k).metrics
 {'flow': 1.0}
 
@@ -40,10 +40,11 @@ import math
 import os
 import sqlite3
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping, Sequence
 
 from ..errors import EvaluationError
+from .record import Record
 
 __all__ = ["CachedResult", "ResultCache", "job_key", "canonical_json", "SCHEMA_VERSION"]
 
@@ -117,47 +118,25 @@ def job_key(model: str, version: str, options: Mapping[str, Any], design: Mappin
 
 
 @dataclass(frozen=True)
-class CachedResult:
-    """One stored evaluation.
+class CachedResult(Record):
+    """One stored evaluation: a :class:`~markovsys.evaluation.record.Record` with its key.
 
     Attributes
     ----------
     key : str
+        Keyword-only, as every field below.
     model, version : str
-    status : {"ok", "failed"}
-    metrics : mapping of str to float
-        Empty if the evaluation failed.
-    series : mapping of str to list of float, or None
-    message : str
-        Why it failed (empty when ``ok``).
-    elapsed_s : float
-        Wall time of the evaluation.
     failed_modes : mapping of str to int
         The relevant failed modes that were evaluated.
     created_utc : str
         ISO time the result was stored.
-    failure : str
-        Kind of failure: ``""`` (ok), ``"error"`` (the model raised),
-        ``"invalid"`` (bad or non-finite result), ``"timeout"`` or ``"crash"``
-        (the worker process died).
     """
 
-    key: str
-    model: str
-    version: str
-    status: str
-    metrics: Mapping[str, float]
-    series: Mapping[str, list] | None = None
-    message: str = ""
-    elapsed_s: float = 0.0
-    failed_modes: Mapping[str, int] | None = None
-    created_utc: str = ""
-    failure: str = ""
-
-    @property
-    def ok(self) -> bool:
-        """Whether the evaluation succeeded."""
-        return self.status == "ok"
+    key: str = field(kw_only=True)
+    model: str = field(kw_only=True)
+    version: str = field(kw_only=True)
+    failed_modes: Mapping[str, int] | None = field(default=None, kw_only=True)
+    created_utc: str = field(default="", kw_only=True)
 
 
 _DDL = """
@@ -243,9 +222,10 @@ class ResultCache:
     @staticmethod
     def _row(row) -> CachedResult:
         key, model, version, status, metrics, series, message, elapsed, failed, created, kind = row
-        return CachedResult(key, model, version, status, json.loads(metrics),
-                            json.loads(series) if series else None, message, float(elapsed),
-                            json.loads(failed) if failed else None, created, kind)
+        return CachedResult(status, json.loads(metrics), json.loads(series) if series else None,
+                            message, kind, float(elapsed), key=key, model=model, version=version,
+                            failed_modes=json.loads(failed) if failed else None,
+                            created_utc=created)
 
     _COLUMNS = ("key, model, version, status, metrics, series, message, elapsed_s, "
                 "failed_modes, created_utc, failure")

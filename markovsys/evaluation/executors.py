@@ -47,11 +47,12 @@ import time
 import traceback
 import weakref
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Iterable, Iterator, Mapping
 
 from ..errors import BehaviorError, EvaluationError
 from .plugins import InvalidResult, ModelRef, normalize_result
+from .record import Record
 
 __all__ = ["Task", "Outcome", "Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor",
            "make_executor", "run_task", "EXECUTORS", "STARTUP_ALLOWANCE_S"]
@@ -76,46 +77,26 @@ class Task:
 
 
 @dataclass(frozen=True)
-class Outcome:
-    """What became of one job.
+class Outcome(Record):
+    """What became of one job: its :class:`~markovsys.evaluation.record.Record` and
+    which job it was.
 
     Attributes
     ----------
     job_id : int
-    status : {"ok", "failed"}
-    metrics : mapping of str to float
-        Empty unless ``ok``.
-    series : mapping or None
-    message : str
-        Why the job failed.
-    failure : str
-        ``""``, ``"error"`` (the model raised), ``"invalid"`` (bad or
-        non-finite result), ``"timeout"`` or ``"crash"`` (the worker died).
-    elapsed_s : float
-        Wall time of the evaluation (up to the kill, for a timeout).
+        Keyword-only.
     fatal : bool
         The job never started: the model could not be loaded in the worker, or
         the worker died or hung before the job began. The run must stop, and
         such outcomes are never cached.
     """
 
-    job_id: int
-    status: str
-    metrics: Mapping[str, float]
-    series: Mapping[str, list] | None = None
-    message: str = ""
-    failure: str = ""
-    elapsed_s: float = 0.0
-    fatal: bool = False
-
-    @property
-    def ok(self) -> bool:
-        """Whether the job succeeded."""
-        return self.status == "ok"
+    job_id: int = field(kw_only=True)
+    fatal: bool = field(default=False, kw_only=True)
 
 
 def _failed(job_id, failure, message, elapsed_s=0.0, fatal=False) -> Outcome:
-    return Outcome(job_id, "failed", {}, None, message, failure, elapsed_s, fatal)
+    return Outcome("failed", {}, None, message, failure, elapsed_s, job_id=job_id, fatal=fatal)
 
 
 def _where(tb) -> str:
@@ -160,7 +141,7 @@ def run_task(model, task: Task) -> Outcome:
         ev = normalize_result(raw)
     except InvalidResult as exc:
         return _failed(task.job_id, "invalid", f"invalid result: {exc}", elapsed)
-    return Outcome(task.job_id, "ok", ev.metrics, ev.series, "", "", elapsed)
+    return Outcome("ok", ev.metrics, ev.series, "", "", elapsed, job_id=task.job_id)
 
 
 # ------------------------------------------------------------------ framing

@@ -34,6 +34,7 @@ References
 
 from __future__ import annotations
 
+import inspect
 import os
 import sys
 import time
@@ -42,16 +43,18 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .cache import CachedResult, ResultCache, job_key
 from ..chain.generator import Chain
 from ..errors import BehaviorError, EvaluationError, ModelSpecError
+from ..labels import TRUNCATED, format_failed
+from .cache import CachedResult, ResultCache, job_key
 from .executors import Executor, Task, make_executor
 from .plugins import BehaviorModel, ModelRef, check_model, load_model, relevant_modes
-from ..labels import format_failed
 from .progress import Progress
+from .record import Record
 
 __all__ = ["Job", "StateResult", "EvaluationResult", "plan_jobs", "evaluate",
-           "evaluate_designs", "model_ref", "spec_model", "DEFAULT_TIMEOUT_S"]
+           "evaluate_designs", "model_ref", "spec_model", "check_inputs", "needs_retry",
+           "DEFAULT_TIMEOUT_S"]
 
 #: Per-job timeout when neither the caller nor ``behavior.timeout_s`` sets one, so that a
 #: hung model never hangs a run.
@@ -72,12 +75,15 @@ class Job:
         Indices of the states that use this job.
     design : mapping
         The design variables of the job.
+    options : mapping
+        The model options of the job.
     """
 
     key: str
     failed_modes: Mapping[str, int]
     states: tuple[int, ...]
     design: Mapping[str, Any] = field(default_factory=dict, compare=False)
+    options: Mapping[str, Any] = field(default_factory=dict, compare=False)
 
     @property
     def label(self) -> str:
@@ -86,55 +92,38 @@ class Job:
 
 
 @dataclass(frozen=True)
-class StateResult:
-    """The evaluation of one state.
+class StateResult(Record):
+    """The evaluation of one state: the :class:`~markovsys.evaluation.record.Record` of
+    its job, seen from the state.
 
     Attributes
     ----------
     index : int
+        Keyword-only, as every field below.
     label : str
-    status : {"ok", "failed", "truncated"}
-    metrics : mapping of str to float
-        Empty unless ``ok``.
-    series : mapping or None
-    message : str
-        Why the evaluation failed.
-    failure : str
-        Kind of failure (see :class:`markovsys.evaluation.executors.Outcome`).
     job : str or None
         Cache key of the job (``None`` for ``truncated``).
     cached : bool
         Whether the result came from the cache.
-    elapsed_s : float
     """
 
-    index: int
-    label: str
-    status: str
-    metrics: Mapping[str, float]
-    series: Mapping[str, list] | None = None
-    message: str = ""
-    failure: str = ""
-    job: str | None = None
-    cached: bool = False
-    elapsed_s: float = 0.0
-
-    @property
-    def ok(self) -> bool:
-        """Whether the state has metrics."""
-        return self.status == "ok"
+    index: int = field(kw_only=True)
+    label: str = field(kw_only=True)
+    job: str | None = field(default=None, kw_only=True)
+    cached: bool = field(default=False, kw_only=True)
 
 
 @dataclass(frozen=True)
 class EvaluationResult:
-    """The evaluation of every state of a chain.
+    """The evaluation of the states of a chain for one design.
 
     Attributes
     ----------
     model, version : str
         The model's name and version.
     states : tuple of StateResult
-        By state index.
+        By state index (only the states asked for, when :func:`evaluate` was
+        given ``states``).
     jobs : tuple of Job
     n_cached : int
         Jobs whose result came from the cache.
@@ -147,6 +136,8 @@ class EvaluationResult:
     executor : str
         Description of the executor (empty if nothing had to run).
     cache_path : str or None
+    design : mapping
+        The design variables evaluated.
     """
 
     model: str
@@ -159,6 +150,7 @@ class EvaluationResult:
     elapsed_s: float
     executor: str = ""
     cache_path: str | None = None
+    design: Mapping[str, Any] = field(default_factory=dict)
 
     @property
     def n_jobs(self) -> int:
@@ -170,18 +162,30 @@ class EvaluationResult:
         """Every metric returned by a successful evaluation, sorted."""
         return tuple(sorted({k for s in self.states if s.ok for k in s.metrics}))
 
+    def state(self, label: str) -> StateResult:
+        """The result of the state called ``label``."""
+        for s in self.states:
+            if s.label == label:
+                return s
+        raise KeyError(f"no evaluated state {label!r}")
+
     def performance(self, metric: str) -> np.ndarray:
         """``G`` of ``metric`` per state index (``nan`` where unknown).
 
         Examples
         --------
-        >>> r = EvaluationResult("m", "1", (StateResult(0, "nominal", "ok", {"g": 2.0}),
-        ...                                 StateResult(1, "a.x", "failed", {})), (), 0, 0, 1, 0.0)
+        >>> r = EvaluationResult("m", "1", (
+        ...     StateResult("ok", {"g": 2.0}, index=0, label="nominal"),
+        ...     StateResult("failed", {}, index=1, label="a.x")), (), 0, 0, 1, 0.0)
         >>> r.performance("g")
         array([ 2., nan])
         """
-        return np.array([s.metrics.get(metric, np.nan) if s.ok else np.nan for s in self.states],
-                        dtype=float)
+        n = max((s.index for s in self.states), default=-1) + 1
+        g = np.full(n, np.nan)
+        for s in self.states:
+            if s.ok:
+                g[s.index] = s.metrics.get(metric, np.nan)
+        return g
 
 
 def _options(chain: Chain) -> tuple[Mapping[str, Any], Mapping[str, Any]]:
@@ -192,7 +196,8 @@ def _options(chain: Chain) -> tuple[Mapping[str, Any], Mapping[str, Any]]:
 
 
 def plan_jobs(chain: Chain, model: BehaviorModel, options: Mapping[str, Any] | None = None,
-              design: Mapping[str, Any] | None = None) -> list[Job]:
+              design: Mapping[str, Any] | None = None,
+              states: Sequence[int] | None = None) -> list[Job]:
     """The unique jobs of a chain, in order of their first state.
 
     Parameters
@@ -202,18 +207,20 @@ def plan_jobs(chain: Chain, model: BehaviorModel, options: Mapping[str, Any] | N
         Gives ``name``, ``version`` and ``reacts_to``.
     options, design : mapping, optional
         Default: the spec's ``behavior.options`` and ``behavior.design``.
+    states : sequence of int, optional
+        Only these state indices (default: every state but ``truncated``).
 
     Examples
     --------
     >>> import markovsys as ms
     >>> from markovsys.evaluation.table_model import TableModel
-    >>> spec = ms.loads_spec('''
+    >>> spec = ms.loads_spec(\'\'\'
     ... markovsys: 1
     ... name: two
     ... components:
     ...   - {name: a, modes: [{name: failed, rate: 1.0e-3}]}
     ...   - {name: b, modes: [{name: failed, rate: 2.0e-3}]}
-    ... ''')
+    ... \'\'\')
     >>> class OnlyA(TableModel):
     ...     reacts_to = ("a.failed",)
     >>> [(j.label, j.states) for j in plan_jobs(ms.build_chain(spec), OnlyA())]
@@ -224,7 +231,7 @@ def plan_jobs(chain: Chain, model: BehaviorModel, options: Mapping[str, Any] | N
     design = d if design is None else design
     reacts_to = getattr(model, "reacts_to", None)
     by_key: dict[str, tuple[dict, list[int]]] = {}
-    for i in range(chain.n_states):
+    for i in (range(chain.n_states) if states is None else states):
         if i == chain.truncated:
             continue
         rel = relevant_modes(chain.state(i).failed, reacts_to)
@@ -233,7 +240,7 @@ def plan_jobs(chain: Chain, model: BehaviorModel, options: Mapping[str, Any] | N
             by_key[key][1].append(i)
         else:
             by_key[key] = (rel, [i])
-    return [Job(k, rel, tuple(states), design) for k, (rel, states) in by_key.items()]
+    return [Job(k, rel, tuple(st), design, options) for k, (rel, st) in by_key.items()]
 
 
 def model_ref(name_or_model, spec=None) -> tuple[BehaviorModel, ModelRef]:
@@ -270,15 +277,16 @@ def model_ref(name_or_model, spec=None) -> tuple[BehaviorModel, ModelRef]:
 
 
 def spec_model(spec) -> tuple[BehaviorModel, ModelRef]:
-    """The model named by ``spec.behavior.model`` (see :func:`model_ref`).
+    """The model named by ``spec.behavior.model`` (see :func:`model_ref`), with its
+    options and the spec's design checked (:func:`check_inputs`).
 
     Raises
     ------
     ModelSpecError
         If it cannot be loaded; the error points at ``behavior.model`` in the spec.
     SpecError
-        If the spec has no ``behavior`` section, or the options of the built-in
-        ``table`` model do not fit the spec.
+        If the spec has no ``behavior`` section, or the model rejects the options
+        or the design.
     """
     if spec.behavior is None:
         raise spec.error("behavior", "evaluating states needs a 'behavior' section naming "
@@ -289,38 +297,91 @@ def spec_model(spec) -> tuple[BehaviorModel, ModelRef]:
         line, column = spec.locate("behavior.model")
         raise ModelSpecError(str(exc), file=spec.source, line=line, column=column,
                              key_path="behavior.model") from None
-    from .table_model import TableModel, check_table_options
-
-    if isinstance(model, TableModel):
-        check_table_options(spec.behavior.options, spec)
-    check_spec_design(model, spec)
+    check_inputs(model, spec)
     return model, ref
 
 
-def check_spec_design(model: BehaviorModel, spec, design: Mapping[str, Any] | None = None):
-    """Let a model reject a bad design before any job runs.
+def _named_key(exc: Exception, names, prefix: str, default: str) -> str:
+    """``prefix.NAME`` for the first of ``names`` that the message quotes, else ``default``."""
+    text = str(exc)
+    for name in names:
+        if repr(name) in text or f"'{name}'" in text:
+            return f"{prefix}.{name}"
+    return default
 
-    A model may define ``check_design(self, design, options)`` that raises on a
-    design it cannot evaluate (an unknown variable name, a value out of range).
-    Its message becomes a :class:`SpecError` at ``behavior.design``, so a typo
-    in the spec is reported once, with its line, instead of failing every state.
+
+def _design_key(exc: Exception, spec, design: Mapping[str, Any]) -> str:
+    """Where a rejected design variable is set in the spec: the study variable that changes
+    it, else ``behavior.design``."""
+    study = getattr(spec, "study", None)
+    variables = [v.name for v in getattr(study, "variables", ())] if study is not None else []
+    key = _named_key(exc, [n for n in design if n in variables], "study.variables", "")
+    return key or _named_key(exc, design, "behavior.design", "behavior.design")
+
+
+def _call_check_options(check, options, spec) -> None:
+    modes = {m.key: c.count for c in spec.components for m in c.modes}
+    try:
+        takes_modes = len(inspect.signature(check).parameters) >= 2
+    except (TypeError, ValueError):
+        takes_modes = False
+    if takes_modes:
+        check(options, modes)
+    else:
+        check(options)
+
+
+def check_inputs(model: BehaviorModel, spec, options: Mapping[str, Any] | None = None,
+                 designs: Sequence[Mapping[str, Any]] | None = None) -> None:
+    """Let a model reject bad options or designs before any job runs.
+
+    A model may define ``check_options(self, options[, modes])`` (``modes`` maps
+    each mode key of the spec to its unit count) and ``check_design(self, design)``,
+    each raising on input it cannot evaluate (an unknown name, a value out of
+    range). An exception with a ``key`` attribute names the offending option
+    (relative to ``options``, e.g. ``states.a.failed``). They are called once per options mapping and once per design, and
+    their message becomes a :class:`~markovsys.errors.SpecError` at the key of
+    the spec that set the value (``behavior.options``, ``behavior.design`` or
+    ``study.variables``), so a typo is reported once, with its line, instead of
+    failing every state in the workers.
+
+    Parameters
+    ----------
+    model : BehaviorModel
+    spec : Spec
+    options : mapping, optional
+        Default: ``behavior.options``.
+    designs : sequence of mapping, optional
+        Default: ``[behavior.design]``.
+
+    Raises
+    ------
+    SpecError
     """
+    b = spec.behavior
+    options = dict(b.options if b is not None else {}) if options is None else dict(options)
+    designs = [dict(b.design if b is not None else {})] if designs is None else designs
+    check = getattr(model, "check_options", None)
+    if check is not None:
+        try:
+            _call_check_options(check, options, spec)
+        except Exception as exc:  # any error of the model's own check is an options error
+            if getattr(exc, "key", None):  # the model says which option, relative to options
+                raise spec.error(f"behavior.options.{exc.key}", str(exc)) from None
+            raise spec.error(_named_key(exc, options, "behavior.options", "behavior.options"),
+                             f"model {model.name!r} rejects the options: {exc}") from None
     check = getattr(model, "check_design", None)
     if check is None:
         return
-    design = dict(spec.behavior.design if design is None else design)
-    try:
-        check(design, dict(spec.behavior.options))
-    except Exception as exc:  # any error of the model's own check is a design error
-        key = "behavior.design"
-        for name in design:
-            if repr(name) in str(exc) or f"'{name}'" in str(exc):
-                key = f"behavior.design.{name}"
-                break
-        raise spec.error(key, f"model {model.name!r} rejects the design: {exc}") from None
+    for design in designs:
+        try:
+            check(dict(design))
+        except Exception as exc:  # any error of the model's own check is a design error
+            raise spec.error(_design_key(exc, spec, design),
+                             f"model {model.name!r} rejects the design: {exc}") from None
 
 
-def needs_retry(res: CachedResult, timeout_s: float | None, retry_failed: bool) -> bool:
+def needs_retry(res: Record, timeout_s: float | None, retry_failed: bool) -> bool:
     """Whether a cached result is evaluated again: a failure when ``retry_failed``, or a
     timeout when the timeout now allowed is longer than the time it was given."""
     if res.ok:
@@ -332,13 +393,81 @@ def needs_retry(res: CachedResult, timeout_s: float | None, retry_failed: bool) 
     return False
 
 
+def _timeout(spec, timeout_s: float | None) -> float:
+    if timeout_s is None and spec.behavior is not None:
+        timeout_s = spec.behavior.timeout_s
+    if timeout_s is None:
+        timeout_s = DEFAULT_TIMEOUT_S
+    if not timeout_s > 0:
+        raise EvaluationError(f"the timeout must be > 0 s, got {timeout_s!r}")
+    return timeout_s
+
+
+def _interleaved(plans: Sequence[Sequence[Job]]) -> dict[str, Job]:
+    """The unique jobs of all plans, the first job of every plan first: parallel workers
+    then build different designs' models instead of waiting on the same one."""
+    unique: dict[str, Job] = {}
+    for jobs in plans:
+        if jobs:
+            unique.setdefault(jobs[0].key, jobs[0])
+    for jobs in plans:
+        for j in jobs:
+            unique.setdefault(j.key, j)
+    return unique
+
+
+def _run_jobs(m, ref, todo: Sequence[Job], db, executor, workers, scheduler, timeout_s, progress,
+              stderr, label) -> tuple[dict[str, CachedResult], str]:
+    """Run ``todo`` through one executor, storing each result as it arrives.
+
+    Returns the results by key and the executor's description.
+    """
+    results: dict[str, CachedResult] = {}
+    ex = executor if isinstance(executor, Executor) else make_executor(
+        executor, workers=workers, scheduler=scheduler, stderr=stderr)
+    described = ex.describe()
+    tasks = [Task(i, dict(j.failed_modes), dict(j.design), dict(j.options))
+             for i, j in enumerate(todo)]
+    bar = Progress(len(todo), label=label or f"evaluating {m.name}", enabled=progress)
+    try:
+        stream = ex.imap(ref, tasks, timeout_s)
+        try:
+            for out in stream:
+                job = todo[out.job_id]
+                if out.fatal:
+                    raise BehaviorError(f"cannot run the model {m.name!r} in a worker "
+                                        f"process: {out.message}")
+                res = CachedResult(out.status, dict(out.metrics), out.series, out.message,
+                                   out.failure, out.elapsed_s, key=job.key, model=m.name,
+                                   version=m.version, failed_modes=dict(job.failed_modes))
+                if db is not None:
+                    db.put(res)
+                results[job.key] = res
+                bar.update(failed=not out.ok)
+        finally:
+            stream.close()
+    finally:
+        bar.close()
+        if not isinstance(executor, Executor):
+            ex.close()
+    return results, described
+
+
 def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
              design: Mapping[str, Any] | None = None,
+             designs: Sequence[Mapping[str, Any] | None] | None = None,
+             options: Mapping[str, Any] | None = None, states: Sequence[str] | None = None,
              executor: str | Executor = "processes", workers: int | None = None,
              scheduler: str | None = None, cache: str | os.PathLike | ResultCache | None = None,
              timeout_s: float | None = None, retry_failed: bool = False,
-             progress: bool | None = None, stderr=None) -> EvaluationResult:
-    """Evaluate every state of ``chain`` with the behavioural model.
+             progress: bool | None = None, stderr=None, label: str | None = None):
+    """Evaluate the states of ``chain`` with the behavioural model, for one design or many.
+
+    The one path to behavioural results. The jobs of all designs (unique pairs
+    of design and relevant failed modes) run together through one executor, so
+    a design study -- the 23 designs x 8 states of [Agte2010]_ -- keeps every
+    worker busy instead of waiting at the end of each design. The model checks
+    its options and every design first (:func:`check_inputs`).
 
     Parameters
     ----------
@@ -347,7 +476,16 @@ def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
         Default: the spec's ``behavior.model``.
     design : mapping, optional
         Design variables (default: the spec's ``behavior.design``).
+    designs : sequence of mapping or None, optional
+        Several designs at once (``None`` items are the spec's design); then a
+        tuple of results is returned, one per design. Not with ``design``.
+    options : mapping, optional
+        Model options (default: the spec's ``behavior.options``).
+    states : sequence of str, optional
+        Labels of the states to evaluate (default: all).
     executor : {"serial", "processes", "dask"} or Executor
+        An :class:`~markovsys.evaluation.executors.Executor` object is used as
+        it is and left open, so that several calls share one.
     workers : int, optional
         Worker processes (default: one per core).
     scheduler : str, optional
@@ -363,10 +501,13 @@ def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
         Show a progress bar on standard error (default: when it is a terminal).
     stderr : file object, optional
         Standard error of the worker processes (the model's prints).
+    label : str, optional
+        Label of the progress bar.
 
     Returns
     -------
-    EvaluationResult
+    EvaluationResult, or tuple of EvaluationResult with ``designs``
+        ``elapsed_s`` is the time of the whole pass.
 
     Raises
     ------
@@ -375,117 +516,86 @@ def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
         :class:`~markovsys.errors.ModelSpecError` pointing at ``behavior.model``
         when the model comes from the spec.
     SpecError
-        If the spec has no ``behavior`` section and no model is given.
+        If the spec has no ``behavior`` section and no model is given, the model
+        rejects the options or a design, or a state label is not in the chain.
+
+    Examples
+    --------
+    >>> import markovsys as ms
+    >>> spec = ms.loads_spec(\'\'\'
+    ... markovsys: 1
+    ... name: one-pump
+    ... components: [{name: pump, modes: [{name: failed, rate: 0.001}]}]
+    ... behavior: {model: table, options: {states: {nominal: {flow: 10}}, default: {flow: 0}}}
+    ... \'\'\')
+    >>> ev = ms.evaluate(ms.build_chain(spec), executor="serial")
+    >>> ev.performance("flow")
+    array([10.,  0.])
     """
-    return evaluate_designs(
-        chain, [design], model, executor=executor, workers=workers, scheduler=scheduler,
-        cache=cache, timeout_s=timeout_s, retry_failed=retry_failed, progress=progress,
-        stderr=stderr)[0]
-
-
-def evaluate_designs(chain: Chain, designs: Sequence[Mapping[str, Any] | None],
-                     model: str | BehaviorModel | None = None, *,
-                     executor: str | Executor = "processes", workers: int | None = None,
-                     scheduler: str | None = None,
-                     cache: str | os.PathLike | ResultCache | None = None,
-                     timeout_s: float | None = None, retry_failed: bool = False,
-                     progress: bool | None = None, stderr=None) -> tuple[EvaluationResult, ...]:
-    """Evaluate every state of ``chain`` for several designs in one pass.
-
-    The jobs of all designs (unique pairs of design and relevant failed modes)
-    run together, so a design study -- the 23 designs x 8 states of [Agte2010]_
-    -- keeps every worker busy instead of waiting at the end of each design.
-
-    Parameters
-    ----------
-    chain : Chain
-    designs : sequence of mapping or None
-        Design variables of each design; ``None`` is the spec's ``behavior.design``.
-    model, executor, workers, scheduler, cache, timeout_s, retry_failed, progress, stderr
-        As for :func:`evaluate`.
-
-    Returns
-    -------
-    tuple of EvaluationResult
-        One per design, in order (``elapsed_s`` is the time of the whole pass).
-    """
+    if design is not None and designs is not None:
+        raise EvaluationError("give either design or designs, not both")
     spec = chain.spec
-    if timeout_s is None and spec.behavior is not None:
-        timeout_s = spec.behavior.timeout_s
-    if timeout_s is None:
-        timeout_s = DEFAULT_TIMEOUT_S
-    if timeout_s is not None and not timeout_s > 0:
-        raise EvaluationError(f"the timeout must be > 0 s, got {timeout_s!r}")
+    timeout_s = _timeout(spec, timeout_s)
     m, ref = spec_model(spec) if model is None else model_ref(model, spec)
-    options, spec_design = _options(chain)
-    plans = [plan_jobs(chain, m, options, spec_design if d is None else dict(d)) for d in designs]
-    unique: dict[str, Job] = {}
-    for jobs in plans:
-        for j in jobs:
-            unique.setdefault(j.key, j)
+    spec_options, spec_design = _options(chain)
+    options = spec_options if options is None else dict(options)
+    wanted = [spec_design if d is None else dict(d)
+              for d in ([design] if designs is None else designs)]
+    check_inputs(m, spec, options, wanted)
+    indices = None
+    if states is not None:
+        indices = []
+        for i, s in enumerate(states):
+            try:
+                indices.append(chain.index(s))
+            except KeyError as exc:
+                raise EvaluationError(str(exc.args[0])) from None
+    plans = [plan_jobs(chain, m, options, d, indices) for d in wanted]
+    unique = _interleaved(plans)
     start = time.monotonic()
-
     own_cache = cache is not None and not isinstance(cache, ResultCache)
     db = ResultCache(cache) if own_cache else cache
     try:
         known = db.get_many(unique) if db is not None else {}
         todo = [j for j in unique.values()
                 if j.key not in known or needs_retry(known[j.key], timeout_s, retry_failed)]
-        results: dict[str, tuple[CachedResult, bool]] = {
-            k: (r, True) for k, r in known.items()}
-        described = ""
-        if todo:
-            ex = executor if isinstance(executor, Executor) else make_executor(
-                executor, workers=workers, scheduler=scheduler, stderr=stderr)
-            described = ex.describe()
-            tasks = [Task(i, dict(j.failed_modes), dict(j.design), options)
-                     for i, j in enumerate(todo)]
-            bar = Progress(len(todo), label=f"evaluating {m.name}", enabled=progress)
-            try:
-                stream = ex.imap(ref, tasks, timeout_s)
-                try:
-                    for out in stream:
-                        job = todo[out.job_id]
-                        if out.fatal:
-                            raise BehaviorError(f"cannot run the model {m.name!r} in a worker "
-                                                f"process: {out.message}")
-                        res = CachedResult(job.key, m.name, m.version, out.status,
-                                           dict(out.metrics), out.series, out.message,
-                                           out.elapsed_s, dict(job.failed_modes),
-                                           failure=out.failure)
-                        if db is not None:
-                            db.put(res)
-                        results[job.key] = (res, False)
-                        bar.update(failed=not out.ok)
-                finally:
-                    stream.close()
-            finally:
-                bar.close()
-                if not isinstance(executor, Executor):
-                    ex.close()
+        fresh, described = ({}, "") if not todo else _run_jobs(
+            m, ref, todo, db, executor, workers, scheduler, timeout_s, progress, stderr, label)
     finally:
         if own_cache:
             db.close()
+    results = {k: (r, k not in fresh) for k, r in {**known, **fresh}.items()}
     elapsed = time.monotonic() - start
     cache_path = None if db is None else getattr(db, "path", None)
-    return tuple(_result(chain, m, jobs, results, elapsed, described, cache_path)
-                 for jobs in plans)
+    out = tuple(_result(chain, m, jobs, results, elapsed, described, cache_path, d,
+                        truncated=indices is None)
+                for jobs, d in zip(plans, wanted))
+    return out if designs is not None else out[0]
 
 
-def _result(chain, m, jobs, results, elapsed, described, cache_path) -> EvaluationResult:
+def evaluate_designs(chain: Chain, designs: Sequence[Mapping[str, Any] | None],
+                     model: str | BehaviorModel | None = None, **kwargs
+                     ) -> tuple[EvaluationResult, ...]:
+    """:func:`evaluate` with ``designs``: one result per design, in one pass."""
+    return evaluate(chain, model, designs=designs, **kwargs)
+
+
+def _result(chain, m, jobs, results, elapsed, described, cache_path, design,
+            truncated=True) -> EvaluationResult:
     states = []
     for job in jobs:
         res, cached = results[job.key]
         for i in job.states:
-            states.append(StateResult(i, chain.labels[i], res.status, dict(res.metrics),
-                                      res.series, res.message, res.failure, job.key, cached,
-                                      res.elapsed_s))
-    if chain.truncated is not None:
-        states.append(StateResult(chain.truncated, chain.labels[chain.truncated], "truncated",
-                                  {}, message="not evaluated: the truncated state space"))
+            states.append(StateResult(res.status, dict(res.metrics), res.series, res.message,
+                                      res.failure, res.elapsed_s, index=i, label=chain.labels[i],
+                                      job=job.key, cached=cached))
+    if truncated and chain.truncated is not None:
+        states.append(StateResult(TRUNCATED, {}, message="not evaluated: the truncated state "
+                                  "space", index=chain.truncated,
+                                  label=chain.labels[chain.truncated]))
     states.sort(key=lambda s: s.index)
     n_failed = sum(1 for j in jobs if not results[j.key][0].ok)
     n_evaluated = sum(1 for j in jobs if not results[j.key][1])
     return EvaluationResult(m.name, m.version, tuple(states), tuple(jobs),
                             len(jobs) - n_evaluated, n_evaluated, n_failed, elapsed, described,
-                            cache_path)
+                            cache_path, dict(design))

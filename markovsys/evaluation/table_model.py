@@ -42,7 +42,7 @@ from typing import Any, Callable, Mapping
 
 from ..labels import format_failed, parse_label
 
-__all__ = ["TableModel", "parse_label", "check_table_options"]
+__all__ = ["TableModel", "TableOptionError", "check_table_options"]
 
 
 def _metrics(row, what: str) -> dict[str, float]:
@@ -78,40 +78,52 @@ def _table(options: Mapping[str, Any]):
     return rows, (None if default is None else _metrics(default, "default"))
 
 
-def check_table_options(options: Mapping[str, Any], spec, error: Callable | None = None) -> None:
-    """Check the table against a spec before any evaluation.
+class TableOptionError(ValueError):
+    """A malformed table; ``key`` is the offending option, relative to ``options``."""
+
+    def __init__(self, message: str, key: str = ""):
+        super().__init__(message)
+        self.key = key
+
+
+def check_table_options(options: Mapping[str, Any], modes: Mapping[str, int]) -> None:
+    """Check the table against the modes of a spec before any evaluation.
 
     Parameters
     ----------
     options : mapping
         ``behavior.options``.
-    spec : Spec
-        Gives the mode keys and unit counts that labels may use.
-    error : callable, optional
-        ``error(key_path, message) -> Exception`` (default: ``spec.error``).
+    modes : mapping of str to int
+        Every mode key of the spec and the unit count of its component.
 
     Raises
     ------
-    SpecError
-        For a malformed table or a label naming a mode the spec does not have,
-        pointing at the line of the offending key.
+    TableOptionError
+        For a malformed table or a label naming a mode the spec does not have;
+        its ``key`` names the offending option (e.g. ``states.pump.failed*3``).
+
+    Examples
+    --------
+    >>> check_table_options({"states": {"valve.stuck": {"g": 1}}}, {"pump.failed": 2})
+    Traceback (most recent call last):
+    ...
+    markovsys.evaluation.table_model.TableOptionError: state 'valve.stuck' names the mode \
+'valve.stuck', which the spec does not define; modes: pump.failed
     """
-    error = error or spec.error
-    base = "behavior.options"
     try:
         _table(options)
     except ValueError as exc:
-        raise error(base, str(exc)) from None
-    counts = {m.key: c.count for c in spec.components for m in c.modes}
+        raise TableOptionError(str(exc)) from None
     for label in (options.get("states") or {}):
-        path = f"{base}.states.{label}"
+        path = f"states.{label}"
         for key, n in parse_label(label).items():
-            if key not in counts:
-                raise error(path, f"state {label!r} names the mode {key!r}, which the spec does "
-                                  f"not define; modes: {', '.join(sorted(counts))}")
-            if n > counts[key]:
-                raise error(path, f"state {label!r} has {n} failed units of {key!r}, whose "
-                                  f"component has only {counts[key]}")
+            if key not in modes:
+                raise TableOptionError(f"state {label!r} names the mode {key!r}, which the spec "
+                                       f"does not define; modes: {', '.join(sorted(modes))}",
+                                       path)
+            if n > modes[key]:
+                raise TableOptionError(f"state {label!r} has {n} failed units of {key!r}, whose "
+                                       f"component has only {modes[key]}", path)
 
 
 class TableModel:
@@ -123,6 +135,10 @@ class TableModel:
     name = "table"
     version = "1"
     reacts_to = None
+
+    def check_options(self, options: Mapping[str, Any], modes: Mapping[str, int]) -> None:
+        """Check the table against the spec's modes (:func:`check_table_options`)."""
+        check_table_options(options, modes)
 
     def evaluate(self, failed_modes: Mapping[str, int], design: Mapping[str, Any],
                  options: Mapping[str, Any]) -> dict[str, float]:

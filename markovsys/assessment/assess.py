@@ -1,0 +1,207 @@
+"""``assess``: from state probabilities and behavioural results to the system's measures.
+
+The last step of the method of [Agte2010]_ before the report: every state is
+classified by the spec's rules (:mod:`markovsys.assessment.classify`), and the
+class probabilities, the expected performance EG of every metric (eq. 2) and
+the expected availability EA over ``mission.intervals`` (eq. 1, with the
+interval-averaged probabilities) follow. States whose evaluation failed are
+class ``unknown`` and the ``truncated`` state is class ``truncated``; EG
+leaves both out and their probabilities are reported beside it, so the
+uncertain part of the answer is always visible.
+
+``run`` assesses one design, ``study`` every design of a study: both call
+:func:`assess`, which computes each quantity once.
+
+Examples
+--------
+>>> import markovsys as ms
+>>> spec = ms.loads_spec('''
+... markovsys: 1
+... name: one-pump
+... components: [{name: pump, modes: [{name: failed, rate: 0.001}]}]
+... behavior: {model: table, options: {states: {nominal: {flow: 10}}, default: {flow: 0}}}
+... classes: [{name: loss, when: {metric: flow, below: 5}}, {name: ok}]
+... ''')
+>>> chain = ms.build_chain(spec)
+>>> a = ms.assess(chain, ms.solve(chain, [100]), ms.evaluate(chain, executor="serial"))
+>>> a.state_classes
+('ok', 'loss')
+>>> round(float(a.expected_performance["flow"][0]), 6)  # 10 exp(-0.1)
+9.048374
+
+References
+----------
+.. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.
+.. [Levitin2003] G. Levitin, A. Lisnianski, "Multi-State System Reliability",
+   World Scientific, 2003.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from ..chain.generator import Chain
+from ..evaluation.runner import EvaluationResult
+from ..labels import TRUNCATED, UNKNOWN
+from ..solvers.numeric import IntervalAverages, Solution, interval_averages
+from .classify import class_names, classify
+from .metrics import (class_probabilities, expected_availability, expected_performance,
+                      unknown_probability)
+
+__all__ = ["IntervalResult", "Assessment", "classify_states", "mission_averages", "assess"]
+
+
+@dataclass(frozen=True)
+class IntervalResult:
+    """Availability in one mission interval (a term of eq. 1 of [Agte2010]_).
+
+    Attributes
+    ----------
+    name : str
+    start, duration : float
+        In the spec's time unit.
+    metric : str
+    at_least : float
+        The requirement ``W_m``.
+    availability : float
+        ``A(W_m)`` with the interval-averaged state probabilities.
+    unknown_probability : float
+        Interval-averaged probability of states whose ``metric`` is unknown
+        (failed evaluations and ``truncated``); they count as unavailable.
+    """
+
+    name: str
+    start: float
+    duration: float
+    metric: str
+    at_least: float
+    availability: float
+    unknown_probability: float
+
+
+@dataclass(frozen=True, eq=False)
+class Assessment:
+    """The system's measures for one design.
+
+    Attributes
+    ----------
+    times : tuple of float
+        The times (or periods) of the probabilities assessed.
+    state_classes : tuple of str
+        Class of each state, by index.
+    class_notes : tuple of str
+        Why a state is ``unknown`` (failed evaluation or missing metric); empty otherwise.
+    class_names : tuple of str
+        Classes in report order (the spec's, then ``unknown`` and ``truncated``).
+    class_probabilities : mapping of str to ndarray
+        Probability of each class at each time.
+    unknown_probability, truncated_probability : ndarray
+        Probability of the ``unknown`` and ``truncated`` classes at each time.
+    expected_performance : mapping of str to ndarray
+        EG (eq. 2) of every metric at each time, over the states where it is known.
+    performance_unknown_probability : mapping of str to ndarray
+        For each metric, the probability of the states left out of its EG.
+    expected_availability : float or None
+        EA (eq. 1); ``None`` without ``mission.intervals``.
+    intervals : tuple of IntervalResult
+    """
+
+    times: tuple[float, ...]
+    state_classes: tuple[str, ...]
+    class_notes: tuple[str, ...]
+    class_names: tuple[str, ...]
+    class_probabilities: Mapping[str, np.ndarray]
+    unknown_probability: np.ndarray
+    truncated_probability: np.ndarray
+    expected_performance: Mapping[str, np.ndarray]
+    performance_unknown_probability: Mapping[str, np.ndarray]
+    expected_availability: float | None
+    intervals: tuple[IntervalResult, ...] = ()
+
+
+def classify_states(spec, evaluation: EvaluationResult) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """The class of every state and, for ``unknown`` ones, why.
+
+    Returns
+    -------
+    classes, notes : tuple of str
+        By state index.
+    """
+    classes, notes = [], []
+    for s in evaluation.states:
+        if s.status == TRUNCATED:
+            classes.append(TRUNCATED)
+            notes.append("")
+            continue
+        name, why = classify(s.metrics if s.ok else None, spec.classes)
+        classes.append(name)
+        notes.append(why or (s.message if not s.ok else ""))
+    return tuple(classes), tuple(notes)
+
+
+def mission_averages(chain: Chain) -> IntervalAverages | None:
+    """The state probabilities averaged over each of ``mission.intervals`` (``None``
+    without intervals); computed once per chain, shared by every design."""
+    if not chain.spec.mission.intervals:
+        return None
+    return interval_averages(chain, [iv.duration for iv in chain.spec.mission.intervals])
+
+
+def _intervals(spec, evaluation, averages: IntervalAverages):
+    ivs = spec.mission.intervals
+    durations = [iv.duration for iv in ivs]
+    avg = averages.probabilities
+    gm = np.vstack([evaluation.performance(iv.metric) for iv in ivs])
+    ea = expected_availability(avg, durations, gm, [iv.at_least for iv in ivs])
+    out, t0 = [], 0.0
+    for m, iv in enumerate(ivs):
+        ok = np.zeros(gm.shape[1], dtype=bool)
+        np.greater_equal(gm[m], iv.at_least, out=ok, where=~np.isnan(gm[m]))
+        out.append(IntervalResult(iv.name or f"interval {m + 1}", t0, iv.duration, iv.metric,
+                                  iv.at_least, float(avg[m, ok].sum()),
+                                  float(avg[m, np.isnan(gm[m])].sum())))
+        t0 += iv.duration
+    return ea, tuple(out)
+
+
+def assess(chain: Chain, solution: Solution, evaluation: EvaluationResult, *,
+           averages: IntervalAverages | None = None,
+           metrics: Sequence[str] | None = None) -> Assessment:
+    """Classes, class probabilities, EG, EA and the unknown and truncated mass of one design.
+
+    Parameters
+    ----------
+    chain : Chain
+    solution : Solution
+        State probabilities at the times to assess (``p(t)``, or period averages).
+    evaluation : EvaluationResult
+        The behavioural results of every state (:func:`markovsys.evaluate`).
+    averages : IntervalAverages, optional
+        ``mission.intervals`` averages (default: :func:`mission_averages`; pass
+        them to share one computation between designs).
+    metrics : sequence of str, optional
+        Metrics whose EG is computed (default: every metric the model returned).
+
+    Returns
+    -------
+    Assessment
+    """
+    spec = chain.spec
+    state_classes, notes = classify_states(spec, evaluation)
+    names = tuple(class_names(spec.classes))
+    p = solution.probabilities
+    cp = class_probabilities(p, state_classes, names)
+    eg, eg_unknown = {}, {}
+    for metric in (evaluation.metric_names if metrics is None else metrics):
+        g = evaluation.performance(metric)
+        eg[metric] = expected_performance(p, g)
+        eg_unknown[metric] = unknown_probability(p, g)
+    ea, intervals = None, ()
+    if spec.mission.intervals:
+        ea, intervals = _intervals(spec, evaluation,
+                                   mission_averages(chain) if averages is None else averages)
+    return Assessment(tuple(solution.times), state_classes, notes, names, cp, cp[UNKNOWN],
+                      cp[TRUNCATED], eg, eg_unknown, ea, intervals)
