@@ -58,7 +58,7 @@ def main(argv=None) -> int:
     try:
         for label in ("cold", "warm"):
             t0 = time.perf_counter()
-            r = study(SPEC, out_dir=work / f"report-{label}", cache=cache, workers=args.jobs,
+            r = study(SPEC, out=work / f"report-{label}", cache=cache, workers=args.jobs,
                       progress=False)
             times.append(time.perf_counter() - t0)
             results.append(r)

@@ -119,7 +119,7 @@ class TestHandComputed:
 
     @pytest.fixture(params=["null", "1"], ids=["full", "truncated"])
     def result(self, request, serial):
-        return run(ms.loads_spec(SMALL % request.param), write=False, executor=serial,
+        return run(ms.loads_spec(SMALL % request.param), executor=serial,
                    cache=None), request.param
 
     def test_classes_eg_ea(self, result):

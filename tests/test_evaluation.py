@@ -153,7 +153,7 @@ class TestFaultIsolation:
                 "crash_for": ["d.failed"], "log": str(log)}
         spec = ms.spec_from_mapping(spec_of(names="abcdef", options=opts, timeout_s=2.0))
         t0 = time.monotonic()
-        res = run(spec, write=False, executor=processes, cache=tmp_path / "c.sqlite")
+        res = run(spec, executor=processes, cache=tmp_path / "c.sqlite")
         took = time.monotonic() - t0
         assert took < 15
         by = {s.label: s for s in res.evaluation.states}
@@ -273,7 +273,7 @@ class TestResume:
         assert len(_labels(log)) == len(started_first)  # nothing ran on after the kill
 
         # rerun (in this process, on warm workers) until done
-        resumed_run = run(spec, out_dir=out, executor=processes, cache=cache)
+        resumed_run = run(spec, out=out, executor=processes, cache=cache)
         rerun = _labels(log)[len(started_first):]
         assert not set(rerun) & done            # no finished job evaluated again
         assert len(set(rerun) | done) == n_jobs and len(rerun) == n_jobs - len(done)
@@ -282,7 +282,7 @@ class TestResume:
 
         # the same answer as a run that was never interrupted
         spec2 = _write_spec(tmp_path / "spec2.yaml", tmp_path / "log2", sleep_s=0.0)
-        fresh = to_dict(run(spec2, write=False, executor=processes, cache=None))
+        fresh = to_dict(run(spec2, executor=processes, cache=None))
         assert _comparable(resumed) == _comparable(json.loads(json.dumps(fresh)))
         print(f"resume: {len(started_first)} started before SIGKILL, {len(done)} committed, "
               f"{len(rerun)} evaluated on rerun, {n_jobs} jobs")

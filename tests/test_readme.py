@@ -35,3 +35,31 @@ def test_the_spec_example_in_the_readme_is_a_valid_spec():
     chain = ms.build_chain(spec)
     assert chain.n_states > 1
     assert "bus.failed+pump.failed*3" in chain.labels
+
+
+def flow_blocks():
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## The flow, from Python", 1)[1].split("\n## ", 1)[0]
+    return re.findall(r"```python\n(.*?)\n```", section, flags=re.S)
+
+
+def test_the_flow_from_python_runs_as_written(tmp_path, monkeypatch):
+    """Every Python block of "The flow, from Python", in order, in a copy of the repo's
+    specs and examples (so that the report and cache it writes land in tmp_path)."""
+    import shutil
+
+    blocks = flow_blocks()
+    assert len(blocks) >= 2 and "ms.assess(" in blocks[0] and "ms.run(" in blocks[1]
+    for folder in ("specs", "examples"):
+        shutil.copytree(ROOT / folder, tmp_path / folder,
+                        ignore=shutil.ignore_patterns("*.sqlite", "__pycache__"))
+    monkeypatch.chdir(tmp_path)
+    scope = {}
+    for block in blocks:
+        exec(compile(block, "README.md", "exec"), scope)
+    a, result = scope["a"], scope["result"]
+    assert abs(sum(v[-1] for v in a.class_probabilities.values()) - 1) < 1e-9
+    assert 0 < a.expected_availability < 1
+    assert (tmp_path / "results" / "king-air-200" / "report.html").exists()
+    assert result.files["report.html"].endswith("report.html")
+    assert (tmp_path / "specs" / "king-air-200.cache.sqlite").exists()

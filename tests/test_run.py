@@ -60,7 +60,7 @@ def serial():
 
 class TestRun:
     def test_writes_the_report(self, tmp_path, serial):
-        res = run(write(tmp_path), out_dir=tmp_path / "out", executor=serial)
+        res = run(write(tmp_path), out=tmp_path / "out", executor=serial)
         assert set(res.files) == {"results.json", "states.csv", "report.md", "report.html"}
         doc = json.loads((tmp_path / "out" / "results.json").read_text())
         assert [s["class"] for s in doc["states"]] == ["ok", "ok", "loss", "truncated"]
@@ -79,18 +79,25 @@ class TestRun:
         assert doc["classes"]["unknown"] == [0.0, 0.0]
         assert doc["truncated_probability"][1] > 0
 
-    def test_defaults_out_dir_and_cache(self, tmp_path, monkeypatch, serial):
+    def test_a_library_call_writes_nothing_unless_asked(self, tmp_path, monkeypatch, serial):
         monkeypatch.chdir(tmp_path)
         path = write(tmp_path)
         res = run(path, executor=serial)
-        assert Path(res.files["results.json"]) == Path("results/tiny/results.json")
-        assert Path(default_cache_path(res.spec)) == tmp_path / "tiny.cache.sqlite"
+        assert res.files == {} and res.curves is None and res.closed_form is None
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["tiny.yaml"]
+
+    def test_the_cli_defaults_out_dir_and_cache(self, tmp_path, monkeypatch, capsys):
+        monkeypatch.chdir(tmp_path)
+        path = write(tmp_path)
+        assert main(["run", str(path), "--executor", "serial", "-q"]) == 0
+        assert (tmp_path / "results" / "tiny" / "results.json").exists()
+        assert Path(default_cache_path(ms.load_spec(path))) == tmp_path / "tiny.cache.sqlite"
         assert (tmp_path / "tiny.cache.sqlite").exists()
-        again = run(path, executor=serial)
+        again = run(path, executor=serial, cache=default_cache_path(ms.load_spec(path)))
         assert again.evaluation.n_evaluated == 0 and again.evaluation.n_cached == 3
 
     def test_series_with_nan_in_report(self, tmp_path, serial, models_on_path):
-        res = run(write(tmp_path, "faulty:WithSeries", "{}", "g"), out_dir=tmp_path / "out",
+        res = run(write(tmp_path, "faulty:WithSeries", "{}", "g"), out=tmp_path / "out",
                   executor=serial, cache=None)
         doc = json.loads((tmp_path / "out" / "results.json").read_text())
         assert doc["jobs"][0]["series"] == {"time_s": [0.0, 1.0, 2.0], "y": [1.0, None, 3.0]}
@@ -99,18 +106,18 @@ class TestRun:
         assert res.evaluation.n_failed == 0
 
     def test_times_override(self, tmp_path, serial):
-        res = run(write(tmp_path), times=[5.0], write=False, cache=None, executor=serial)
+        res = run(write(tmp_path), times=[5.0], cache=None, executor=serial)
         assert res.times == (5.0,)
 
     def test_no_behavior(self, tmp_path):
         spec = ms.loads_spec("markovsys: 1\nname: x\ncomponents: [{name: a, modes: "
                              "[{name: f, rate: 1}]}]\nmission: {times: [1]}\n")
         with pytest.raises(SpecError, match="needs a 'behavior' section"):
-            run(spec, write=False)
+            run(spec)
 
     def test_missing_model_points_at_behavior_model(self, tmp_path):
         with pytest.raises(BehaviorError, match="no behavioural model 'nosuch-model'") as e:
-            run(write(tmp_path, model="nosuch-model"), write=False)
+            run(write(tmp_path, model="nosuch-model"))
         assert isinstance(e.value, SpecError)
         assert (e.value.key_path, e.value.line) == ("behavior.model", 13)
 

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 
-from markovsys.evaluation.plugins import Evaluation
+from markovsys import Evaluation
 
 __all__ = ["PumpingStation", "operating_point_m3_per_s"]
 

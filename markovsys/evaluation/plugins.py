@@ -26,10 +26,17 @@ with these attributes:
     returns a mapping of metric name to a finite float, or an
     :class:`Evaluation` (metrics plus optional time series for plots).
 
-``check_design(self, design, options)`` (optional)
+``check_options(self, options[, modes])`` (optional)
+    Raises on options the model cannot use (an unknown key, a bad value);
+    ``modes`` maps every mode key of the spec to its unit count, for a model
+    whose options name states. An exception with a ``key`` attribute names the
+    offending option. Called once per options mapping before any job runs; its
+    message is reported at ``behavior.options`` in the spec.
+``check_design(self, design)`` (optional)
     Raises on a design the model cannot evaluate (an unknown variable, a value
-    out of range). It is called once before any job runs, and its message is
-    reported at ``behavior.design`` in the spec.
+    out of range). Called once per design before any job runs; its message is
+    reported at ``behavior.design`` (or at the ``study.variables`` entry that
+    set the value) in the spec.
 
 The ``truncated`` state is never evaluated. A model that raises, returns a
 non-finite metric or runs past the timeout fails that one evaluation only.
