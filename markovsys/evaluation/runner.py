@@ -512,12 +512,11 @@ def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
     Raises
     ------
     BehaviorError
-        If the model cannot be loaded (here or in a worker); a
-        :class:`~markovsys.errors.ModelSpecError` pointing at ``behavior.model``
-        when the model comes from the spec.
+        If the model cannot be loaded (here or in a worker); a ModelSpecError
+        at ``behavior.model`` when the model comes from the spec.
     SpecError
-        If the spec has no ``behavior`` section and no model is given, the model
-        rejects the options or a design, or a state label is not in the chain.
+        If the spec has no ``behavior`` section and no model is given, or the
+        model rejects the options or a design.
 
     Examples
     --------
@@ -542,35 +541,44 @@ def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
     wanted = [spec_design if d is None else dict(d)
               for d in ([design] if designs is None else designs)]
     check_inputs(m, spec, options, wanted)
-    indices = None
-    if states is not None:
-        indices = []
-        for i, s in enumerate(states):
-            try:
-                indices.append(chain.index(s))
-            except KeyError as exc:
-                raise EvaluationError(str(exc.args[0])) from None
+    indices = None if states is None else _state_indices(chain, states)
     plans = [plan_jobs(chain, m, options, d, indices) for d in wanted]
-    unique = _interleaved(plans)
     start = time.monotonic()
+    results, described, cache_path = _cached_or_run(
+        _interleaved(plans), cache, timeout_s, retry_failed,
+        lambda todo, db: _run_jobs(m, ref, todo, db, executor, workers, scheduler, timeout_s,
+                                   progress, stderr, label))
+    elapsed = time.monotonic() - start
+    out = tuple(_result(chain, m, jobs, results, elapsed, described, cache_path, d,
+                        truncated=indices is None)
+                for jobs, d in zip(plans, wanted))
+    return out if designs is not None else out[0]
+
+
+def _state_indices(chain: Chain, labels: Sequence[str]) -> list[int]:
+    try:
+        return [chain.index(label) for label in labels]
+    except KeyError as exc:
+        raise EvaluationError(str(exc.args[0])) from None
+
+
+def _cached_or_run(unique: Mapping[str, Job], cache, timeout_s, retry_failed, run):
+    """The result of every job: from the cache, else by ``run(todo, db)``.
+
+    Returns ``({key: (record, from_cache)}, executor description, cache path)``.
+    """
     own_cache = cache is not None and not isinstance(cache, ResultCache)
     db = ResultCache(cache) if own_cache else cache
     try:
         known = db.get_many(unique) if db is not None else {}
         todo = [j for j in unique.values()
                 if j.key not in known or needs_retry(known[j.key], timeout_s, retry_failed)]
-        fresh, described = ({}, "") if not todo else _run_jobs(
-            m, ref, todo, db, executor, workers, scheduler, timeout_s, progress, stderr, label)
+        fresh, described = run(todo, db) if todo else ({}, "")
     finally:
         if own_cache:
             db.close()
     results = {k: (r, k not in fresh) for k, r in {**known, **fresh}.items()}
-    elapsed = time.monotonic() - start
-    cache_path = None if db is None else getattr(db, "path", None)
-    out = tuple(_result(chain, m, jobs, results, elapsed, described, cache_path, d,
-                        truncated=indices is None)
-                for jobs, d in zip(plans, wanted))
-    return out if designs is not None else out[0]
+    return results, described, None if db is None else getattr(db, "path", None)
 
 
 def evaluate_designs(chain: Chain, designs: Sequence[Mapping[str, Any] | None],
