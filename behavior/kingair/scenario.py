@@ -538,6 +538,121 @@ def _energy_height_ft(h_ft: float, vt_fps: float) -> float:
     return h_ft + vt_fps * vt_fps / (2.0 * _G_FT_S2)
 
 
+def _set_failed_modes(sim: _Sim, modes: tuple[str, ...]) -> None:
+    """Set the controllers' failure inputs of the state (after the trimmed start)."""
+    sim.set("fcs/kingair/left-engine-failed", float("left_engine.failed" in modes))
+    sim.set("fcs/kingair/rudder-failed", float("rudder.stuck" in modes))
+    sim.set("fcs/kingair/ailerons-failed", float("ailerons.stuck" in modes))
+
+
+def _sample_dt_s(s: ScenarioSettings) -> float:
+    """Time between two samples of the time series (and loss checks)."""
+    return int(s.sample_every) / s.rate_hz
+
+
+@dataclass(frozen=True)
+class _LossLimits:
+    """Loss-of-aircraft limits of one run (see the module docstring), degrees."""
+
+    alpha_lo_deg: float
+    alpha_hi_deg: float
+    bank_deg: float
+    sideslip_deg: float
+
+
+def _loss_limits(manifest: dict, s: ScenarioSettings) -> _LossLimits:
+    """The limits: angle of attack between the polar's lowest alpha and the stall
+    alpha plus the margin (both from the aircraft manifest), bank and sideslip."""
+    return _LossLimits(
+        alpha_lo_deg=float(manifest["alpha_min_deg"]),
+        alpha_hi_deg=float(manifest["alpha_stall_deg"]) + s.stall_margin_deg,
+        bank_deg=s.max_bank_deg,
+        sideslip_deg=s.max_sideslip_deg,
+    )
+
+
+def _loss_reason(row: tuple[float, ...], lim: _LossLimits) -> str | None:
+    """Which limit a sample (sideslip, bank, altitude, KCAS, true airspeed, alpha)
+    crosses, or ``None`` when it is inside them all."""
+    b, p, _h, _v, _vt, a = row
+    phi_lim, beta_lim = lim.bank_deg, lim.sideslip_deg
+    alpha_lo, alpha_hi = lim.alpha_lo_deg, lim.alpha_hi_deg
+    if abs(p) <= phi_lim and abs(b) <= beta_lim and alpha_lo <= a <= alpha_hi:
+        return None
+    if not all(math.isfinite(v) for v in row):
+        return "non-finite state"
+    if abs(p) > phi_lim:
+        return f"|bank| {abs(p):.1f} deg > {phi_lim:g} deg"
+    if abs(b) > beta_lim:
+        return f"|sideslip| {abs(b):.1f} deg > {beta_lim:g} deg"
+    return f"angle of attack {a:.1f} deg outside [{alpha_lo:g}, {alpha_hi:g}] deg"
+
+
+def _fly(sim: _Sim, s: ScenarioSettings,
+         lim: _LossLimits) -> tuple[np.ndarray, str | None, float | None]:
+    """Fly the run, sampling every ``sample_every`` steps and checking for a loss.
+
+    After a loss the run goes on (so the raw metrics are over the real last
+    window) unless the state is no longer finite or the aircraft reaches
+    ``_FLOOR_FT``; a non-finite last sample is dropped.
+
+    Returns
+    -------
+    data : ndarray, shape (n, 6)
+        Samples flown: sideslip [deg], bank [deg], altitude [ft], KCAS, true
+        airspeed [ft/s], angle of attack [deg].
+    loss_reason : str or None
+    loss_time_s : float or None
+    """
+    n_steps = int(round(s.duration_s * s.rate_hz))
+    every = int(s.sample_every)
+    n_samples = n_steps // every + 1
+    dt_sample = _sample_dt_s(s)
+    n_beta, n_phi, n_h = (sim.node("aero/beta-deg"), sim.node("attitude/phi-deg"),
+                          sim.node("position/h-sl-ft"))
+    n_vc, n_vt, n_alpha = (sim.node("velocities/vc-kts"), sim.node("velocities/vtrue-fps"),
+                           sim.node("aero/alpha-deg"))
+    data = np.full((n_samples, 6), np.nan)
+    run = sim.fdm.run
+    lost_reason = None
+    loss_time = None
+    k = 0
+    for k in range(n_samples):
+        if k:
+            for _ in range(every):
+                run()
+        row = (n_beta.get_double_value(), n_phi.get_double_value(), n_h.get_double_value(),
+               n_vc.get_double_value(), n_vt.get_double_value(), n_alpha.get_double_value())
+        data[k] = row
+        b, p, h, _v, _vt, a = row
+        if lost_reason is None:
+            lost_reason = _loss_reason(row, lim)
+            if lost_reason is not None:
+                loss_time = k * dt_sample
+        if lost_reason is not None and not (math.isfinite(b + p + h + a) and h > _FLOOR_FT):
+            if not math.isfinite(b + p + h + a):
+                data[k] = np.nan
+                k -= 1
+            break
+    return data[: k + 1], lost_reason, loss_time
+
+
+def _window_metrics(t_s: np.ndarray, data: np.ndarray, s: ScenarioSettings):
+    """Raw Ps [ft/min] (change of energy height over the last ``window_s`` flown)
+    and average bank [deg] over the same window; NaN for a window of no length."""
+    win = max(1, int(round(s.window_s / _sample_dt_s(s))))
+    i0 = max(0, len(t_s) - 1 - win)
+    span = t_s[-1] - t_s[i0]
+    if span > 0:
+        e0 = _energy_height_ft(data[i0, 2], data[i0, 4])
+        e1 = _energy_height_ft(data[-1, 2], data[-1, 4])
+        ps_raw = (e1 - e0) / span * 60.0
+        bank_raw = float(np.mean(data[i0:, 1]))
+    else:
+        ps_raw = bank_raw = float("nan")
+    return ps_raw, bank_raw
+
+
 def run_scenario(
     aircraft_dir: str | os.PathLike,
     failed_modes: Iterable[str] = (),
@@ -573,67 +688,12 @@ def run_scenario(
     s = settings
     sim = _Sim(folder, s.rate_hz)
     _start_trimmed(sim, s, trim)
-    sim.set("fcs/kingair/left-engine-failed", float("left_engine.failed" in modes))
-    sim.set("fcs/kingair/rudder-failed", float("rudder.stuck" in modes))
-    sim.set("fcs/kingair/ailerons-failed", float("ailerons.stuck" in modes))
-
-    n_steps = int(round(s.duration_s * s.rate_hz))
-    every = int(s.sample_every)
-    n_samples = n_steps // every + 1
-    dt_sample = every / s.rate_hz
-    alpha_hi = float(manifest["alpha_stall_deg"]) + s.stall_margin_deg
-    alpha_lo = float(manifest["alpha_min_deg"])
-    phi_lim, beta_lim = s.max_bank_deg, s.max_sideslip_deg
-
-    n_beta, n_phi, n_h = (sim.node("aero/beta-deg"), sim.node("attitude/phi-deg"),
-                          sim.node("position/h-sl-ft"))
-    n_vc, n_vt, n_alpha = (sim.node("velocities/vc-kts"), sim.node("velocities/vtrue-fps"),
-                           sim.node("aero/alpha-deg"))
-    data = np.full((n_samples, 6), np.nan)
-    run = sim.fdm.run
-    lost_reason = None
-    loss_time = None
-    k = 0
-    for k in range(n_samples):
-        if k:
-            for _ in range(every):
-                run()
-        row = (n_beta.get_double_value(), n_phi.get_double_value(), n_h.get_double_value(),
-               n_vc.get_double_value(), n_vt.get_double_value(), n_alpha.get_double_value())
-        data[k] = row
-        b, p, h, _v, _vt, a = row
-        if lost_reason is None and not (
-                abs(p) <= phi_lim and abs(b) <= beta_lim and alpha_lo <= a <= alpha_hi):
-            loss_time = k * dt_sample
-            if not all(math.isfinite(v) for v in row):
-                lost_reason = "non-finite state"
-            elif abs(p) > phi_lim:
-                lost_reason = f"|bank| {abs(p):.1f} deg > {phi_lim:g} deg"
-            elif abs(b) > beta_lim:
-                lost_reason = f"|sideslip| {abs(b):.1f} deg > {beta_lim:g} deg"
-            else:
-                lost_reason = (f"angle of attack {a:.1f} deg outside "
-                               f"[{alpha_lo:g}, {alpha_hi:g}] deg")
-        # after a loss the run goes on (raw metrics over the real last 10 s)
-        # unless the state is no longer finite or the aircraft reaches the ground
-        if lost_reason is not None and not (math.isfinite(b + p + h + a) and h > _FLOOR_FT):
-            if not math.isfinite(b + p + h + a):
-                data[k] = np.nan
-                k -= 1
-            break
-    data = data[: k + 1]
-    t = np.arange(k + 1) * dt_sample
+    _set_failed_modes(sim, modes)
+    data, lost_reason, loss_time = _fly(sim, s, _loss_limits(manifest, s))
+    t = np.arange(data.shape[0]) * _sample_dt_s(s)
     t_end = t[-1]
-    win = max(1, int(round(s.window_s / dt_sample)))
-    i0 = max(0, len(t) - 1 - win)
-    span = t_end - t[i0]
-    if span > 0:
-        e0 = _energy_height_ft(data[i0, 2], data[i0, 4])
-        e1 = _energy_height_ft(data[-1, 2], data[-1, 4])
-        ps_raw = (e1 - e0) / span * 60.0
-        bank_raw = float(np.mean(data[i0:, 1]))
-    else:
-        ps_raw = bank_raw = float("nan")
+    ps_raw, bank_raw = _window_metrics(t, data, s)
+    # the filtered metrics of a lost aircraft are -1000 ft/min and 0 deg [Agte2010]_
     lost = lost_reason is not None or not math.isfinite(ps_raw)
     if lost and lost_reason is None:
         lost_reason = "non-finite metrics"
