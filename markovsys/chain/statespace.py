@@ -606,6 +606,214 @@ class _Index:
         return np.where(self.codes[pos] == codes, self.index[pos], -1)
 
 
+class _LevelByLevel:
+    """State of the level-by-level enumeration: the code index, the states found
+    so far (per level) and the transitions resolved so far (per level, in parts).
+
+    Level ``d`` holds the states of ``d`` events at indices ``offset ...`` while
+    it is the frontier; :attr:`total` counts every state found.
+    """
+
+    def __init__(self, spec: Spec, model: _Model):
+        self.spec, self.model = spec, model
+        self.nm = len(model.keys)
+        self.kmax = spec.state_space.max_events
+        self.limit = spec.state_space.max_states
+        self.codec = _codec(model)
+        self.comp_count = np.array(model.comp_count, dtype=np.int64)
+        self.restricted = {m: model.restricted(m) for m in model.cascades_on}
+        self.repairable = [m for m in range(self.nm) if model.repair[m]]
+        self.index = _Index(self.codec)
+        # small code spaces: discovery with a mark array instead of np.unique
+        self.marks = (np.zeros(self.codec.size, dtype=bool)
+                      if self.index.table is not None else None)
+        # the frontier's counts in a small dtype: less memory traffic per array operation
+        self.small = np.int16 if max(model.comp_count) < 2**15 else np.int64
+        self.offset, self.total = 0, 0
+        self.level_counts: list[np.ndarray] = []
+        self.level_events: list[np.ndarray] = []
+        self.rows_parts: list[np.ndarray] = []
+        self.cols_parts: list[np.ndarray] = []
+        self.rate_parts: list[np.ndarray] = []
+        self.kind_parts: list[np.ndarray] = []
+        self.mode_parts: list[np.ndarray] = []
+        self.unresolved: list = []  # (part number, positions, codes) of repair targets not found
+        self.to_truncated: list = []  # (part number, positions) of failures beyond max_events
+
+    def nominal(self) -> tuple[np.ndarray, np.ndarray]:
+        """Level 0, the nominal state alone: its codes and counts."""
+        frontier_codes = np.zeros(1, dtype=self.codec.dtype)
+        frontier = np.zeros((1, self.nm), dtype=self.small)
+        self.index.add(frontier_codes, 0)
+        self.total = 1
+        self.level_counts.append(frontier)
+        self.level_events.append(np.zeros(1, dtype=np.int64))
+        return frontier_codes, frontier
+
+    def _count(self, n: int) -> None:
+        """Count ``n`` new states; refuse beyond ``max_states``."""
+        self.total += n
+        if self.total > self.limit:
+            _too_many(self.spec, self.total)
+
+    def close_under_repairs(self, frontier_codes, frontier, d: int):
+        """Add to level ``d`` the states its repairs lead to (they have ``d`` events
+        too), until no repair leads to a new state; returns the level's codes and counts."""
+        codec, index = self.codec, self.index
+        part, part_codes = frontier, frontier_codes
+        while part.shape[0]:
+            # look up every repair target, then sort only the few that are new
+            found = [index.missing(part_codes[part[:, m] > 0] - codec.strides[m])
+                     for m in self.repairable]
+            found = [f for f in found if f.size]
+            if not found:
+                break
+            extra = np.unique(np.concatenate(found))
+            self._count(extra.size)
+            index.add(extra, self.offset + frontier.shape[0])
+            part, part_codes = codec.decode(extra, self.small), extra
+            frontier_codes = np.concatenate([frontier_codes, extra])
+            frontier = np.concatenate([frontier, part])
+            self.level_counts[-1] = frontier
+            self.level_events[-1] = np.full(frontier.shape[0], d, dtype=np.int64)
+        return frontier_codes, frontier
+
+    def _working(self, frontier) -> np.ndarray:
+        """Working units of each component in each state of the frontier."""
+        model = self.model
+        working = np.empty((frontier.shape[0], len(model.comp_count)), dtype=np.int64)
+        for c in range(len(model.comp_count)):
+            working[:, c] = self.comp_count[c] - frontier[:, model.comp_modes[c]].sum(axis=1)
+        return working
+
+    def _failures(self, frontier_codes, frontier, m: int, sel, base) -> list:
+        """Failure transitions in mode ``m`` from the frontier rows ``sel`` (rates
+        ``base`` before the cascade branch probabilities)."""
+        model, codec = self.model, self.codec
+        scodes = frontier_codes[sel]
+        if m not in model.cascades_on:
+            return [(sel, scodes + codec.strides[m], base * 1.0, 0, m)]
+        # expand the cascades on the columns they can touch only
+        out = []
+        sub, cols = self.restricted[m]
+        src_counts = frontier[np.ix_(sel, cols)]
+        strides = codec.strides[cols]
+        for rows, after, prob in sub.outcomes_vec(src_counts, cols.index(m)):
+            change = after - src_counts[rows]
+            change = change.astype(object if codec.dtype is object else np.int64)
+            tcodes = scodes[rows] + change @ strides
+            out.append((sel[rows], tcodes, base[rows] * prob, 0, m))
+        return out
+
+    def transitions(self, frontier_codes, frontier) -> list:
+        """Every failure and repair out of the frontier, by mode: a list of
+        (source rows in the frontier, target codes, rates, kind, mode)."""
+        model = self.model
+        working = self._working(frontier)
+        level = []
+        for m in range(self.nm):
+            w = working[:, model.comp_of[m]]
+            sel = np.flatnonzero(w > 0)
+            if sel.size:
+                level.extend(self._failures(frontier_codes, frontier, m, sel,
+                                            w[sel] * model.rate[m]))
+            if model.repair[m]:
+                sel = np.flatnonzero(frontier[:, m] > 0)
+                if sel.size:
+                    scodes = frontier_codes[sel]
+                    level.append((sel, scodes - self.codec.strides[m],
+                                  frontier[sel, m] * model.repair[m], 1, m))
+        return level
+
+    def discover(self, level: list, first: int) -> np.ndarray:
+        """Index the failure targets of ``level`` not known yet (whatever their
+        rate, as in the reference) from index ``first`` on; returns their codes, sorted."""
+        new = np.zeros(0, dtype=self.codec.dtype)
+        found = [part[1] for part in level if part[3] == 0]
+        if self.marks is not None:
+            marks = self.marks
+            for tcodes in found:
+                marks[tcodes] = True
+            cand = np.flatnonzero(marks).astype(np.int64)
+            marks[cand] = False
+        else:
+            cand = np.unique(np.concatenate(found)) if found else new
+        new = self.index.missing(cand)
+        if new.size:
+            self._count(new.size)
+            self.index.add(new, first)
+        return new
+
+    def resolve(self, level: list) -> None:
+        """Turn the level's transitions into indices (one lookup for the whole
+        level) and keep them; zero rates are dropped."""
+        if not level:
+            return
+        if not all(bool((p[2] > 0).all()) for p in level):
+            level = [(p[0][p[2] > 0], p[1][p[2] > 0], p[2][p[2] > 0], p[3], p[4])
+                     for p in level]
+        sizes = [p[2].size for p in level]
+        tcodes = np.concatenate([p[1] for p in level])
+        cols = self.index(tcodes)
+        kinds = np.repeat(np.array([p[3] for p in level], dtype=np.int8), sizes)
+        lost = np.flatnonzero(cols < 0)
+        if lost.size:
+            # a failure target not known now has more than d + 1 events, and
+            # d + 1 > max_events: it goes to truncated. A repair target may
+            # still be found at a later level: look it up again at the end.
+            repair = kinds[lost] == 1
+            if repair.any():
+                self.unresolved.append((len(self.cols_parts), lost[repair], tcodes[lost[repair]]))
+            if not repair.all():
+                self.to_truncated.append((len(self.cols_parts), lost[~repair]))
+        del tcodes
+        rows = np.concatenate([p[0] for p in level]).astype(np.int64, copy=False)
+        rows += self.offset
+        self.rows_parts.append(rows)
+        self.cols_parts.append(cols)
+        self.rate_parts.append(np.concatenate([p[2] for p in level]))
+        self.kind_parts.append(kinds)
+        self.mode_parts.append(np.repeat(np.array([p[4] for p in level], dtype=np.int64), sizes))
+
+    def next_level(self, new: np.ndarray, d: int) -> tuple[np.ndarray, np.ndarray]:
+        """Make the states ``new`` (of ``d`` events) the frontier: codes and counts."""
+        frontier = self.codec.decode(new, self.small)
+        self.level_counts.append(frontier)
+        self.level_events.append(np.full(new.size, d, dtype=np.int64))
+        return new, frontier
+
+    def state_space(self) -> StateSpace:
+        """The enumerated space: repair targets found late resolved, the rest and
+        the failures beyond ``max_events`` sent to ``truncated``."""
+        n, nm = self.offset, self.nm
+        truncated = n if self.to_truncated else None
+        for part, lost in self.to_truncated:
+            self.cols_parts[part][lost] = n
+        for part, lost, codes in self.unresolved:
+            cols = self.index(codes)
+            cols[cols < 0] = n
+            self.cols_parts[part][lost] = cols
+            if (cols == n).any():
+                truncated = n
+
+        def joined(parts, dtype):
+            out = np.concatenate(parts) if parts else np.zeros(0, dtype=dtype)
+            parts.clear()
+            return out
+
+        rows = joined(self.rows_parts, np.int64)
+        cols = joined(self.cols_parts, np.int64)
+        rates = joined(self.rate_parts, np.float64)
+        kinds = joined(self.kind_parts, np.int8)
+        mode_of = joined(self.mode_parts, np.int64)
+        counts = np.concatenate(self.level_counts).astype(np.int64)
+        events = np.concatenate(self.level_events)
+        if truncated is not None:
+            counts = np.vstack([counts, -np.ones((1, nm), dtype=np.int64)])
+            events = np.append(events, -1)
+        return StateSpace(counts, None, events, rows, cols, rates, kinds, mode_of, truncated)
+
+
 def _enumerate_aggregated_vectorized(spec: Spec, model: _Model) -> StateSpace:
     """Level-by-level numpy enumeration of the aggregated space (see the module docstring).
 
@@ -616,163 +824,26 @@ def _enumerate_aggregated_vectorized(spec: Spec, model: _Model) -> StateSpace:
     events) are looked up again at the end, and what is still missing goes to
     ``truncated``.
     """
-    nm = len(model.keys)
-    ncomp = len(model.comp_count)
-    kmax = spec.state_space.max_events
-    limit = spec.state_space.max_states
-    codec = _codec(model)
-    dt = codec.dtype
-    comp_count = np.array(model.comp_count, dtype=np.int64)
-    restricted = {m: model.restricted(m) for m in model.cascades_on}
-    index = _Index(codec)
-    # small code spaces: discovery with a mark array instead of np.unique
-    marks = np.zeros(codec.size, dtype=bool) if index.table is not None else None
-    # the frontier's counts in a small dtype: less memory traffic per array operation
-    small = np.int16 if max(model.comp_count) < 2**15 else np.int64
-
-    frontier_codes = np.zeros(1, dtype=dt)
-    frontier = np.zeros((1, nm), dtype=small)
-    index.add(frontier_codes, 0)
-    level_counts, level_events = [frontier], [np.zeros(1, dtype=np.int64)]
-    offset, total = 0, 1
-    rows_parts, cols_parts, rate_parts, kind_parts, mode_parts = [], [], [], [], []
-    unresolved = []  # (part number, positions, codes) of repair targets not found yet
-    to_truncated = []  # (part number, positions) of failures beyond max_events
-
-    repairable = [m for m in range(nm) if model.repair[m]]
+    e = _LevelByLevel(spec, model)
+    frontier_codes, frontier = e.nominal()
     d = 0
     while frontier.shape[0]:
-        if repairable:
-            # close the level under repairs: their targets have d events too
-            part, part_codes = frontier, frontier_codes
-            while part.shape[0]:
-                # look up every repair target, then sort only the few that are new
-                found = [index.missing(part_codes[part[:, m] > 0] - codec.strides[m])
-                         for m in repairable]
-                found = [f for f in found if f.size]
-                if not found:
-                    break
-                extra = np.unique(np.concatenate(found))
-                total += extra.size
-                if total > limit:
-                    _too_many(spec, total)
-                index.add(extra, offset + frontier.shape[0])
-                part, part_codes = codec.decode(extra, small), extra
-                frontier_codes = np.concatenate([frontier_codes, extra])
-                frontier = np.concatenate([frontier, part])
-                level_counts[-1] = frontier
-                level_events[-1] = np.full(frontier.shape[0], d, dtype=np.int64)
-        discover = kmax is None or d + 1 <= kmax
-        working = np.empty((frontier.shape[0], ncomp), dtype=np.int64)
-        for c in range(ncomp):
-            working[:, c] = comp_count[c] - frontier[:, model.comp_modes[c]].sum(axis=1)
-        level = []  # (source rows in the frontier, target codes, rates, kind, mode)
-        for m in range(nm):
-            w = working[:, model.comp_of[m]]
-            sel = np.flatnonzero(w > 0)
-            if sel.size:
-                base = w[sel] * model.rate[m]
-                scodes = frontier_codes[sel]
-                if m in model.cascades_on:
-                    # expand the cascades on the columns they can touch only
-                    sub, cols = restricted[m]
-                    src_counts = frontier[np.ix_(sel, cols)]
-                    strides = codec.strides[cols]
-                    for rows, after, prob in sub.outcomes_vec(src_counts, cols.index(m)):
-                        change = after - src_counts[rows]
-                        change = change.astype(object if dt is object else np.int64)
-                        tcodes = scodes[rows] + change @ strides
-                        level.append((sel[rows], tcodes, base[rows] * prob, 0, m))
-                else:
-                    tcodes = scodes + codec.strides[m]
-                    level.append((sel, tcodes, base * 1.0, 0, m))
-            if model.repair[m]:
-                sel = np.flatnonzero(frontier[:, m] > 0)
-                if sel.size:
-                    scodes = frontier_codes[sel]
-                    level.append((sel, scodes - codec.strides[m],
-                                  frontier[sel, m] * model.repair[m], 1, m))
+        if e.repairable:
+            frontier_codes, frontier = e.close_under_repairs(frontier_codes, frontier, d)
+        discover = e.kmax is None or d + 1 <= e.kmax
+        level = e.transitions(frontier_codes, frontier)
         d += 1
-        new = np.zeros(0, dtype=dt)
         if discover:
-            # failure targets (whatever their rate, as in the reference) are candidates
-            found = [part[1] for part in level if part[3] == 0]
-            if marks is not None:
-                for tcodes in found:
-                    marks[tcodes] = True
-                cand = np.flatnonzero(marks).astype(np.int64)
-                marks[cand] = False
-            else:
-                cand = np.unique(np.concatenate(found)) if found else new
-            new = index.missing(cand)
-            if new.size:
-                total += new.size
-                if total > limit:
-                    _too_many(spec, total)
-                index.add(new, offset + frontier.shape[0])
-        # resolve this level's transitions (one lookup for the whole level)
-        if level:
-            if not all(bool((p[2] > 0).all()) for p in level):
-                level = [(p[0][p[2] > 0], p[1][p[2] > 0], p[2][p[2] > 0], p[3], p[4])
-                         for p in level]
-            sizes = [p[2].size for p in level]
-            tcodes = np.concatenate([p[1] for p in level])
-            cols = index(tcodes)
-            kinds = np.repeat(np.array([p[3] for p in level], dtype=np.int8), sizes)
-            lost = np.flatnonzero(cols < 0)
-            if lost.size:
-                # a failure target not known now has more than d + 1 events, and
-                # d + 1 > max_events: it goes to truncated. A repair target may
-                # still be found at a later level: look it up again at the end.
-                repair = kinds[lost] == 1
-                if repair.any():
-                    unresolved.append((len(cols_parts), lost[repair], tcodes[lost[repair]]))
-                if not repair.all():
-                    to_truncated.append((len(cols_parts), lost[~repair]))
-            del tcodes
-            rows = np.concatenate([p[0] for p in level]).astype(np.int64, copy=False)
-            rows += offset
-            rows_parts.append(rows)
-            cols_parts.append(cols)
-            rate_parts.append(np.concatenate([p[2] for p in level]))
-            kind_parts.append(kinds)
-            mode_parts.append(np.repeat(np.array([p[4] for p in level], dtype=np.int64), sizes))
+            new = e.discover(level, e.offset + frontier.shape[0])
+        else:
+            new = np.zeros(0, dtype=e.codec.dtype)
+        e.resolve(level)
         del level
-        offset += frontier.shape[0]
+        e.offset += frontier.shape[0]
         if not new.size:
             break
-        frontier_codes = new
-        frontier = codec.decode(new, small)
-        level_counts.append(frontier)
-        level_events.append(np.full(new.size, d, dtype=np.int64))
-
-    n = offset
-    truncated = n if to_truncated else None
-    for part, lost in to_truncated:
-        cols_parts[part][lost] = n
-    for part, lost, codes in unresolved:
-        cols = index(codes)
-        cols[cols < 0] = n
-        cols_parts[part][lost] = cols
-        if (cols == n).any():
-            truncated = n
-
-    def joined(parts, dtype):
-        out = np.concatenate(parts) if parts else np.zeros(0, dtype=dtype)
-        parts.clear()
-        return out
-
-    rows = joined(rows_parts, np.int64)
-    cols = joined(cols_parts, np.int64)
-    rates = joined(rate_parts, np.float64)
-    kinds = joined(kind_parts, np.int8)
-    mode_of = joined(mode_parts, np.int64)
-    counts = np.concatenate(level_counts).astype(np.int64)
-    events = np.concatenate(level_events)
-    if truncated is not None:
-        counts = np.vstack([counts, -np.ones((1, nm), dtype=np.int64)])
-        events = np.append(events, -1)
-    return StateSpace(counts, None, events, rows, cols, rates, kinds, mode_of, truncated)
+        frontier_codes, frontier = e.next_level(new, d)
+    return e.state_space()
 
 
 def _enumerate_sequences(spec: Spec, model: _Model, agg: StateSpace) -> StateSpace:
