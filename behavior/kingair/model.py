@@ -40,7 +40,7 @@ from pathlib import Path
 from typing import Any
 
 from behavior.kingair import aircraft_xml as _xml
-from behavior.kingair.errors import KingAirError
+from behavior.kingair.errors import KingAirError, OptionsError
 from behavior.kingair.scenario import (
     DEFAULT_SETTINGS,
     FAILURE_MODES,
@@ -57,10 +57,16 @@ __all__ = [
     "evaluate",
     "simulate",
     "METRIC_NAMES",
+    "OPTION_NAMES",
 ]
 
 METRIC_NAMES = ("ps_ft_min", "bank_deg", "ps_raw_ft_min", "bank_raw_deg", "lost")
 """Keys of the mapping :func:`evaluate` returns."""
+
+OPTION_NAMES = ("cache_dir", "source", "series")
+"""Options of :class:`KingAirClimbingTurn` (``behavior.options`` of a spec)."""
+
+_SOURCES = ("chain", "reference")
 
 _UPSTREAM = ("design.py", "geometry.py", "weights.py", "aero.py", "avl_geometry.py", "data.py",
              "aircraft_xml.py", "fcs.py", "propulsion.py")
@@ -252,6 +258,13 @@ def evaluate(
     }
 
 
+def _options_error(key: str, message: str) -> OptionsError:
+    """An :class:`OptionsError` whose ``key`` names the offending option."""
+    exc = OptionsError(message)
+    exc.key = key
+    return exc
+
+
 class KingAirClimbingTurn:
     """The King Air 200 climbing-turn model as a markovsys behavioural plugin.
 
@@ -260,22 +273,68 @@ class KingAirClimbingTurn:
     :class:`markovsys.evaluation.plugins.Evaluation` with the time series).
     Raw metrics of a lost aircraft can be non-finite (a diverged state); they
     are then replaced by the filtered values so the engine gets finite floats.
+    :meth:`check_options` and :meth:`check_design` let the engine reject bad
+    options and designs once, before any job runs.
     """
 
     name = "kingair-climbing-turn"
     version = "1"
     reacts_to = FAILURE_MODES
 
-    def check_design(self, design, options):
-        """Raise :class:`~behavior.kingair.errors.DesignError` for unknown or out-of-range
-        design variables (called once by the engine before any job runs)."""
+    def check_options(self, options):
+        """Reject unknown option keys and bad option values.
+
+        Called once by the engine before any job runs.
+
+        Parameters
+        ----------
+        options : mapping
+            ``cache_dir`` (a folder path or ``None``), ``source`` (``"chain"``
+            or ``"reference"``), ``series`` (``True`` or ``False``).
+
+        Raises
+        ------
+        OptionsError
+            A :class:`ValueError` naming the offending key in quotes; its
+            ``key`` attribute is that key.
+        """
+        opts = dict(options or {})
+        unknown = sorted(str(k) for k in opts if k not in OPTION_NAMES)
+        if unknown:
+            raise _options_error(
+                unknown[0], f"unknown option(s) {unknown}; this model takes "
+                            f"{', '.join(OPTION_NAMES[:-1])} and {OPTION_NAMES[-1]}")
+        cache_dir = opts.get("cache_dir")
+        if cache_dir is not None and not isinstance(cache_dir, (str, os.PathLike)):
+            raise _options_error("cache_dir", f"option 'cache_dir' must be a folder path, "
+                                              f"got {cache_dir!r}")
+        if opts.get("source", "chain") not in _SOURCES:
+            raise _options_error("source", f"option 'source' must be 'chain' or 'reference', "
+                                           f"got {opts['source']!r}")
+        if not isinstance(opts.get("series", False), bool):
+            raise _options_error("series", f"option 'series' must be true or false, "
+                                           f"got {opts['series']!r}")
+
+    def check_design(self, design):
+        """Reject unknown or out-of-range design variables.
+
+        Called once per design by the engine before any job runs.
+
+        Parameters
+        ----------
+        design : mapping of str to number
+            Table 1 (and other :class:`~behavior.kingair.design.Design`)
+            variables; names not given keep their baseline value.
+
+        Raises
+        ------
+        DesignError
+            A :class:`ValueError` from
+            :meth:`~behavior.kingair.design.Design.from_mapping`.
+        """
         from behavior.kingair.design import Design
 
         Design.from_mapping(dict(design or {}))
-        unknown = set(options or {}) - {"cache_dir", "source"}
-        if unknown:
-            raise KingAirError(f"unknown options {sorted(unknown)}; this model takes "
-                               "'cache_dir' and 'source' ('chain' or 'reference')")
 
     def evaluate(self, failed_modes, design, options):
         """Metrics of one state (see :func:`evaluate`)."""
