@@ -13,12 +13,13 @@ The *events* of a state are the fewest failure events on any path that leads
 to it from ``nominal`` (a cascade belongs to the event that triggers it;
 repairs are not events, so a state reached only through a repair, such as one
 pump repaired while the bus that took all pumps down is still failed, has the
-events of the state it was repaired from). With ``max_events = K`` the enumerated states are those of at most K
-events; in the ``sequence`` order, the sequences whose set of failed modes has
-at most K events. Every transition into a state that is not enumerated goes to
-the absorbing state ``truncated``. Because both orders truncate the same
-aggregated states, summing sequence states over their set of failed modes gives
-exactly the aggregated chain (strong lumpability).
+events of the state it was repaired from). With ``max_events = K`` the
+enumerated states are those of at most K events; in the ``sequence`` order,
+the sequences whose set of failed modes has at most K events. Every transition
+into a state that is not enumerated goes to the absorbing state ``truncated``.
+Because both orders truncate the same aggregated states, summing sequence
+states over their set of failed modes gives exactly the aggregated chain
+(strong lumpability).
 
 Cascades
 --------
@@ -344,16 +345,17 @@ def _check_size(spec: Spec, model: _Model) -> None:
         bound *= math.comb(count + len(modes), len(modes))
         if bound > spec.state_space.max_states:
             raise ChainError(
-                f"{spec.source}: state_space: the state space of {spec.name!r} may have up to {bound:.3g} states (component "
-                f"counts and modes, no max_events), above max_states = "
-                f"{spec.state_space.max_states}; set state_space.max_events or raise "
-                "state_space.max_states")
+                f"{spec.source}: state_space: the state space of {spec.name!r} may have up to "
+                f"{bound:.3g} states (component counts and modes, no max_events), above "
+                f"max_states = {spec.state_space.max_states}; set state_space.max_events or "
+                "raise state_space.max_states")
 
 
 def _too_many(spec, n):
     raise ChainError(
-        f"{spec.source}: state_space: the state space of {spec.name!r} exceeds max_states = {spec.state_space.max_states} "
-        f"(reached {n} states); lower state_space.max_events or raise state_space.max_states"
+        f"{spec.source}: state_space: the state space of {spec.name!r} exceeds max_states = "
+        f"{spec.state_space.max_states} (reached {n} states); lower state_space.max_events or "
+        "raise state_space.max_states"
     )
 
 
