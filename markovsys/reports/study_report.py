@@ -22,7 +22,10 @@ Reports
     ``report.md`` (refers to the PNG files beside it) and ``report.html``
     (self-contained: the PNGs embedded as base64).
 
-Plots use matplotlib's object API on an ``Agg`` canvas (no display needed).
+The report only formats what :class:`markovsys.study.StudyResult` carries; numbers,
+tables, the page and the plots' canvas are those of
+:mod:`markovsys.reports.formatting`. Plots use matplotlib's object API on an
+``Agg`` canvas (no display needed).
 
 References
 ----------
@@ -31,65 +34,55 @@ References
 
 from __future__ import annotations
 
-import base64
-import csv
 import html
-import io
-import json
 import math
 import os
-from typing import Any
 
 import numpy as np
 
-from ..errors import MarkovsysError
-from .run_report import markdown_table, text_table
+from .formatting import (document_head, figure, html_image, html_page, html_section,
+                         json_number, markdown_page, markdown_section, method_note, number_text,
+                         page_css, png_bytes, probability_text, text_section, time_text,
+                         write_csv, write_json, write_text, writing)
 
 __all__ = ["to_dict", "write_study_report", "summary_text", "markdown", "html_report",
            "plot_scatter", "plot_series", "plot_tornado", "tables"]
 
 _BASELINE = "baseline"
 
+_METHOD = "behavioural-Markov modelling and the ±10 % design study"
 
-def _num(v) -> Any:
-    if v is None:
-        return None
-    v = float(v)
-    return v if math.isfinite(v) else None
+_CSS = page_css(80, 0.85, ".warn{color:#a40;font-weight:bold}img{max-width:100%}\n"
+                          "figure{margin:1em 0}figcaption{font-size:0.85em;color:#555}\n")
+
+_num, _g, _p = json_number, number_text, probability_text
 
 
 def _period(result, t) -> str:
-    return f"{t:g} {result.spec.time_unit}"
-
-
-def _g(v, digits=6) -> str:
-    if v is None:
-        return "-"
-    v = float(v)
-    if not math.isfinite(v):
-        return "-" if math.isnan(v) else ("inf" if v > 0 else "-inf")
-    return f"{v:.{digits}g}"
-
-
-def _p(v) -> str:
-    v = float(v)
-    if v == 0:
-        return "0"
-    return f"{v:.6f}" if abs(v) >= 1e-3 else f"{v:.3e}"
+    return time_text(t, result.spec.time_unit)
 
 
 # ------------------------------------------------------------------ JSON
+def _fields(obj) -> dict:
+    """The fields of a result record that are not mappings, floats as JSON numbers."""
+    return {k: (_num(v) if isinstance(v, float) else v) for k, v in vars(obj).items()
+            if not isinstance(v, dict)}
+
+
+def _numbers(mapping) -> dict:
+    return {k: _num(x) for k, x in mapping.items()}
+
+
 def to_dict(result) -> dict:
     """The JSON form of a :class:`markovsys.study.StudyResult` (``nan`` becomes ``null``)."""
-    from .. import __version__
-
     spec, chain, cfg = result.spec, result.chain, result.config
+    state_classes = result.state_classes
     designs = []
     for d in result.designs:
         ev = result.evaluations[d.name]
         states = []
         for s in ev.states:
-            states.append({"label": s.label, "class": result.state_classes[d.name][s.index],
+            states.append({"label": s.label, "class": state_classes[d.name][s.index],
                            "status": s.status, "message": s.message, "cached": s.cached,
                            "metrics": {k: _num(v) for k, v in sorted(s.metrics.items())}})
         designs.append({
@@ -103,8 +96,7 @@ def to_dict(result) -> dict:
                                       else _num(result.expected_availability[d.name])),
             "states": states})
     return {
-        "markovsys": __version__,
-        "spec": {"name": spec.name, "source": spec.source, "time_unit": spec.time_unit},
+        **document_head(spec),
         "model": {"name": result.evaluations[_BASELINE].model,
                   "version": result.evaluations[_BASELINE].version,
                   "options": dict(spec.behavior.options)},
@@ -124,25 +116,18 @@ def to_dict(result) -> dict:
                           for i, t in enumerate(result.periods)},
         "designs": designs,
         "design_sensitivities": [
-            {**{k: (_num(v) if isinstance(v, float) else v)
-                for k, v in vars(s).items() if not isinstance(v, dict)},
-             "dclass_dx": {c: _num(x) for c, x in s.dclass_dx.items()},
-             "dclass_range": {c: _num(x) for c, x in s.dclass_range.items()},
+            {**_fields(s), "dclass_dx": _numbers(s.dclass_dx),
+             "dclass_range": _numbers(s.dclass_range),
              "expectation_ratio": _num(s.expectation_ratio)}
             for s in result.design_sensitivities],
         "rate_sensitivities": [
-            {**{k: (_num(v) if isinstance(v, float) else v)
-                for k, v in vars(s).items() if not isinstance(v, dict)},
-             "class_probabilities": {c: _num(x) for c, x in s.class_probabilities.items()},
-             "dclass_drate": {c: _num(x) for c, x in s.dclass_drate.items()},
-             "delta_class_fd": {c: _num(x) for c, x in s.delta_class_fd.items()}}
+            {**_fields(s), "class_probabilities": _numbers(s.class_probabilities),
+             "dclass_drate": _numbers(s.dclass_drate),
+             "delta_class_fd": _numbers(s.delta_class_fd)}
             for s in result.rate_sensitivities],
-        "availability_sensitivities": [
-            {k: (_num(v) if isinstance(v, float) else v) for k, v in vars(s).items()}
-            for s in result.availability_sensitivities],
-        "importance": {_period(result, t): [
-            {k: (_num(v) if isinstance(v, float) else v) for k, v in vars(m).items()}
-            for m in ranking] for t, ranking in result.importance.items()},
+        "availability_sensitivities": [_fields(s) for s in result.availability_sensitivities],
+        "importance": {_period(result, t): [_fields(m) for m in ranking]
+                       for t, ranking in result.importance.items()},
         "series": [{"design": s.design, "state": s.state, "status": s.status,
                     "message": s.message} for s in result.series],
     }
@@ -161,10 +146,11 @@ def tables(result) -> list[tuple[str, list[str], list[list[str]], str]]:
                 f"probabilities {how} each period"))
     base = result.evaluations[_BASELINE]
     metrics = list(base.metric_names)
+    base_classes = result.state_classes[_BASELINE]
     rows = []
     for k, lab in enumerate(result.chain.labels):
         s = base.states[k]
-        rows.append([lab, result.state_classes[_BASELINE][k]]
+        rows.append([lab, base_classes[k]]
                     + [_g(s.metrics.get(m)) if s.ok else s.status for m in metrics])
     out.append(("Baseline design: metrics and class of every state", ["state", "class"]
                 + metrics, rows, ""))
@@ -260,7 +246,7 @@ def summary_text(result) -> str:
     for title, headers, rows, note in tables(result):
         if title.startswith("State probabilities") and len(rows) > 40:
             continue
-        parts.append(f"{title}\n{text_table(headers, rows)}" + (f"\n({note})" if note else ""))
+        parts.append(text_section(title, headers, rows, note))
     if result.files:
         parts.append("written: " + os.path.dirname(next(iter(result.files.values()))) + "/{"
                      + ",".join(result.files) + "}")
@@ -268,21 +254,6 @@ def summary_text(result) -> str:
 
 
 # ------------------------------------------------------------------ plots
-def _figure(**kwargs):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(**kwargs)
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def _png(fig, tight: bool = True) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100, bbox_inches="tight" if tight else None)
-    return buf.getvalue()
-
-
 def plot_scatter(result) -> bytes:
     """PNG: per state, the metric against ``scatter_x`` for every design, baseline marked.
 
@@ -293,19 +264,17 @@ def plot_scatter(result) -> bytes:
     ncol = min(4, len(states))
     nrow = math.ceil(len(states) / ncol)
     # a fixed layout: constrained or tight layout would draw the many panels twice
-    fig = _figure(figsize=(3.4 * ncol, 2.9 * nrow + 0.5))
+    fig = figure(figsize=(3.4 * ncol, 2.9 * nrow + 0.5))
     fig.subplots_adjust(left=0.06, right=0.98, bottom=0.08, top=1.0 - 0.5 / (2.9 * nrow + 0.5),
                         wspace=0.32, hspace=0.45)
     axes = np.atleast_1d(fig.subplots(nrow, ncol, squeeze=False)).ravel()
     names = [d.name for d in result.designs]
+    performance = result.performance
+    x_of = ({d: result.metric(d, cfg.scatter_x) for d in names} if cfg.scatter_x
+            else {d: np.full(chain.n_states, float(j)) for j, d in enumerate(names)})
     for ax, k in zip(axes, states):
-        xs, ys = [], []
-        for j, d in enumerate(names):
-            y = result.performance[d][k]
-            x = result.metric(d, cfg.scatter_x)[k] if cfg.scatter_x else float(j)
-            xs.append(x)
-            ys.append(y)
-        xs, ys = np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
+        xs = np.asarray([x_of[d][k] for d in names], dtype=float)
+        ys = np.asarray([performance[d][k] for d in names], dtype=float)
         ax.scatter(xs[1:], ys[1:], s=18, color="tab:blue", alpha=0.75, label="variants")
         ax.scatter(xs[:1], ys[:1], s=70, marker="*", color="tab:red", zorder=3, label="baseline")
         ax.set_title(chain.labels[k], fontsize=8)
@@ -318,7 +287,7 @@ def plot_scatter(result) -> bytes:
         ax.set_visible(False)
     axes[0].legend(fontsize=6, loc="best")
     fig.suptitle(f"{result.spec.name}: {cfg.metric} of every design in every state", fontsize=10)
-    return _png(fig, tight=False)
+    return png_bytes(fig, tight=False)
 
 
 def plot_series(result) -> bytes | None:
@@ -331,7 +300,7 @@ def plot_series(result) -> bytes | None:
     x = cfg.x or next((k for k in names if "time" in k), names[0])
     ys = list(cfg.y) if cfg.y else [k for k in names if k != x]
     height = 2.8 * len(ys)
-    fig = _figure(figsize=(8.0, height))
+    fig = figure(figsize=(8.0, height))
     fig.subplots_adjust(left=0.1, right=0.97, bottom=0.5 / height + 0.03,
                         top=1.0 - 0.45 / height, hspace=0.3)
     axes = np.atleast_1d(fig.subplots(len(ys), 1, squeeze=False)).ravel()
@@ -345,7 +314,7 @@ def plot_series(result) -> bytes | None:
     axes[-1].set_xlabel(x)
     axes[0].legend(fontsize=7, loc="best")
     axes[0].set_title(f"{result.spec.name}: time series of chosen states and designs")
-    return _png(fig, tight=False)
+    return png_bytes(fig, tight=False)
 
 
 def _tornado_rows(result, t):
@@ -366,7 +335,7 @@ def plot_tornado(result, t: float) -> bytes:
     """PNG: tornado chart of the change of EG for +10 % of every variable and rate at ``t``."""
     rows = _tornado_rows(result, t)
     height = 1.1 + 0.34 * max(1, len(rows))
-    fig = _figure(figsize=(8.0, height))
+    fig = figure(figsize=(8.0, height))
     # fixed margins (no tight bounding box: it draws the figure twice); labels are short
     fig.subplots_adjust(left=0.27, right=0.97, bottom=0.6 / height, top=1.0 - 0.35 / height)
     ax = fig.subplots()
@@ -383,7 +352,7 @@ def plot_tornado(result, t: float) -> bytes:
     ax.set_title(f"{result.spec.name}: sensitivities over {_period(result, t)}")
     ax.grid(True, axis="x", alpha=0.3)
     ax.legend(fontsize=7, loc="lower right")
-    return _png(fig, tight=False)
+    return png_bytes(fig, tight=False)
 
 
 # ------------------------------------------------------------------ reports
@@ -405,100 +374,60 @@ def _plots(result) -> list[tuple[str, str, bytes]]:
 
 def markdown(result, plots=None) -> str:
     """``report.md``: the tables as Markdown, the plots as links to the PNG files."""
-    parts = [f"# markovsys study: {result.spec.name}",
-             "\n".join(f"- {x}" for x in _header_lines(result))]
-    for title, headers, rows, note in tables(result):
-        parts.append(f"## {title}\n\n" + markdown_table(headers, rows)
-                     + (f"\n\n_{note}_" if note else ""))
-    for name, caption, _ in plots or ():
-        parts.append(f"![{caption}]({name})\n\n_{caption}_")
-    parts.append("Method: behavioural-Markov modelling and the ±10 % design study after "
-                 "J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.")
-    return "\n\n".join(parts) + "\n"
+    sections = [markdown_section(*table) for table in tables(result)]
+    sections += [f"![{caption}]({name})\n\n_{caption}_" for name, caption, _ in plots or ()]
+    return markdown_page(f"markovsys study: {result.spec.name}", _header_lines(result),
+                         sections, method_note(_METHOD))
 
 
-_CSS = """
-body{font-family:system-ui,sans-serif;margin:2em;max-width:80em;color:#222}
-table{border-collapse:collapse;margin:0.5em 0 1.5em 0;font-size:0.85em}
-th,td{border:1px solid #ccc;padding:0.2em 0.5em;text-align:left}
-th{background:#f0f0f0}.warn{color:#a40;font-weight:bold}img{max-width:100%}
-figure{margin:1em 0}figcaption{font-size:0.85em;color:#555}
-"""
+def _figure_html(name, caption, png) -> str:
+    return (f"<figure>{html_image(png, caption)}"
+            f"<figcaption>{html.escape(caption)}</figcaption></figure>")
 
 
 def html_report(result, plots=None) -> str:
     """``report.html``: a self-contained page (plots embedded as base64 PNG)."""
-    title = f"markovsys study: {result.spec.name}"
-    parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
-             f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>",
-             f"<h1>{html.escape(title)}</h1><ul>"]
-    for line in _header_lines(result):
-        cls = " class='warn'" if line.startswith("WARNING") else ""
-        parts.append(f"<li{cls}>{html.escape(line)}</li>")
-    parts.append("</ul>")
     plots = list(plots if plots is not None else _plots(result))
     tornados = [p for p in plots if p[0].startswith("tornado")]
     others = [p for p in plots if not p[0].startswith("tornado")]
-
-    def figure(name, caption, png):
-        b64 = base64.b64encode(png).decode("ascii")
-        return (f"<figure><img alt='{html.escape(caption)}' src='data:image/png;base64,{b64}'>"
-                f"<figcaption>{html.escape(caption)}</figcaption></figure>")
-
+    body = []
     if tornados:
-        parts.append("<h2>Sensitivities</h2>")
-        parts += [figure(*p) for p in tornados]
-    for title_, headers, rows, note in tables(result):
-        parts.append(f"<h2>{html.escape(title_)}</h2><table><thead><tr>"
-                     + "".join(f"<th>{html.escape(str(h))}</th>" for h in headers)
-                     + "</tr></thead><tbody>")
-        for r in rows:
-            parts.append("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r)
-                         + "</tr>")
-        parts.append("</tbody></table>")
-        if note:
-            parts.append(f"<p><em>{html.escape(note)}</em></p>")
+        body.append("<h2>Sensitivities</h2>")
+        body += [_figure_html(*p) for p in tornados]
+    body += [html_section(*table, numeric_cells=False, heading_apart=False)
+             for table in tables(result)]
     if others:
-        parts.append("<h2>Behavioural results</h2>")
-        parts += [figure(*p) for p in others]
-    parts.append("<p>Method: behavioural-Markov modelling and the ±10 % design study after "
-                 "J. S. Agte, N. K. Borer, O. de Weck, <em>A Simulation-based Design Model for "
-                 "Analysis and Optimization of Multi-State Aircraft Performance</em>, "
-                 "AIAA 2010-2997.</p></body></html>")
-    return "\n".join(parts) + "\n"
-
-
-def _csv(path, header, rows) -> None:
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh, lineterminator="\n")
-        w.writerow(header)
-        for r in rows:
-            w.writerow(["" if isinstance(v, float) and math.isnan(v) else
-                        (repr(v) if isinstance(v, float) else v) for v in r])
+        body.append("<h2>Behavioural results</h2>")
+        body += [_figure_html(*p) for p in others]
+    return html_page(f"markovsys study: {result.spec.name}", _CSS, _header_lines(result), body,
+                     method_note(_METHOD, html_form=True))
 
 
 def _write_csvs(result, out_dir) -> dict[str, str]:
-    cfg, chain = result.config, result.chain
+    chain = result.chain
     files = {}
     per = [_period(result, t) for t in result.periods]
 
+    def put(name, header, rows):
+        files[name] = os.path.join(out_dir, name)
+        write_csv(files[name], header, rows)
+
     metrics = sorted({m for ev in result.evaluations.values() for m in ev.metric_names})
+    state_classes = result.state_classes
     rows = []
     for d in result.designs:
         ev = result.evaluations[d.name]
         for s in ev.states:
             rows.append([d.name, d.variable or "", d.level, "" if d.value is None else d.value,
-                         s.label, result.state_classes[d.name][s.index], s.status]
+                         s.label, state_classes[d.name][s.index], s.status]
                         + [float(s.metrics[m]) if s.ok and m in s.metrics else float("nan")
                            for m in metrics] + [s.message])
-    files["runs.csv"] = os.path.join(out_dir, "runs.csv")
-    _csv(files["runs.csv"], ["design", "variable", "level", "value", "state", "class", "status"]
-         + metrics + ["message"], rows)
+    put("runs.csv", ["design", "variable", "level", "value", "state", "class", "status"]
+        + metrics + ["message"], rows)
 
-    files["probabilities.csv"] = os.path.join(out_dir, "probabilities.csv")
-    _csv(files["probabilities.csv"], ["state"] + [f"p({p})" for p in per],
-         [[lab] + [float(result.probabilities[i, k]) for i in range(len(per))]
-          for k, lab in enumerate(chain.labels)])
+    put("probabilities.csv", ["state"] + [f"p({p})" for p in per],
+        [[lab] + [float(result.probabilities[i, k]) for i in range(len(per))]
+         for k, lab in enumerate(chain.labels)])
 
     rows = []
     for d in result.designs:
@@ -510,53 +439,39 @@ def _write_csvs(result, out_dir) -> dict[str, str]:
         row.append(float("nan") if result.expected_availability is None
                    else float(result.expected_availability[d.name]))
         rows.append(row)
-    heads = (["design", "variable", "level", "value"] + [f"EG({p})" for p in per]
-             + [f"unknown_p({p})" for p in per]
-             + [f"P_{c}({p})" for c in result.class_names for p in per] + ["EA"])
-    files["designs.csv"] = os.path.join(out_dir, "designs.csv")
-    _csv(files["designs.csv"], heads, rows)
+    put("designs.csv", ["design", "variable", "level", "value"] + [f"EG({p})" for p in per]
+        + [f"unknown_p({p})" for p in per]
+        + [f"P_{c}({p})" for c in result.class_names for p in per] + ["EA"], rows)
 
     heads = ["variable", "period", "x_low", "x_baseline", "x_high", "eg_low", "eg_baseline",
              "eg_high", "deg_dx", "deg_per_10pct", "deg_range", "gn_low", "gn_baseline",
              "gn_high", "dgn_dx", "dgn_per_10pct", "dgn_range", "expectation_ratio",
              "unknown_probability"] + [f"dP_{c}_dx" for c in result.class_names]
-    rows = [[s.variable, s.period, s.x_low, s.x_baseline, s.x_high, s.eg_low, s.eg_baseline,
-             s.eg_high, s.deg_dx, s.deg_per_10pct, s.deg_range, s.gn_low, s.gn_baseline,
-             s.gn_high, s.dgn_dx, s.dgn_per_10pct, s.dgn_range, s.expectation_ratio,
-             s.unknown_probability] + [s.dclass_dx.get(c, float("nan"))
-                                       for c in result.class_names]
-            for s in result.design_sensitivities]
-    files["design_sensitivities.csv"] = os.path.join(out_dir, "design_sensitivities.csv")
-    _csv(files["design_sensitivities.csv"], heads, rows)
+    put("design_sensitivities.csv", heads,
+        [[getattr(s, h) for h in heads[:19]]
+         + [s.dclass_dx.get(c, float("nan")) for c in result.class_names]
+         for s in result.design_sensitivities])
 
     heads = ["parameter", "kind", "rate_per_time_unit", "time", "expected_performance",
              "deg_drate", "deg_dlograte", "perturbation", "delta_eg_fd", "deg_drate_fd"]
-    heads += [f"{k}_{c}" for k in ("P", "dP_drate", "dP_fd") for c in result.class_names]
-    rows = [[s.parameter, s.kind, s.rate_per_time_unit, s.time, s.expected_performance,
-             s.deg_drate, s.deg_dlograte, s.perturbation, s.delta_eg_fd, s.deg_drate_fd]
-            + [m.get(c, float("nan")) for m in (s.class_probabilities, s.dclass_drate,
-                                                s.delta_class_fd) for c in result.class_names]
-            for s in result.rate_sensitivities]
-    files["rate_sensitivities.csv"] = os.path.join(out_dir, "rate_sensitivities.csv")
-    _csv(files["rate_sensitivities.csv"], heads, rows)
+    put("rate_sensitivities.csv",
+        heads + [f"{k}_{c}" for k in ("P", "dP_drate", "dP_fd") for c in result.class_names],
+        [[getattr(s, h) for h in heads]
+         + [m.get(c, float("nan")) for m in (s.class_probabilities, s.dclass_drate,
+                                             s.delta_class_fd) for c in result.class_names]
+         for s in result.rate_sensitivities])
 
     if result.availability_sensitivities:
-        files["availability_sensitivities.csv"] = os.path.join(
-            out_dir, "availability_sensitivities.csv")
-        _csv(files["availability_sensitivities.csv"],
-             ["parameter", "kind", "rate_per_time_unit", "expected_availability", "dea_drate",
-              "dea_dlograte", "perturbation", "delta_ea_fd", "dea_drate_fd"],
-             [[s.parameter, s.kind, s.rate_per_time_unit, s.expected_availability, s.dea_drate,
-               s.dea_dlograte, s.perturbation, s.delta_ea_fd, s.dea_drate_fd]
-              for s in result.availability_sensitivities])
+        heads = ["parameter", "kind", "rate_per_time_unit", "expected_availability",
+                 "dea_drate", "dea_dlograte", "perturbation", "delta_ea_fd", "dea_drate_fd"]
+        put("availability_sensitivities.csv", heads,
+            [[getattr(s, h) for h in heads] for s in result.availability_sensitivities])
 
-    files["importance.csv"] = os.path.join(out_dir, "importance.csv")
-    _csv(files["importance.csv"],
-         ["time", "rank", "parameter", "perturbation", "loss_class", "loss_probability",
-          "delta_loss_probability", "dloss_dlograte", "delta_eg", "deg_dlograte"],
-         [[m.time, m.rank, m.parameter, m.perturbation, m.loss_class or "", m.loss_probability,
-           m.delta_loss_probability, m.dloss_dlograte, m.delta_eg, m.deg_dlograte]
-          for ranking in result.importance.values() for m in ranking])
+    heads = ["time", "rank", "parameter", "perturbation", "loss_class", "loss_probability",
+             "delta_loss_probability", "dloss_dlograte", "delta_eg", "deg_dlograte"]
+    put("importance.csv", heads,
+        [[getattr(m, h) if h != "loss_class" else m.loss_class or "" for h in heads]
+         for ranking in result.importance.values() for m in ranking])
     return files
 
 
@@ -573,26 +488,17 @@ def write_study_report(result, out_dir) -> dict[str, str]:
     MarkovsysError
         If the folder or a file cannot be written.
     """
-    out_dir = os.fspath(out_dir)
-    try:
-        os.makedirs(out_dir, exist_ok=True)
-        files = {"study.json": os.path.join(out_dir, "study.json")}
-        with open(files["study.json"], "w", encoding="utf-8") as fh:
-            json.dump(to_dict(result), fh, indent=1, allow_nan=False)
-            fh.write("\n")
-        files.update(_write_csvs(result, out_dir))
+    with writing("the study report", out_dir) as folder:
+        files = {"study.json": os.path.join(folder, "study.json")}
+        write_json(files["study.json"], to_dict(result))
+        files.update(_write_csvs(result, folder))
         plots = _plots(result)
         for name, _, png in plots:
-            files[name] = os.path.join(out_dir, name)
+            files[name] = os.path.join(folder, name)
             with open(files[name], "wb") as fh:
                 fh.write(png)
-        files["report.md"] = os.path.join(out_dir, "report.md")
-        with open(files["report.md"], "w", encoding="utf-8") as fh:
-            fh.write(markdown(result, plots))
-        files["report.html"] = os.path.join(out_dir, "report.html")
-        with open(files["report.html"], "w", encoding="utf-8") as fh:
-            fh.write(html_report(result, plots))
-    except OSError as exc:
-        raise MarkovsysError(f"cannot write the study report into {out_dir}: "
-                             f"{exc.strerror or exc}") from None
+        files["report.md"] = os.path.join(folder, "report.md")
+        write_text(files["report.md"], markdown(result, plots))
+        files["report.html"] = os.path.join(folder, "report.html")
+        write_text(files["report.html"], html_report(result, plots))
     return files

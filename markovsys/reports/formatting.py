@@ -1,0 +1,460 @@
+"""What every report writes the same way: numbers, tables, pages, plots and files.
+
+The run report (:mod:`markovsys.reports.run_report`) and the study report
+(:mod:`markovsys.reports.study_report`) format different results with these
+pieces, so each form is defined once:
+
+Numbers
+    :func:`json_number` (``nan`` becomes ``null``), :func:`probability_text`,
+    :func:`number_text`, :func:`time_text`.
+Tables and pages
+    :func:`text_table`, :func:`markdown_table`, :func:`html_table` and a titled
+    section of each (:func:`text_section`, :func:`markdown_section`,
+    :func:`html_section`); :func:`markdown_page` and :func:`html_page` (head,
+    CSS from :func:`page_css`, the header list, the body, the method note of
+    :func:`method_note`); :func:`html_image` embeds a PNG as base64.
+Plots
+    :func:`figure` (matplotlib's object API on an ``Agg`` canvas: no pyplot,
+    no display, no global backend switch) and :func:`png_bytes`.
+Files
+    :func:`document_head` (the version and spec that open every JSON
+    document), :func:`write_json`, :func:`write_text`, :func:`write_csv`, and
+    :func:`writing`, which turns an ``OSError`` into a :class:`MarkovsysError`.
+
+References
+----------
+.. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.
+"""
+
+from __future__ import annotations
+
+import base64
+import contextlib
+import csv
+import html
+import io
+import json
+import math
+import os
+from typing import Any, Iterable, Iterator, Sequence
+
+from .._version import __version__
+from ..errors import MarkovsysError
+
+__all__ = ["json_number", "probability_text", "number_text", "time_text", "text_table",
+           "markdown_table", "html_table", "text_section", "markdown_section", "html_section",
+           "markdown_page", "html_page", "page_css", "html_image", "method_note", "figure",
+           "png_bytes", "document_head", "write_json", "write_text", "write_csv", "writing"]
+
+
+# ------------------------------------------------------------------ numbers
+def json_number(v) -> Any:
+    """``v`` as a JSON number: a float, or ``None`` (``null``) for ``None``, ``nan`` and ``inf``.
+
+    Examples
+    --------
+    >>> json_number(0.5), json_number(float("nan")), json_number(None), json_number(2)
+    (0.5, None, None, 2.0)
+    """
+    if v is None:
+        return None
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+def probability_text(v, by_magnitude: bool = True) -> str:
+    """A probability for display: ``0``, six decimals from 1e-3 on, else three significant digits.
+
+    Parameters
+    ----------
+    v : float
+    by_magnitude : bool
+        Choose the form by ``|v|`` (the study report, whose differences can be
+        negative); ``False`` chooses it by ``v``, so every negative number gets
+        the exponent form (the run report).
+
+    Examples
+    --------
+    >>> probability_text(0.25), probability_text(2.5e-7), probability_text(0.0)
+    ('0.250000', '2.500e-07', '0')
+    >>> probability_text(-0.25), probability_text(-0.25, by_magnitude=False)
+    ('-0.250000', '-2.500e-01')
+    """
+    v = float(v)
+    if v == 0:
+        return "0"
+    return f"{v:.6f}" if (abs(v) if by_magnitude else v) >= 1e-3 else f"{v:.3e}"
+
+
+def number_text(v, digits: int = 6, signed_inf: bool = True) -> str:
+    """A number for display with ``digits`` significant digits; ``-`` for ``None`` and ``nan``.
+
+    Parameters
+    ----------
+    v : float or None
+    digits : int
+    signed_inf : bool
+        Show infinities as ``inf`` and ``-inf`` (the study report); ``False``
+        shows them as ``-``, like ``nan`` (the run report).
+
+    Examples
+    --------
+    >>> number_text(3.14159265), number_text(3.14159265, 3), number_text(None)
+    ('3.14159', '3.14', '-')
+    >>> number_text(float("-inf")), number_text(float("-inf"), signed_inf=False)
+    ('-inf', '-')
+    """
+    if v is None:
+        return "-"
+    v = float(v)
+    if not math.isfinite(v):
+        return "inf" if signed_inf and v > 0 else ("-inf" if signed_inf and v < 0 else "-")
+    return f"{v:.{digits}g}"
+
+
+def time_text(t, unit: str) -> str:
+    """A time with its unit.
+
+    Examples
+    --------
+    >>> time_text(20000.0, "h")
+    '20000 h'
+    """
+    return f"{t:g} {unit}"
+
+
+# ------------------------------------------------------------------ tables
+def text_table(headers: Sequence, rows: Sequence[Sequence]) -> str:
+    """A plain-text table: the headers, a rule, one line per row, columns left-aligned.
+
+    Examples
+    --------
+    >>> print(text_table(["state", "p"], [["nominal", "0.9"], ["a.failed", "0.1"]]))
+    state     p
+    --------  ---
+    nominal   0.9
+    a.failed  0.1
+    """
+    widths = [max(len(str(h)), *(len(str(r[i])) for r in rows)) if rows else len(str(h))
+              for i, h in enumerate(headers)]
+    lines = ["  ".join(str(h).ljust(w) for h, w in zip(headers, widths)),
+             "  ".join("-" * w for w in widths)]
+    lines += ["  ".join(str(c).ljust(w) for c, w in zip(r, widths)) for r in rows]
+    return "\n".join(line.rstrip() for line in lines)
+
+
+def _md_cell(c) -> str:
+    return str(c).replace("|", "\\|").replace("\n", " ")
+
+
+def markdown_table(headers: Sequence, rows: Sequence[Sequence]) -> str:
+    """A Markdown table (``|`` in cells escaped, line breaks folded).
+
+    Examples
+    --------
+    >>> print(markdown_table(["state", "p"], [["a|b", "0.1"]]))
+    | state | p |
+    |---|---|
+    | a\\|b | 0.1 |
+    """
+    lines = ["| " + " | ".join(_md_cell(h) for h in headers) + " |",
+             "|" + "|".join("---" for _ in headers) + "|"]
+    lines += ["| " + " | ".join(_md_cell(c) for c in r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def _is_number(text: str) -> bool:
+    return text.replace(".", "", 1).replace("e-", "", 1).replace("-", "", 1).isdigit()
+
+
+def html_table(headers: Sequence, rows: Sequence[Sequence],
+               row_classes: Sequence[str] | None = None, numeric_cells: bool = True) -> str:
+    """An HTML table, every cell escaped.
+
+    Parameters
+    ----------
+    headers : sequence
+    rows : sequence of sequences
+    row_classes : sequence of str, optional
+        A CSS class for each row (the run report marks ``unknown`` and
+        ``truncated`` states).
+    numeric_cells : bool
+        Give cells that read as numbers the class ``n`` (right-aligned in the
+        run report's CSS).
+
+    Examples
+    --------
+    >>> print(html_table(["state", "p"], [["a<b", "0.25"]]))
+    <table><thead><tr><th>state</th><th>p</th></tr></thead><tbody>
+    <tr><td>a&lt;b</td><td class="n">0.25</td></tr>
+    </tbody></table>
+    """
+    out = ["<table><thead><tr>" + "".join(f"<th>{html.escape(str(h))}</th>" for h in headers)
+           + "</tr></thead><tbody>"]
+    for k, r in enumerate(rows):
+        cls = f' class="{html.escape(row_classes[k])}"' if row_classes else ""
+        cells = []
+        for c in r:
+            text = str(c)
+            cells.append(f'<td class="n">{html.escape(text)}</td>'
+                         if numeric_cells and _is_number(text) else f"<td>{html.escape(text)}</td>")
+        out.append(f"<tr{cls}>" + "".join(cells) + "</tr>")
+    out.append("</tbody></table>")
+    return "\n".join(out)
+
+
+def text_section(title: str, headers: Sequence, rows: Sequence[Sequence], note: str = "") -> str:
+    """A titled plain-text table, its note in parentheses below.
+
+    Examples
+    --------
+    >>> print(text_section("Classes", ["class", "p"], [["ok", "1"]], "at t=1 h"))
+    Classes
+    class  p
+    -----  -
+    ok     1
+    (at t=1 h)
+    """
+    return f"{title}\n{text_table(headers, rows)}" + (f"\n({note})" if note else "")
+
+
+def markdown_section(title: str, headers: Sequence, rows: Sequence[Sequence],
+                     note: str = "") -> str:
+    """A ``##`` section holding a Markdown table, its note in italics below.
+
+    Examples
+    --------
+    >>> print(markdown_section("Classes", ["class", "p"], [["ok", "1"]], "at t=1 h"))
+    ## Classes
+    <BLANKLINE>
+    | class | p |
+    |---|---|
+    | ok | 1 |
+    <BLANKLINE>
+    _at t=1 h_
+    """
+    return f"## {title}\n\n{markdown_table(headers, rows)}" + (f"\n\n_{note}_" if note else "")
+
+
+def html_section(title: str, headers: Sequence, rows: Sequence[Sequence], note: str = "", *,
+                 row_classes: Sequence[str] | None = None, numeric_cells: bool = True,
+                 heading_apart: bool = True) -> str:
+    """An ``<h2>`` and an :func:`html_table`, its note in italics below.
+
+    ``heading_apart`` puts the table on a line of its own (the run report);
+    ``False`` writes it right after the heading (the study report).
+
+    Examples
+    --------
+    >>> print(html_section("Classes", ["class"], [["ok"]], "a note", heading_apart=False))
+    <h2>Classes</h2><table><thead><tr><th>class</th></tr></thead><tbody>
+    <tr><td>ok</td></tr>
+    </tbody></table>
+    <p><em>a note</em></p>
+    """
+    out = (f"<h2>{html.escape(title)}</h2>" + ("\n" if heading_apart else "")
+           + html_table(headers, rows, row_classes, numeric_cells))
+    return out + (f"\n<p><em>{html.escape(note)}</em></p>" if note else "")
+
+
+# ------------------------------------------------------------------ pages
+_AGTE_TITLE = ("A Simulation-based Design Model for Analysis and Optimization of Multi-State "
+               "Aircraft Performance")
+
+
+def method_note(method: str, html_form: bool = False) -> str:
+    """The sentence that closes every report: the method and its source [Agte2010]_.
+
+    Examples
+    --------
+    >>> method_note("modelling")
+    'Method: modelling after J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.'
+    """
+    title = f"<em>{_AGTE_TITLE}</em>, " if html_form else ""
+    return f"Method: {method} after J. S. Agte, N. K. Borer, O. de Weck, {title}AIAA 2010-2997."
+
+
+def markdown_page(title: str, header_lines: Iterable[str], sections: Iterable[str],
+                  footer: str) -> str:
+    """A Markdown document: ``# title``, the header lines as a list, the sections, the footer.
+
+    Examples
+    --------
+    >>> print(markdown_page("markovsys run: x", ["3 states"], ["## A"], "The end."), end="")
+    # markovsys run: x
+    <BLANKLINE>
+    - 3 states
+    <BLANKLINE>
+    ## A
+    <BLANKLINE>
+    The end.
+    """
+    parts = [f"# {title}", "\n".join(f"- {x}" for x in header_lines), *sections, footer]
+    return "\n\n".join(parts) + "\n"
+
+
+def page_css(width_em: float, table_font_em: float, rules: str) -> str:
+    """The style sheet of a report page: the shared rules (page, tables), then ``rules``.
+
+    Examples
+    --------
+    >>> print(page_css(75, 0.9, ".warn{color:#a40}"))
+    <BLANKLINE>
+    body{font-family:system-ui,sans-serif;margin:2em;max-width:75em;color:#222}
+    table{border-collapse:collapse;margin:0.5em 0 1.5em 0;font-size:0.9em}
+    th,td{border:1px solid #ccc;padding:0.2em 0.5em;text-align:left}
+    th{background:#f0f0f0}.warn{color:#a40}
+    """
+    return (f"\nbody{{font-family:system-ui,sans-serif;margin:2em;max-width:{width_em:g}em;"
+            f"color:#222}}\ntable{{border-collapse:collapse;margin:0.5em 0 1.5em 0;"
+            f"font-size:{table_font_em:g}em}}\nth,td{{border:1px solid #ccc;padding:0.2em 0.5em;"
+            f"text-align:left}}\nth{{background:#f0f0f0}}{rules}")
+
+
+def html_page(title: str, css: str, header_lines: Iterable[str], body: Iterable[str],
+              footer: str) -> str:
+    """A self-contained HTML page.
+
+    The head (``title``, the style sheet ``css``), an ``<h1>``, the header lines
+    as a list (those starting with ``WARNING`` in the class ``warn``), the
+    ``body`` parts (HTML, one per line) and ``footer`` (HTML) in a paragraph.
+
+    Examples
+    --------
+    >>> page = html_page("x", "p{}", ["WARNING: y"], ["<p>z</p>"], "end")
+    >>> print(page.replace("><", ">\\n<", 5), end="")
+    <!DOCTYPE html>
+    <html lang='en'>
+    <head>
+    <meta charset='utf-8'>
+    <title>x</title>
+    <style>p{}</style></head><body>
+    <h1>x</h1><ul>
+    <li class='warn'>WARNING: y</li>
+    </ul>
+    <p>z</p>
+    <p>end</p></body></html>
+    """
+    parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
+             f"<title>{html.escape(title)}</title><style>{css}</style></head><body>",
+             f"<h1>{html.escape(title)}</h1><ul>"]
+    for line in header_lines:
+        cls = " class='warn'" if line.startswith("WARNING") else ""
+        parts.append(f"<li{cls}>{html.escape(line)}</li>")
+    parts.append("</ul>")
+    parts += body
+    parts.append(f"<p>{footer}</p></body></html>")
+    return "\n".join(parts) + "\n"
+
+
+def html_image(png: bytes, alt: str) -> str:
+    """An ``<img>`` with the PNG embedded as base64 (no file beside the page).
+
+    Examples
+    --------
+    >>> html_image(b"PNG", "a 'plot'")
+    "<img alt='a &#x27;plot&#x27;' src='data:image/png;base64,UE5H'>"
+    """
+    b64 = base64.b64encode(png).decode("ascii")
+    return f"<img alt='{html.escape(alt)}' src='data:image/png;base64,{b64}'>"
+
+
+# ------------------------------------------------------------------ plots
+def figure(**kwargs):
+    """A matplotlib ``Figure`` on an ``Agg`` canvas (keyword arguments go to ``Figure``).
+
+    The object API with an explicit canvas: no pyplot, no global backend
+    switch, no display needed.
+
+    Examples
+    --------
+    >>> fig = figure(figsize=(2, 1))
+    >>> png_bytes(fig)[:4]
+    b'\\x89PNG'
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(**kwargs)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def png_bytes(fig, dpi: int = 100, tight: bool = True) -> bytes:
+    """The PNG of a figure.
+
+    ``tight`` crops to the drawn area (``bbox_inches="tight"``), which draws the
+    figure twice; plots with fixed margins pass ``False``.
+    """
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight" if tight else None)
+    return buf.getvalue()
+
+
+# ------------------------------------------------------------------ files
+def document_head(spec) -> dict:
+    """The keys that open every JSON document: the markovsys version and the spec.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> head = document_head(SimpleNamespace(name="x", source="x.yaml", time_unit="h"))
+    >>> head["spec"]
+    {'name': 'x', 'source': 'x.yaml', 'time_unit': 'h'}
+    """
+    return {"markovsys": __version__,
+            "spec": {"name": spec.name, "source": spec.source, "time_unit": spec.time_unit}}
+
+
+def write_json(path, document) -> None:
+    """Write ``document`` as JSON (indent 1, no ``nan``) and a final newline."""
+    with open(path, "w", encoding="utf-8") as fh:
+        json.dump(document, fh, indent=1, allow_nan=False)
+        fh.write("\n")
+
+
+def write_text(path, text: str) -> None:
+    """Write ``text`` in UTF-8."""
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(text)
+
+
+def write_csv(path, header: Sequence, rows: Iterable[Sequence]) -> None:
+    """Write a CSV file (``\\n`` line ends); a float cell as its ``repr``, ``nan`` as empty.
+
+    Other cells (text, integers) are written as they are.
+    """
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(header)
+        for r in rows:
+            w.writerow(["" if isinstance(v, float) and math.isnan(v) else
+                        (repr(v) if isinstance(v, float) else v) for v in r])
+
+
+@contextlib.contextmanager
+def writing(what: str, out_dir) -> Iterator[str]:
+    """Create ``out_dir`` and yield its path; an ``OSError`` inside becomes a MarkovsysError.
+
+    Raises
+    ------
+    MarkovsysError
+        ``cannot write <what> into <out_dir>: <reason>``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.NamedTemporaryFile() as file:  # a file where the folder should be
+    ...     with writing("the report", os.path.join(file.name, "out")):
+    ...         pass  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    markovsys.errors.MarkovsysError: cannot write the report into ...out: Not a directory
+    """
+    out_dir = os.fspath(out_dir)
+    try:
+        os.makedirs(out_dir, exist_ok=True)
+        yield out_dir
+    except OSError as exc:
+        raise MarkovsysError(f"cannot write {what} into {out_dir}: "
+                             f"{exc.strerror or exc}") from None
