@@ -1,11 +1,19 @@
-"""The run report shows the closed-form solution of small chains (issue: symbolic solutions)."""
+"""The run report: the closed form of small chains (issue: symbolic solutions), and reports
+only format what the run computed (issue: one place for each thing)."""
 
+import dataclasses
 import math
 
+import numpy as np
 import pytest
 
 import markovsys as ms
-from markovsys.reports.run_report import closed_form, html_report, markdown
+import markovsys.solvers.numeric as numeric
+import markovsys.solvers.symbolic as symbolic
+from markovsys.assessment.curves import ClosedForm, class_curves, closed_form_of, curve_times
+from markovsys.reports import formatting, run_report, study_report
+from markovsys.reports.run_report import (closed_form, html_report, markdown,
+                                          plot_class_probabilities, write_report)
 from markovsys.run import run
 
 SPEC = """
@@ -33,8 +41,7 @@ classes:
 def result(tmp_path):
     path = tmp_path / "two.yaml"
     path.write_text(SPEC)
-    return run(path, out_dir=tmp_path / "out", executor="serial", cache=tmp_path / "c.sqlite",
-               progress=False)
+    return run(path, out=tmp_path / "out", executor="serial", progress=False)
 
 
 class TestClosedForm:
@@ -57,8 +64,101 @@ class TestClosedForm:
         exact = (1 - math.exp(-1e-3 * t)) * (1 - math.exp(-2e-3 * t))
         assert result.class_probabilities["loss"][1] == pytest.approx(exact, rel=1e-12)
 
-    def test_large_chains_get_none(self, result, monkeypatch):
-        import markovsys.reports.run_report as report
+    def test_the_run_carries_the_class_expressions(self, result):
+        cf = result.closed_form
+        assert cf.reason == ""
+        assert set(cf.expressions) == {"P[ok](t)", "P[loss](t)"}
+        value = cf.solution.evaluate(cf.expressions["P[loss](t)"], 1000.0)
+        assert value == pytest.approx(result.class_probabilities["loss"][1], rel=1e-12)
 
-        monkeypatch.setattr(report, "CLOSED_FORM_MAX_STATES", 2)
-        assert closed_form(result) is None
+    def test_large_chains_get_none(self, result):
+        assert closed_form_of(result.chain, result.state_classes, max_states=2) is None
+        assert closed_form(dataclasses.replace(result, closed_form=None)) is None
+        assert "Closed form" not in markdown(dataclasses.replace(result, closed_form=None))
+
+    def test_no_closed_form_says_why(self, result):
+        why = dataclasses.replace(result, closed_form=ClosedForm(None, {}, "no rational poles"))
+        text = "No closed form is given for this chain: no rational poles"
+        assert closed_form(why) == text
+        assert f"## Closed form\n\n{text}" in markdown(why)
+
+    def test_a_chain_without_closed_form_gets_the_reason(self):
+        # repair together with truncation: poles that are not rational in the rates
+        spec = ms.loads_spec("""
+markovsys: 1
+name: repaired
+components:
+  - {name: a, count: 2, modes: [{name: failed, rate: 1.0e-3, repair_rate: 0.1}]}
+  - {name: b, modes: [{name: failed, rate: 2.0e-3}]}
+state_space: {max_events: 1}
+""")
+        chain = ms.build_chain(spec)
+        cf = closed_form_of(chain, ("ok",) * chain.n_states)
+        assert cf.solution is None and cf.expressions == {}
+        assert cf.reason.startswith("no closed form with rational exponents")
+
+
+class TestCurves:
+    def test_the_grid_holds_the_mission_times(self):
+        grid = curve_times([10.0, 1000.0], n_states=4)
+        assert grid[0] == pytest.approx(0.1) and grid[-1] == 1000.0
+        assert 10.0 in grid and len(grid) == 61
+        assert np.all(np.diff(grid) > 0)
+        assert len(curve_times([1000.0], n_states=numeric.DENSE_MAX_STATES + 1)) == 20
+        assert curve_times([0.0], n_states=4)[-1] == 1.0
+
+    def test_curves_agree_with_the_run_at_the_mission_times(self, result):
+        curves = result.curves
+        assert list(curves.class_probabilities) == list(result.class_names)
+        for i, t in enumerate(result.times):
+            k = int(np.flatnonzero(curves.times == t)[0])
+            for name in result.class_names:
+                assert curves.class_probabilities[name][k] == pytest.approx(
+                    result.class_probabilities[name][i], rel=1e-9, abs=1e-15)
+
+    def test_class_curves_takes_points(self, result):
+        c = class_curves(result.chain, result.state_classes, result.class_names, result.times,
+                         points=4)
+        assert len(c.times) == 5  # 4 logarithmic points and t = 10
+        assert c.times[-1] == 1000.0 and 10.0 in c.times
+
+    def test_no_curves_no_plot(self, result, tmp_path):
+        bare = dataclasses.replace(result, curves=None, closed_form=None)
+        assert plot_class_probabilities(bare) is None
+        page = html_report(bare)
+        assert "Class probabilities over time" not in page and "Closed form" not in page
+        files = write_report(bare, tmp_path / "bare")
+        assert sorted(files) == ["report.html", "report.md", "results.json", "states.csv"]
+
+    def test_the_plot_is_a_png(self, result):
+        assert plot_class_probabilities(result)[:4] == b"\x89PNG"
+        assert "<h2>Class probabilities over time</h2><img" in html_report(result)
+
+
+class TestReportsOnlyFormat:
+    def test_writing_the_report_solves_nothing(self, result, tmp_path, monkeypatch):
+        def refuse(*args, **kwargs):
+            raise AssertionError("a report must not solve")
+
+        monkeypatch.setattr(numeric, "solve", refuse)
+        monkeypatch.setattr(symbolic, "solve_symbolic", refuse)
+        files = write_report(result, tmp_path / "again")
+        assert "## Closed form" in open(files["report.md"]).read()
+        assert "data:image/png;base64," in open(files["report.html"]).read()
+
+    def test_one_copy_of_the_shared_formatting(self):
+        shared = set(map(id, vars(formatting).values()))
+        for module in (run_report, study_report):
+            for name in ("_num", "_figure", "_figure_png", "_png", "_html_table", "text_table",
+                         "markdown_table", "_md_cell", "_csv"):
+                own = getattr(module, name, None)
+                # gone, or the shared object under the report's short name
+                assert own is None or id(own) in shared, f"{module.__name__}.{name}"
+        assert study_report._p is formatting.probability_text
+
+    def test_each_report_keeps_its_probability_form(self):
+        assert run_report._p(-0.5) == "-5.000e-01"
+        assert study_report._p(-0.5) == "-0.500000"
+        assert run_report._p(0.25) == study_report._p(0.25) == "0.250000"
+        assert run_report._g(float("inf")) == "-"
+        assert study_report._g(float("inf")) == "inf"

@@ -6,8 +6,12 @@ self-contained HTML page (no external files: plots are PNGs embedded as
 base64) with the class probabilities over time on logarithmic axes, the
 behavioural time series of the most probable states, and the state table.
 
-Plots use matplotlib with the non-interactive ``Agg`` backend, so reports are
-written on machines without a display.
+The report only formats: the run workflow (:func:`markovsys.run.run`) computes
+the class curves and the closed form it shows
+(:mod:`markovsys.assessment.curves`). Numbers, tables, the page and the plots'
+canvas are those of :mod:`markovsys.reports.formatting`; plots use matplotlib
+with the non-interactive ``Agg`` backend, so reports are written on machines
+without a display.
 
 References
 ----------
@@ -16,22 +20,19 @@ References
 
 from __future__ import annotations
 
-import base64
-import csv
 import html
-import io
-import json
-import math
 import os
-from typing import Any
 
 import numpy as np
 
-from ..errors import MarkovsysError
-from ..labels import failed_terms
+from ..labels import TRUNCATED, UNKNOWN, failed_terms
+from .formatting import (document_head, figure, html_image, html_page, html_section,
+                         json_number, markdown_page, markdown_section, method_note, number_text,
+                         page_css, png_bytes, probability_text, text_section, time_text,
+                         write_csv, write_json, write_text, writing)
 
 __all__ = ["to_dict", "write_report", "summary_text", "markdown", "html_report",
-           "plot_class_probabilities", "closed_form", "text_table", "markdown_table"]
+           "plot_class_probabilities", "closed_form"]
 
 #: States listed in the printed summary (the most probable ones beyond this).
 SUMMARY_MAX_STATES = 40
@@ -39,57 +40,53 @@ SUMMARY_MAX_STATES = 40
 #: States listed in report.md and report.html (every state is in states.csv and results.json).
 REPORT_MAX_STATES = 1000
 
-#: Chains up to this many states get their closed-form solution in the reports
-#: (chains with repair up to half as many: their partial fractions grow fast).
-CLOSED_FORM_MAX_STATES = 16
+_METHOD = "behavioural-Markov modelling"
+
+_CSS = page_css(75, 0.9, "td.n{text-align:right;font-variant-numeric:tabular-nums}\n"
+                         "tr.unknown td{background:#fff3f0}tr.truncated td{background:#f3f3f3}\n"
+                         ".warn{color:#a40;font-weight:bold}img{max-width:100%}\n")
 
 
 def closed_form(result, fmt: str = "markdown") -> str | None:
     """The closed-form p_k(t) and class probabilities of a small chain, or ``None``.
 
-    Uses :func:`markovsys.solvers.symbolic.solve_symbolic`; when the chain has no closed
-    form (or is too large for one) the text says why instead.
+    Formats ``result.closed_form`` (:func:`markovsys.assessment.curves.closed_form_of`):
+    ``None`` when the run gave none (a chain too large for one); the reason
+    when the chain has no closed form.
+
+    Parameters
+    ----------
+    result : RunResult
+    fmt : {"markdown", "text", "latex"}
+        The form of :func:`markovsys.solvers.symbolic.format_symbolic`.
+
+    Returns
+    -------
+    str or None
     """
-    if result.chain.n_states > CLOSED_FORM_MAX_STATES:
+    cf = result.closed_form
+    if cf is None:
         return None
-    from ..solvers.symbolic import SymbolicError, format_symbolic, solve_symbolic
+    if cf.solution is None:
+        return f"No closed form is given for this chain: {cf.reason}"
+    from ..solvers.symbolic import format_symbolic  # loads sympy
 
-    try:
-        sol = solve_symbolic(result.chain, max_states=CLOSED_FORM_MAX_STATES,
-                             max_repair_states=CLOSED_FORM_MAX_STATES // 2)
-        classes = sol.class_probabilities(result.state_classes)
-        extra = {f"P[{name}](t)": expr for name, expr in classes.items()}
-        return format_symbolic(sol, fmt=fmt, expressions=extra)
-    except SymbolicError as exc:
-        return f"No closed form is given for this chain: {exc}"
-
-
-def _num(v) -> Any:
-    if v is None:
-        return None
-    v = float(v)
-    return v if math.isfinite(v) else None
-
-
-def _failed_list(failed) -> list[str]:
-    return failed_terms(failed)
+    return format_symbolic(cf.solution, fmt=fmt, expressions=cf.expressions)
 
 
 def to_dict(result) -> dict:
     """The JSON form of a :class:`markovsys.run.RunResult` (``nan`` becomes ``null``)."""
-    from .. import __version__
-
-    spec, chain, ev, sol = result.spec, result.chain, result.evaluation, result.solution
+    chain, ev, sol = result.chain, result.evaluation, result.solution
     states = []
     for i in range(chain.n_states):
         st, sr = chain.state(i), ev.states[i]
         states.append({
-            "index": i, "label": st.label, "failed": _failed_list(st.failed), "events": st.events,
+            "index": i, "label": st.label, "failed": failed_terms(st.failed), "events": st.events,
             "class": result.state_classes[i], "note": result.class_notes[i],
             "status": sr.status, "failure": sr.failure, "message": sr.message,
             "job": sr.job, "cached": sr.cached,
-            "metrics": {k: _num(v) for k, v in sorted(sr.metrics.items())},
-            "probability": [_num(v) for v in sol.probabilities[:, i]],
+            "metrics": {k: json_number(v) for k, v in sorted(sr.metrics.items())},
+            "probability": [json_number(v) for v in sol.probabilities[:, i]],
         })
     jobs = []
     by_index = ev.states
@@ -99,28 +96,28 @@ def to_dict(result) -> dict:
                      "states": [chain.labels[k] for k in j.states], "status": sr.status,
                      "failure": sr.failure, "message": sr.message, "elapsed_s": sr.elapsed_s,
                      "series": None if sr.series is None else {
-                         k: [_num(x) for x in v] for k, v in sr.series.items()}})
+                         k: [json_number(x) for x in v] for k, v in sr.series.items()}})
+    behavior = result.spec.behavior
     return {
-        "markovsys": __version__,
-        "spec": {"name": spec.name, "source": spec.source, "time_unit": spec.time_unit},
+        **document_head(result.spec),
         "model": {"name": ev.model, "version": ev.version,
-                  "design": dict(spec.behavior.design), "options": dict(spec.behavior.options)},
+                  "design": dict(behavior.design), "options": dict(behavior.options)},
         "times": list(sol.times),
         "chain": {"states": chain.n_states, "transitions": chain.n_transitions,
                   "truncated": chain.truncated is not None},
         "evaluation": {"jobs": ev.n_jobs, "cached": ev.n_cached, "evaluated": ev.n_evaluated,
                        "failed": ev.n_failed, "elapsed_s": ev.elapsed_s,
                        "executor": ev.executor, "cache": ev.cache_path},
-        "classes": {k: [_num(x) for x in v] for k, v in result.class_probabilities.items()},
-        "unknown_probability": [_num(x) for x in result.unknown_probability],
-        "truncated_probability": [_num(x) for x in result.truncated_probability],
+        "classes": {k: [json_number(x) for x in v] for k, v in result.class_probabilities.items()},
+        "unknown_probability": [json_number(x) for x in result.unknown_probability],
+        "truncated_probability": [json_number(x) for x in result.truncated_probability],
         "expected_performance": {
-            m: {"value": [_num(x) for x in v],
-                "unknown_probability": [_num(x) for x in
+            m: {"value": [json_number(x) for x in v],
+                "unknown_probability": [json_number(x) for x in
                                         result.performance_unknown_probability[m]]}
             for m, v in result.expected_performance.items()},
         "expected_availability": None if result.expected_availability is None else {
-            "value": _num(result.expected_availability),
+            "value": json_number(result.expected_availability),
             "intervals": [{"name": iv.name, "start": iv.start, "duration": iv.duration,
                            "metric": iv.metric, "at_least": iv.at_least,
                            "availability": iv.availability,
@@ -133,18 +130,15 @@ def to_dict(result) -> dict:
 
 # ------------------------------------------------------------------ formatting
 def _p(v) -> str:
-    v = float(v)
-    if v == 0:
-        return "0"
-    return f"{v:.6f}" if v >= 1e-3 else f"{v:.3e}"
+    return probability_text(v, by_magnitude=False)
 
 
 def _g(v) -> str:
-    return "-" if v is None or not math.isfinite(float(v)) else f"{float(v):.6g}"
+    return number_text(v, signed_inf=False)
 
 
 def _tlabel(result, t) -> str:
-    return f"t={t:g} {result.spec.time_unit}"
+    return "t=" + time_text(t, result.spec.time_unit)
 
 
 def _shown_states(result, limit: int | None) -> list[int]:
@@ -207,28 +201,6 @@ def _tables(result, limit):
     return out
 
 
-def text_table(headers, rows) -> str:
-    """A plain-text table: headers, a rule, one line per row (shared by every report)."""
-    widths = [max(len(str(h)), *(len(str(r[i])) for r in rows)) if rows else len(str(h))
-              for i, h in enumerate(headers)]
-    lines = ["  ".join(str(h).ljust(w) for h, w in zip(headers, widths)),
-             "  ".join("-" * w for w in widths)]
-    lines += ["  ".join(str(c).ljust(w) for c, w in zip(r, widths)) for r in rows]
-    return "\n".join(line.rstrip() for line in lines)
-
-
-def _md_cell(c) -> str:
-    return str(c).replace("|", "\\|").replace("\n", " ")
-
-
-def markdown_table(headers, rows) -> str:
-    """A Markdown table (``|`` in cells escaped; shared by every report)."""
-    lines = ["| " + " | ".join(_md_cell(h) for h in headers) + " |",
-             "|" + "|".join("---" for _ in headers) + "|"]
-    lines += ["| " + " | ".join(_md_cell(c) for c in r) + " |" for r in rows]
-    return "\n".join(lines)
-
-
 def _header_lines(result) -> list[str]:
     ev, ch = result.evaluation, result.chain
     lines = [
@@ -251,8 +223,7 @@ def _header_lines(result) -> list[str]:
 def summary_text(result, limit: int | None = SUMMARY_MAX_STATES) -> str:
     """The plain-text summary that ``markovsys run`` prints."""
     parts = ["\n".join(_header_lines(result))]
-    for title, headers, rows, note in _tables(result, limit):
-        parts.append(f"{title}\n{text_table(headers, rows)}" + (f"\n({note})" if note else ""))
+    parts += [text_section(*table) for table in _tables(result, limit)]
     if result.files:
         parts.append("written: " + ", ".join(result.files.values()))
     return "\n\n".join(parts)
@@ -260,57 +231,40 @@ def summary_text(result, limit: int | None = SUMMARY_MAX_STATES) -> str:
 
 def markdown(result) -> str:
     """``report.md``: the summary as Markdown (up to :data:`REPORT_MAX_STATES` states)."""
-    parts = [f"# markovsys run: {result.spec.name}", "\n".join(f"- {x}" for x in
-                                                                _header_lines(result))]
-    for title, headers, rows, note in _tables(result, REPORT_MAX_STATES):
-        parts.append(f"## {title}\n\n{markdown_table(headers, rows)}" + (f"\n\n_{note}_" if note
-                                                                      else ""))
+    sections = [markdown_section(*table) for table in _tables(result, REPORT_MAX_STATES)]
     formulas = closed_form(result, "markdown")
     if formulas:
-        parts.append(f"## Closed form\n\n{formulas}")
-    parts.append("Method: behavioural-Markov modelling after J. S. Agte, N. K. Borer, "
-                 "O. de Weck, AIAA 2010-2997.")
-    return "\n\n".join(parts) + "\n"
+        sections.append(f"## Closed form\n\n{formulas}")
+    return markdown_page(f"markovsys run: {result.spec.name}", _header_lines(result), sections,
+                         method_note(_METHOD))
 
 
 # ------------------------------------------------------------------ plots
-def _figure(**kwargs):
-    # the object API with an explicit Agg canvas: no pyplot, no global backend switch
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(**kwargs)
-    FigureCanvasAgg(fig)
-    return fig
+_DPI = 110
 
 
-def _figure_png(fig) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    return buf.getvalue()
+def plot_class_probabilities(result) -> bytes | None:
+    """PNG of the class probabilities over time, log-log (mission times marked).
 
+    Plots ``result.curves`` (:func:`markovsys.assessment.curves.class_curves`);
+    classes that stay at 0 are left out, ``unknown`` and ``truncated`` are dashed.
 
-def plot_class_probabilities(result, points: int = 60) -> bytes:
-    """PNG of the class probabilities over time, log-log (mission times marked)."""
-    from ..assessment.metrics import class_probabilities
-    from ..solvers.numeric import DENSE_MAX_STATES, solve
-
-    tmax = max(result.times)
-    if tmax <= 0:
-        tmax = 1.0
-    n = points if result.chain.n_states <= DENSE_MAX_STATES else max(10, points // 3)
-    grid = np.unique(np.concatenate([np.geomspace(tmax * 1e-4, tmax, n),
-                                     [t for t in result.times if t > 0]]))
-    sol = solve(result.chain, grid)
-    cp = class_probabilities(sol.probabilities, result.state_classes, result.class_names)
-    fig = _figure(figsize=(7.5, 4.5))
+    Returns
+    -------
+    bytes or None
+        ``None`` when the run gave no curves.
+    """
+    curves = result.curves
+    if curves is None:
+        return None
+    fig = figure(figsize=(7.5, 4.5))
     ax = fig.subplots()
-    for name in result.class_names:
-        v = np.asarray(cp[name], dtype=float)
+    for name, v in curves.class_probabilities.items():
+        v = np.asarray(v, dtype=float)
         if np.all(v <= 0):
             continue
-        ax.plot(grid, np.where(v > 0, v, np.nan), label=name,
-                linestyle="--" if name in ("unknown", "truncated") else "-")
+        ax.plot(curves.times, np.where(v > 0, v, np.nan), label=name,
+                linestyle="--" if name in (UNKNOWN, TRUNCATED) else "-")
     for t in result.times:
         ax.axvline(t, color="0.8", linewidth=0.8, zorder=0)
     ax.set_xscale("log")
@@ -320,7 +274,7 @@ def plot_class_probabilities(result, points: int = 60) -> bytes:
     ax.set_title(f"{result.spec.name}: class probabilities")
     ax.grid(True, which="major", alpha=0.3)
     ax.legend(loc="best", fontsize="small")
-    return _figure_png(fig)
+    return png_bytes(fig, dpi=_DPI)
 
 
 def _plot_series(result, max_jobs: int = 8) -> list[tuple[str, bytes]]:
@@ -340,7 +294,7 @@ def _plot_series(result, max_jobs: int = 8) -> list[tuple[str, bytes]]:
     xname = next((k for k in names if "time" in k), names[0])
     out = []
     for yname in [k for k in names if k != xname]:
-        fig = _figure(figsize=(7.5, 4.0))
+        fig = figure(figsize=(7.5, 4.0))
         ax = fig.subplots()
         for _, j, series in jobs:
             if xname in series and yname in series and len(series[xname]) == len(series[yname]):
@@ -350,91 +304,47 @@ def _plot_series(result, max_jobs: int = 8) -> list[tuple[str, bytes]]:
         ax.set_title(f"{yname} of the most probable evaluated states")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize="x-small")
-        out.append((yname, _figure_png(fig)))
+        out.append((yname, png_bytes(fig, dpi=_DPI)))
     return out
 
 
 # ------------------------------------------------------------------ HTML
-_CSS = """
-body{font-family:system-ui,sans-serif;margin:2em;max-width:75em;color:#222}
-table{border-collapse:collapse;margin:0.5em 0 1.5em 0;font-size:0.9em}
-th,td{border:1px solid #ccc;padding:0.2em 0.5em;text-align:left}
-th{background:#f0f0f0}td.n{text-align:right;font-variant-numeric:tabular-nums}
-tr.unknown td{background:#fff3f0}tr.truncated td{background:#f3f3f3}
-.warn{color:#a40;font-weight:bold}img{max-width:100%}
-"""
-
-
-def _html_table(headers, rows, row_classes=None) -> str:
-    out = ["<table><thead><tr>" + "".join(f"<th>{html.escape(str(h))}</th>" for h in headers)
-           + "</tr></thead><tbody>"]
-    for k, r in enumerate(rows):
-        cls = f' class="{html.escape(row_classes[k])}"' if row_classes else ""
-        cells = []
-        for c in r:
-            text = str(c)
-            num = text.replace(".", "", 1).replace("e-", "", 1).replace("-", "", 1).isdigit()
-            cells.append(f'<td class="n">{html.escape(text)}</td>' if num
-                         else f"<td>{html.escape(text)}</td>")
-        out.append(f"<tr{cls}>" + "".join(cells) + "</tr>")
-    out.append("</tbody></table>")
-    return "\n".join(out)
-
-
 def html_report(result) -> str:
     """``report.html``: a self-contained page with embedded PNG plots."""
-    title = f"markovsys run: {result.spec.name}"
-    parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
-             f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>",
-             f"<h1>{html.escape(title)}</h1><ul>"]
-    for line in _header_lines(result):
-        cls = " class='warn'" if line.startswith("WARNING") else ""
-        parts.append(f"<li{cls}>{html.escape(line)}</li>")
-    parts.append("</ul>")
-    png = base64.b64encode(plot_class_probabilities(result)).decode("ascii")
-    parts.append("<h2>Class probabilities over time</h2>"
-                 f"<img alt='class probabilities over time (log scale)' "
-                 f"src='data:image/png;base64,{png}'>")
-    for title_, headers, rows, note in _tables(result, REPORT_MAX_STATES):
-        parts.append(f"<h2>{html.escape(title_)}</h2>")
+    body = []
+    png = plot_class_probabilities(result)
+    if png is not None:
+        body.append("<h2>Class probabilities over time</h2>"
+                    + html_image(png, "class probabilities over time (log scale)"))
+    for title, headers, rows, note in _tables(result, REPORT_MAX_STATES):
         classes = None
-        if title_ == "States":
+        if title == "States":
             classes = [result.state_classes[i]
                        for i in _shown_states(result, REPORT_MAX_STATES)]
-        parts.append(_html_table(headers, rows, classes))
-        if note:
-            parts.append(f"<p><em>{html.escape(note)}</em></p>")
+        body.append(html_section(title, headers, rows, note, row_classes=classes))
     series = _plot_series(result)
     if series:
-        parts.append("<h2>Behavioural time series</h2>")
-        for name, data in series:
-            b64 = base64.b64encode(data).decode("ascii")
-            parts.append(f"<img alt='{html.escape(name)}' src='data:image/png;base64,{b64}'>")
+        body.append("<h2>Behavioural time series</h2>")
+        body += [html_image(data, name) for name, data in series]
     formulas = closed_form(result, "text")
     if formulas:
-        parts.append(f"<h2>Closed form</h2><pre>{html.escape(formulas)}</pre>")
-    parts.append("<p>Method: behavioural-Markov modelling after J. S. Agte, N. K. Borer, "
-                 "O. de Weck, <em>A Simulation-based Design Model for Analysis and Optimization "
-                 "of Multi-State Aircraft Performance</em>, AIAA 2010-2997.</p></body></html>")
-    return "\n".join(parts) + "\n"
+        body.append(f"<h2>Closed form</h2><pre>{html.escape(formulas)}</pre>")
+    return html_page(f"markovsys run: {result.spec.name}", _CSS, _header_lines(result), body,
+                     method_note(_METHOD, html_form=True))
 
 
 def _write_csv(result, path) -> None:
     ev = result.evaluation
     metrics = list(ev.metric_names)
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh, lineterminator="\n")
-        w.writerow(["index", "label", "events", "class", "status"]
-                   + [f"p({_tlabel(result, t)})" for t in result.times] + metrics
-                   + ["message"])
-        for i in range(result.chain.n_states):
-            s = ev.states[i]
-            w.writerow([i, result.chain.labels[i], int(result.chain.space.events[i]),
-                        result.state_classes[i], s.status]
-                       + [repr(float(v)) for v in result.solution.probabilities[:, i]]
-                       + [repr(float(s.metrics[m])) if s.ok and m in s.metrics else ""
-                          for m in metrics]
-                       + [result.class_notes[i]])
+    # every float as text here: a metric that is nan reads 'nan', not empty
+    rows = ([i, result.chain.labels[i], int(result.chain.space.events[i]),
+             result.state_classes[i], s.status]
+            + [repr(float(v)) for v in result.solution.probabilities[:, i]]
+            + [repr(float(s.metrics[m])) if s.ok and m in s.metrics else "" for m in metrics]
+            + [result.class_notes[i]]
+            for i, s in enumerate(ev.states))
+    write_csv(path, ["index", "label", "events", "class", "status"]
+              + [f"p({_tlabel(result, t)})" for t in result.times] + metrics + ["message"], rows)
 
 
 def write_report(result, out_dir) -> dict[str, str]:
@@ -451,20 +361,11 @@ def write_report(result, out_dir) -> dict[str, str]:
     MarkovsysError
         If the folder or a file cannot be written.
     """
-    out_dir = os.fspath(out_dir)
-    files = {name: os.path.join(out_dir, name)
-             for name in ("results.json", "states.csv", "report.md", "report.html")}
-    try:
-        os.makedirs(out_dir, exist_ok=True)
-        with open(files["results.json"], "w", encoding="utf-8") as fh:
-            json.dump(to_dict(result), fh, indent=1, allow_nan=False)
-            fh.write("\n")
+    with writing("the report", out_dir) as folder:
+        files = {name: os.path.join(folder, name)
+                 for name in ("results.json", "states.csv", "report.md", "report.html")}
+        write_json(files["results.json"], to_dict(result))
         _write_csv(result, files["states.csv"])
-        with open(files["report.md"], "w", encoding="utf-8") as fh:
-            fh.write(markdown(result))
-        with open(files["report.html"], "w", encoding="utf-8") as fh:
-            fh.write(html_report(result))
-    except OSError as exc:
-        raise MarkovsysError(f"cannot write the report into {out_dir}: "
-                             f"{exc.strerror or exc}") from None
+        write_text(files["report.md"], markdown(result))
+        write_text(files["report.html"], html_report(result))
     return files
