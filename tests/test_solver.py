@@ -8,6 +8,7 @@ from scipy.integrate import quad
 from scipy.stats import binom
 
 import markovsys as ms
+from markovsys.solvers import IntervalAverages
 
 
 def chain_of(text):
@@ -165,7 +166,7 @@ class TestIntervalAverages:
         chain = chain_of(f"components: [{{name: u, modes: [{{name: failed, rate: {lam}, "
                          f"repair_rate: {mu}}}]}}]\n")
         s = lam + mu
-        avg = ms.interval_averages(chain, [10.0, 30.0], method=method)
+        avg = ms.interval_averages(chain, [10.0, 30.0], method=method).probabilities
         assert avg.shape == (2, 2)
 
         def integral(a, b):
@@ -178,7 +179,7 @@ class TestIntervalAverages:
     def test_against_quadrature(self):
         chain = chain_of(INDEPENDENT)
         durations = [8.0, 2000.0]
-        avg = ms.interval_averages(chain, durations)
+        avg = ms.interval_averages(chain, durations).probabilities
         edges = [0.0, 8.0, 2008.0]
         for m in range(2):
             for i in range(chain.n_states):
@@ -192,7 +193,7 @@ class TestIntervalAverages:
                          f"repair_rate: {mu}}}]}}]\n")
         s = lam + mu
         T = 43800.0
-        avg = ms.interval_averages(chain, [T])
+        avg = ms.interval_averages(chain, [T]).probabilities
         exact = lam / s * (1 - (1 - math.exp(-s * T)) / (s * T))
         assert avg[0, 1] == pytest.approx(exact, abs=1e-13)
         assert abs(avg[0].sum() - 1) < 1e-13
@@ -200,6 +201,33 @@ class TestIntervalAverages:
     def test_bad_durations(self):
         with pytest.raises(ms.SolverError, match="> 0"):
             ms.interval_averages(chain_of(INDEPENDENT), [1.0, 0.0])
+        with pytest.raises(ms.SolverError, match="> 0"):
+            ms.interval_averages(chain_of(INDEPENDENT), [])
+        with pytest.raises(ms.SolverError, match="unknown method 'magic'"):
+            ms.interval_averages(chain_of(INDEPENDENT), [1.0], method="magic")
+
+    def test_labelled_result(self):
+        chain = chain_of(INDEPENDENT)
+        avg = ms.interval_averages(chain, [8.0, 2000.0, 0.5])
+        assert isinstance(avg, IntervalAverages)
+        assert avg.durations == (8.0, 2000.0, 0.5)
+        assert avg.starts == (0.0, 8.0, 2008.0)
+        assert avg.labels == chain.labels
+        assert avg.probabilities.shape == (3, chain.n_states)
+        row = avg.at(1)
+        assert list(row) == list(chain.labels)
+        assert row["nominal"] == avg.probabilities[1, 0]
+        assert avg.at(-1) == avg.at(2)
+        np.testing.assert_array_equal(avg.probability(chain.labels[2]), avg.probabilities[:, 2])
+        with pytest.raises(IndexError, match="there are 3 intervals"):
+            avg.at(3)
+        with pytest.raises(KeyError, match="no state labelled 'nominl'; did you mean nominal"):
+            avg.probability("nominl")
+        # starting elsewhere: the averages from the distribution at the end of the first
+        # interval are the later rows
+        later = ms.interval_averages(chain, [2000.0, 0.5],
+                                     start=ms.solve(chain, [8.0]).probabilities[0])
+        np.testing.assert_allclose(later.probabilities, avg.probabilities[1:], atol=1e-14)
 
 
 class TestSteadyState:

@@ -4,7 +4,7 @@
 Imports the chain and spec layers. The symbolic solver loads sympy on first use.
 """
 
-from .numeric import Solution, interval_averages, solve, steady_state
+from .numeric import IntervalAverages, Solution, interval_averages, solve, steady_state
 
 _LAZY = {"SymbolicError": "symbolic", "SymbolicSolution": "symbolic",
          "format_symbolic": "symbolic", "solve_symbolic": "symbolic"}
@@ -20,5 +20,5 @@ def __getattr__(name):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-__all__ = ["Solution", "interval_averages", "solve", "steady_state",
+__all__ = ["IntervalAverages", "Solution", "interval_averages", "solve", "steady_state",
            "SymbolicError", "SymbolicSolution", "format_symbolic", "solve_symbolic"]

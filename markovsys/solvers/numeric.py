@@ -76,20 +76,17 @@ import scipy.sparse.linalg as spla
 from scipy.sparse.csgraph import connected_components
 
 from ..chain.generator import Chain, build_chain
+from ..chain.statespace import state_codes
 from ..errors import SolverError
 from ..labels import failed_terms
-from ..spec.load import Mission
-from ..chain.statespace import state_codes
+from ..spec.load import Mission, Spec
+from ._kernel import (DENSE_MAX_STATES, INTERVAL_METHODS, SOLVE_METHODS, check_method,
+                      check_times, doublings, pick_method, stochastic)
 
-__all__ = ["Solution", "solve", "interval_averages", "steady_state", "expm_generator",
-           "expm_and_integral", "poisson_weights", "independent_groups", "DENSE_MAX_STATES",
-           "SOLVE_METHODS", "UNIFORMIZATION_TOLERANCE", "STEADY_STATE_TOLERANCE"]
-
-#: Chains up to this many states are solved with dense ``expm``.
-DENSE_MAX_STATES = 1200
-
-#: Values of ``method`` for :func:`solve`.
-SOLVE_METHODS = ("auto", "dense", "sparse", "uniformization", "product")
+__all__ = ["Solution", "IntervalAverages", "solve", "interval_averages", "steady_state",
+           "expm_generator", "expm_and_integral", "poisson_weights", "independent_groups",
+           "product_obstacle", "product_parts", "DENSE_MAX_STATES", "SOLVE_METHODS", "INTERVAL_METHODS", "UNIFORMIZATION_TOLERANCE",
+           "STEADY_STATE_TOLERANCE"]
 
 #: Probability mass uniformization may leave out per time (the Poisson tails
 #: beyond the truncation points).
@@ -154,16 +151,48 @@ class Solution:
                 "method": self.method, "states": states}
 
 
-def _doublings(q: np.ndarray, t: float) -> int:
-    """Number of squarings that bring ``||Q t / 2^s||_1`` to at most 1/2."""
-    norm = float(np.abs(q).sum(axis=1).max()) * t
-    return max(0, math.ceil(math.log2(norm)) + 1) if norm > 0.5 else 0
+@dataclass(frozen=True, eq=False)
+class IntervalAverages:
+    """Time averages of the state probabilities over consecutive intervals.
 
+    Interval ``m`` spans ``[starts[m], starts[m] + durations[m]]``; row ``m`` of
+    :attr:`probabilities` is ``(1 / T_m) ∫ p(t) dt`` over it (the probabilities of
+    eq. (1) of [Agte2010]_). Returned by :func:`interval_averages`.
 
-def _renormalize(e: np.ndarray, row_sum: float = 1.0) -> np.ndarray:
-    e = np.maximum(e, 0.0)
-    e *= row_sum / e.sum(axis=1, keepdims=True)
-    return e
+    Attributes
+    ----------
+    durations : tuple of float
+        ``T_m``, in the spec's time unit.
+    starts : tuple of float
+        Start of each interval: 0 for the first, then the running sum of the durations.
+    labels : tuple of str
+        State labels, by index (the columns of :attr:`probabilities`).
+    probabilities : ndarray, shape (n_intervals, n_states)
+        The averaged probabilities.
+    """
+
+    durations: tuple[float, ...]
+    starts: tuple[float, ...]
+    labels: tuple[str, ...]
+    probabilities: np.ndarray
+
+    def at(self, m: int) -> dict[str, float]:
+        """``{state label: averaged probability}`` over interval ``m`` (0-based)."""
+        if not -len(self.durations) <= m < len(self.durations):
+            raise IndexError(f"no interval {m}: there are {len(self.durations)} intervals")
+        return dict(zip(self.labels, map(float, self.probabilities[m])))
+
+    def probability(self, label: str) -> np.ndarray:
+        """Averaged probability of the state ``label`` over every interval."""
+        try:
+            i = self.labels.index(label)
+        except ValueError:
+            import difflib
+
+            near = difflib.get_close_matches(label, self.labels, n=3)
+            hint = f"; did you mean {', '.join(near)}?" if near else ""
+            raise KeyError(f"no state labelled {label!r}{hint}") from None
+        return self.probabilities[:, i].copy()
 
 
 def expm_generator(q: np.ndarray, t: float) -> np.ndarray:
@@ -182,10 +211,10 @@ def expm_generator(q: np.ndarray, t: float) -> np.ndarray:
     >>> bool(abs(expm_generator(q, 2.0)[0, 0] - np.exp(-2.0)) < 1e-15)
     True
     """
-    s = _doublings(q, t)
-    e = _renormalize(sla.expm(q * (t / 2.0**s)))
+    s = doublings(t, q)
+    e = stochastic(sla.expm(q * (t / 2.0**s)))
     for _ in range(s):
-        e = _renormalize(e @ e)
+        e = stochastic(e @ e)
     return e
 
 
@@ -199,38 +228,19 @@ def expm_and_integral(q: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
     summing to the interval length (both hold exactly).
     """
     n = q.shape[0]
-    s = _doublings(q, t)
+    s = doublings(t, q)
     h = t / 2.0**s
     aug = np.zeros((2 * n, 2 * n))
     aug[:n, :n] = q
     aug[:n, n:] = np.eye(n)
     big = sla.expm(aug * h)
-    e = _renormalize(big[:n, :n])
-    f = _renormalize(big[:n, n:], h)
+    e = stochastic(big[:n, :n])
+    f = stochastic(big[:n, n:], h)
     for _ in range(s):
         h *= 2.0
-        f = _renormalize(f + e @ f, h)
-        e = _renormalize(e @ e)
+        f = stochastic(f + e @ f, h)
+        e = stochastic(e @ e)
     return e, f
-
-
-def _check_times(times) -> np.ndarray:
-    t = np.asarray(list(times), dtype=float)
-    if t.ndim != 1:
-        raise SolverError(f"times must be a flat list of numbers, got {times!r}")
-    bad = t[~np.isfinite(t) | (t < 0)]
-    if bad.size:
-        raise SolverError(f"times must be finite and >= 0; offending values: {bad.tolist()}")
-    return t
-
-
-def _pick(chain: Chain, method: str) -> str:
-    # interval averages: dense or expm_multiply on the augmented matrix
-    if method not in ("auto", "dense", "sparse"):
-        raise SolverError(f"unknown method {method!r}; expected 'auto', 'dense' or 'sparse'")
-    if method == "auto":
-        return "dense" if chain.n_states <= DENSE_MAX_STATES else "sparse"
-    return method
 
 
 def poisson_weights(rate_time: float, tolerance: float = UNIFORMIZATION_TOLERANCE
@@ -337,8 +347,15 @@ def independent_groups(spec) -> list[tuple[int, ...]]:
     return [tuple(g) for g in groups.values()]
 
 
-def _product_obstacle(chain: Chain) -> str | None:
-    """Why the product form does not apply to ``chain`` (``None`` if it does)."""
+def product_obstacle(chain: Chain) -> str | None:
+    """Why the product form does not apply to ``chain`` (``None`` if it does).
+
+    It applies when the chain is in the ``aggregated`` order, has no
+    ``truncated`` state, starts in ``nominal`` and its components fall into at
+    least two :func:`independent_groups`: then ``p(t)`` is the product of the
+    groups' marginals [Plateau1985]_ (used by :func:`solve` and by the closed
+    forms of :mod:`markovsys.solvers.symbolic`).
+    """
     spec = chain.spec
     if spec.state_space.order != "aggregated":
         return "it is in the 'sequence' order"
@@ -351,12 +368,52 @@ def _product_obstacle(chain: Chain) -> str | None:
     return None
 
 
+def product_parts(chain: Chain) -> list[tuple[Spec, list[int]]]:
+    """The independent parts of ``chain`` whose marginals multiply to ``p(t)``.
+
+    One part per group of :func:`independent_groups`: the spec of the group
+    alone (its components, the cascades on them, no event limit, no mission;
+    named ``spec[comp,...]``) and the columns of ``chain.space.counts`` that are
+    its modes, in the order of the part's own counts. Meaningful only when
+    :func:`product_obstacle` is ``None``.
+
+    Examples
+    --------
+    >>> import markovsys as ms
+    >>> spec = ms.loads_spec('''
+    ... markovsys: 1
+    ... name: three
+    ... components:
+    ...   - {name: bus, modes: [{name: failed, rate: 1.0e-3}]}
+    ...   - {name: pump, modes: [{name: failed, rate: 1.0e-3}, {name: leak, rate: 1.0e-4}]}
+    ...   - {name: valve, modes: [{name: stuck, rate: 1.0e-3}]}
+    ... cascades: [{on: valve.stuck, then: [bus.failed]}]
+    ... ''')
+    >>> [(sub.name, cols) for sub, cols in product_parts(ms.build_chain(spec))]
+    [('three[bus,valve]', [0, 3]), ('three[pump]', [1, 2])]
+    """
+    spec = chain.spec
+    first_col, col = [], 0
+    for c in spec.components:
+        first_col.append(col)
+        col += len(c.modes)
+    parts = []
+    for group in independent_groups(spec):
+        comps = tuple(spec.components[i] for i in group)
+        names = {c.name for c in comps}
+        sub = replace(spec, name=f"{spec.name}[{','.join(c.name for c in comps)}]",
+                      components=comps,
+                      cascades=tuple(k for k in spec.cascades if k.on.split(".")[0] in names),
+                      state_space=replace(spec.state_space, max_events=None), mission=Mission())
+        cols = [first_col[i] + j for i in group for j in range(len(spec.components[i].modes))]
+        parts.append((sub, cols))
+    return parts
+
+
 def _pick_transient(chain: Chain, method: str) -> str:
-    if method not in SOLVE_METHODS:
-        raise SolverError(f"unknown method {method!r}; expected one of "
-                          f"{', '.join(repr(m) for m in SOLVE_METHODS)}")
+    check_method(method, SOLVE_METHODS)
     if method == "product":
-        why = _product_obstacle(chain)
+        why = product_obstacle(chain)
         if why is not None:
             raise SolverError(f"method='product' needs independent groups of components and "
                               f"no truncation, but for {chain.spec.name!r} {why}; use 'auto'")
@@ -364,7 +421,7 @@ def _pick_transient(chain: Chain, method: str) -> str:
         return method
     if chain.n_states <= DENSE_MAX_STATES:
         return "dense"
-    if _product_obstacle(chain) is None:
+    if product_obstacle(chain) is None:
         return "product"
     return "uniformization"
 
@@ -483,37 +540,29 @@ def _solve_uniformization(chain: Chain, t: np.ndarray,
     return out
 
 
+def _marginal_key(sub: Spec) -> tuple:
+    """What the marginal of a part depends on: equal keys, equal marginals (names aside)."""
+    local = {m.key: j for j, m in enumerate(sub.modes)}
+    return (tuple((c.count, tuple((m.rate_per_time_unit, m.repair_rate_per_time_unit)
+                                  for m in c.modes)) for c in sub.components),
+            tuple((local[k.on], k.probability, tuple((local[x.mode], x.units) for x in k.then))
+                  for k in sub.cascades))
+
+
 def _solve_product(chain: Chain, t: np.ndarray) -> np.ndarray:
-    """Product of the groups' marginals [Plateau1985]_ (see the module docstring)."""
-    spec = chain.spec
+    """Product of the parts' marginals [Plateau1985]_ (see the module docstring)."""
     counts = chain.space.counts
-    first_col, col = [], 0
-    for c in spec.components:
-        first_col.append(col)
-        col += len(c.modes)
     out = np.ones((t.size, chain.n_states))
-    solved = {}  # groups equal up to names share their marginal
-    for group in independent_groups(spec):
-        comps = tuple(spec.components[i] for i in group)
-        names = {c.name for c in comps}
-        cascades = tuple(k for k in spec.cascades if k.on.split(".")[0] in names)
-        local = {m.key: j for j, m in enumerate(m for c in comps for m in c.modes)}
-        key = (tuple((c.count, tuple((m.rate_per_time_unit, m.repair_rate_per_time_unit)
-                                     for m in c.modes)) for c in comps),
-               tuple((local[k.on], k.probability, tuple((local[x.mode], x.units) for x in k.then))
-                     for k in cascades))
+    solved = {}  # parts equal up to names share their marginal
+    for sub, cols in product_parts(chain):
+        key = _marginal_key(sub)
         if key not in solved:
-            sub = replace(spec, name=f"{spec.name}[{','.join(c.name for c in comps)}]",
-                          components=comps, cascades=cascades,
-                          state_space=replace(spec.state_space, max_events=None),
-                          mission=Mission())
             sub_chain = build_chain(sub)
             sub_p = solve(sub_chain, t).probabilities
             sub_codes = state_codes(sub, sub_chain.space.counts)
             order = np.argsort(sub_codes, kind="stable")
-            solved[key] = (sub, sub_codes[order], sub_p[:, order])
-        sub, sorted_codes, sorted_p = solved[key]
-        cols = [first_col[i] + j for i in group for j in range(len(spec.components[i].modes))]
+            solved[key] = (sub_codes[order], sub_p[:, order])
+        sorted_codes, sorted_p = solved[key]
         out *= sorted_p[:, np.searchsorted(sorted_codes, state_codes(sub, counts[:, cols]))]
     return out
 
@@ -566,7 +615,7 @@ def solve(chain: Chain, times: Sequence[float] | None = None, method: str = "aut
     """
     if times is None:
         times = chain.spec.mission.times
-    t = _check_times(times)
+    t = check_times(times)
     if t.size == 0:
         line, _ = chain.spec.locate("mission.times")
         where = f"{chain.spec.source}:{line}: mission.times: " if line else f"{chain.spec.source}: "
@@ -579,8 +628,33 @@ def solve(chain: Chain, times: Sequence[float] | None = None, method: str = "aut
     return Solution(chain, tuple(float(x) for x in t), _clean(out, "transient solution"), how)
 
 
+def _averages_dense(chain: Chain, d: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Interval averages from ``p`` at ``t = 0`` with :func:`expm_and_integral`."""
+    out = np.empty((d.size, chain.n_states))
+    q = chain.generator.toarray()
+    for m, T in enumerate(d):
+        e, f = expm_and_integral(q, T)
+        out[m] = p @ f / T
+        p = p @ e
+    return out
+
+
+def _averages_sparse(chain: Chain, d: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Interval averages with ``expm_multiply`` [AlMohy2011]_ on Van Loan's augmented matrix."""
+    n = chain.n_states
+    out = np.empty((d.size, n))
+    qt = chain.generator.T.tocsr()
+    aug = sp.bmat([[qt, None], [sp.identity(n, format="csr"), sp.csr_matrix((n, n))]],
+                  format="csr")
+    for m, T in enumerate(d):
+        v = spla.expm_multiply(aug * T, np.concatenate([p, np.zeros(n)]))
+        out[m] = v[n:] / T
+        p = v[:n]
+    return out
+
+
 def interval_averages(chain: Chain, durations: Sequence[float], method: str = "auto",
-                      start: np.ndarray | None = None) -> np.ndarray:
+                      start: np.ndarray | None = None) -> IntervalAverages:
     """Time averages of ``p(t)`` over consecutive intervals starting at ``t = 0``.
 
     Interval ``m`` spans ``[D_{m-1}, D_m]`` with ``D_m`` the sum of the first
@@ -594,12 +668,21 @@ def interval_averages(chain: Chain, durations: Sequence[float], method: str = "a
     durations : sequence of float
         Interval lengths ``T_m`` (> 0), in the spec's time unit.
     method : {"auto", "dense", "sparse"}
+        ``auto`` is ``dense`` (:func:`expm_and_integral`) up to
+        :data:`DENSE_MAX_STATES` states and ``sparse`` (``expm_multiply`` on the
+        augmented matrix) beyond.
     start : ndarray, optional
         Distribution at ``t = 0`` (default: the chain's initial distribution).
 
     Returns
     -------
-    ndarray, shape (M, n_states)
+    IntervalAverages
+        ``probabilities`` has shape (M, n_states).
+
+    Raises
+    ------
+    SolverError
+        For no durations, a duration that is not finite and > 0, or an unknown method.
 
     Examples
     --------
@@ -609,32 +692,21 @@ def interval_averages(chain: Chain, durations: Sequence[float], method: str = "a
     ... name: one
     ... components: [{name: a, modes: [{name: failed, rate: 1.0}]}]
     ... ''')
-    >>> avg = ms.interval_averages(ms.build_chain(spec), [1.0])
-    >>> bool(abs(avg[0, 0] - (1 - np.exp(-1.0))) < 1e-14)
+    >>> avg = ms.interval_averages(ms.build_chain(spec), [1.0, 2.0])
+    >>> avg.starts, avg.labels
+    ((0.0, 1.0), ('nominal', 'a.failed'))
+    >>> bool(abs(avg.at(0)["a.failed"] - np.exp(-1.0)) < 1e-14)  # 1 - (1 - e^-1) / 1
     True
     """
-    d = _check_times(durations)
+    d = check_times(durations)
     if d.size == 0 or np.any(d <= 0):
         raise SolverError(f"interval durations must be > 0, got {list(map(float, d))}")
-    how = _pick(chain, method)
-    n = chain.n_states
+    how = pick_method(chain.n_states, method, INTERVAL_METHODS, "dense", DENSE_MAX_STATES)
     p = (chain.initial if start is None else np.asarray(start, dtype=float)).copy()
-    out = np.empty((d.size, n))
-    if how == "dense":
-        q = chain.generator.toarray()
-        for m, T in enumerate(d):
-            e, f = expm_and_integral(q, T)
-            out[m] = p @ f / T
-            p = p @ e
-    else:
-        qt = chain.generator.T.tocsr()
-        aug = sp.bmat([[qt, None], [sp.identity(n, format="csr"), sp.csr_matrix((n, n))]],
-                      format="csr")
-        for m, T in enumerate(d):
-            v = spla.expm_multiply(aug * T, np.concatenate([p, np.zeros(n)]))
-            out[m] = v[n:] / T
-            p = v[:n]
-    return _clean(out, "interval average")
+    worker = _averages_dense if how == "dense" else _averages_sparse
+    out = _clean(worker(chain, d, p), "interval average")
+    starts = np.concatenate([[0.0], np.cumsum(d)[:-1]])
+    return IntervalAverages(tuple(map(float, d)), tuple(map(float, starts)), chain.labels, out)
 
 
 def steady_state(chain: Chain) -> dict[str, float]:
