@@ -1,6 +1,6 @@
 """Benchmark: the full ±10 % King Air study of [Agte2010]_, cold and warm.
 
-Runs ``markovsys.study.study`` on ``specs/king-air-200.yaml`` (23 designs x 8
+Runs ``markovsys.workflows.study.study`` on ``specs/king-air-200.yaml`` (23 designs x 8
 states = 184 behavioural runs, plus the few runs of the time-series plots)
 twice:
 
@@ -51,7 +51,7 @@ def main(argv=None) -> int:
         shutil.rmtree(work)
     work.mkdir(parents=True, exist_ok=True)
     os.environ["MARKOVSYS_KINGAIR_CACHE"] = str(work / "aircraft")  # before any worker starts
-    from markovsys.study import study
+    from markovsys.workflows.study import study
 
     cache = work / "results.sqlite"
     times, results = [], []

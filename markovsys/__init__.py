@@ -28,7 +28,8 @@ from .spec.load import Spec, load_spec, loads_spec, spec_from_mapping
 # so that the CLI and every evaluation worker start without them.
 _LAZY = {"SymbolicError": "solvers.symbolic", "SymbolicSolution": "solvers.symbolic",
          "format_symbolic": "solvers.symbolic", "solve_symbolic": "solvers.symbolic",
-         "run": "run", "RunResult": "run", "study": "study", "StudyResult": "study",
+         "run": "workflows.run", "RunResult": "workflows.run", "study": "workflows.study",
+         "StudyResult": "workflows.study",
          "report": "reports.run_report", "study_report": "reports.study_report"}
 
 

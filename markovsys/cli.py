@@ -210,7 +210,7 @@ def _evaluation_arguments(p) -> None:
 
 
 def _evaluation_options(args, spec, default_out) -> dict:
-    """Keyword arguments of :func:`markovsys.run.run` and :func:`markovsys.study.study`
+    """Keyword arguments of :func:`markovsys.workflows.run.run` and :func:`markovsys.workflows.study.study`
     from the options of :func:`_evaluation_arguments`, checked, with the CLI's defaults
     (the cache beside the spec, the results folder).
 
@@ -220,7 +220,7 @@ def _evaluation_options(args, spec, default_out) -> dict:
         For a timeout that is not > 0, a cache folder that does not exist, or
         fewer than one worker.
     """
-    from .run import default_cache_path
+    from .workflows.run import default_cache_path
 
     if args.timeout is not None and not 0 < args.timeout < 1e9:
         raise MarkovsysError(f"--timeout must be > 0 s and finite, got "
@@ -249,7 +249,7 @@ def _run_add(p) -> None:
 
 def _run(args) -> int:
     from .reports.run_report import summary_text
-    from .run import default_out_dir, run
+    from .workflows.run import default_out_dir, run
 
     spec = _load(args.spec)
     result = run(spec, times=args.times, **_evaluation_options(args, spec, default_out_dir))
@@ -268,13 +268,55 @@ def _study_add(p) -> None:
 
 def _study(args) -> int:
     from .reports.study_report import summary_text
-    from .study import default_study_dir, study
+    from .workflows.study import default_study_dir, study
 
     spec = _load(args.spec)
     result = study(spec, **_evaluation_options(args, spec, default_study_dir))
     if not args.quiet:
         print(summary_text(result))
     return EXIT_FAILURE if args.strict and result.runs.n_failed else EXIT_OK
+
+
+# ---------------------------------------------------------------- cache
+def _cache_path(target: str) -> str:
+    """A cache file, or the default cache beside a spec."""
+    if target.endswith((".yaml", ".yml")):
+        from .workflows.run import default_cache_path
+
+        return default_cache_path(_load(target))
+    return target
+
+
+def _cache(args) -> int:
+    from .evaluation.cache import ResultCache
+
+    path = _cache_path(args.target)
+    if not os.path.isfile(path):
+        print(f"{path}: no result cache here (nothing cached yet)")
+        return EXIT_OK
+    with ResultCache(path) as db:
+        if args.action == "clear":
+            n = db.clear(args.model)
+            what = f"results of model {args.model!r}" if args.model else "results"
+            print(f"{path}: removed {n} {what}; {len(db)} left")
+            return EXIT_OK
+        entries = [e for e in db.summary() if args.model is None or e.model == args.model]
+    print(f"{path}: {sum(e.n_results for e in entries)} results")
+    if entries:
+        rows = [[e.model, e.version, str(e.n_ok), str(e.n_failed), e.first_utc, e.last_utc]
+                for e in entries]
+        from .reports.formatting import text_table
+
+        print(text_table(["model", "version", "ok", "failed", "first", "last"], rows))
+    return EXIT_OK
+
+
+def _cache_add(p) -> None:
+    p.add_argument("action", choices=["info", "clear"],
+                   help="info: what the cache holds, per model; clear: remove results")
+    p.add_argument("target", help="a spec (its cache beside it, <spec>.cache.sqlite) or a "
+                                  "cache file")
+    p.add_argument("--model", metavar="M", help="only the results of the model called M")
 
 
 # ---------------------------------------------------------------- main
@@ -288,6 +330,7 @@ COMMANDS: dict[str, tuple[str, Callable, Callable]] = {
             _run),
     "study": ("design study: every design x every state, design and failure-rate "
               "sensitivities, report", _study_add, _study),
+    "cache": ("show or clear the result cache of a spec", _cache_add, _cache),
 }
 
 

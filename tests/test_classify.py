@@ -10,7 +10,7 @@ from markovsys.assessment.classify import (check_metrics, class_names, classify,
                                 rule_metrics)
 from markovsys.errors import SpecError
 from markovsys.evaluation.executors import SerialExecutor
-from markovsys.run import run
+from markovsys.workflows.run import run
 from markovsys.spec import ClassSpec
 
 CLASSES = (

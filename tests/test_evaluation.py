@@ -21,7 +21,7 @@ from markovsys.errors import BehaviorError, EvaluationError
 from markovsys.evaluation.plugins import load_model
 from markovsys.evaluation.progress import Progress, format_duration
 from markovsys.reports.run_report import to_dict
-from markovsys.run import run
+from markovsys.workflows.run import run
 
 MODELS = Path(__file__).parent / "models"
 

@@ -1,4 +1,4 @@
-"""Tests of markovsys.run (the library verb and the ``markovsys run`` command) and the report."""
+"""Tests of markovsys.workflows.run (the library verb and the ``markovsys run`` command) and the report."""
 
 import csv
 import json
@@ -12,7 +12,7 @@ import markovsys as ms
 from markovsys.cli import main
 from markovsys.errors import BehaviorError, SpecError
 from markovsys.evaluation.executors import SerialExecutor
-from markovsys.run import default_cache_path, run
+from markovsys.workflows.run import default_cache_path, run
 
 MODELS = Path(__file__).parent / "models"
 MARKOVSYS = Path(sys.executable).parent / "markovsys"

@@ -1,4 +1,4 @@
-"""Tests of markovsys.study and markovsys.reports.study_report: the study section, designs, design
+"""Tests of markovsys.workflows.study and markovsys.reports.study_report: the study section, designs, design
 sensitivities, the study command end to end on a tiny user model (numbers checked against
 closed forms), cache reuse and resumption, failures, a reduced King Air study, and the
 HTML report rendered in headless Chromium."""
@@ -21,7 +21,7 @@ import markovsys as ms
 from markovsys.evaluation.cache import ResultCache
 from markovsys.cli import main
 from markovsys.errors import SpecError
-from markovsys.study import (DesignVariable, design_sensitivities, study, study_config,
+from markovsys.workflows.study import (DesignVariable, design_sensitivities, study, study_config,
                              study_designs)
 
 REPO = Path(__file__).resolve().parents[1]

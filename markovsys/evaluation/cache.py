@@ -3,10 +3,11 @@
 One behavioural run per (design, state) is the expensive part of the method
 [Agte2010]_ (about 7 s per run in the paper), so every result is stored as soon
 as it arrives and reused by later runs. A result is keyed by a content hash of
-everything it depends on: the model's name and version, the options, the
-design and the relevant failed modes (:func:`job_key`). Changing any of them
-gives a new key, so a stale result is never reused; timeouts and executors are
-not part of the key.
+everything it depends on: the model's name and version, the fingerprint of its
+code and data files (:mod:`markovsys.evaluation.fingerprint`), the options,
+the design and the relevant failed modes (:func:`job_key`). Changing any of
+them -- an edit of the model's source included -- gives a new key, so a stale
+result is never reused; timeouts and executors are not part of the key.
 
 Every :meth:`ResultCache.put` is its own transaction, so a run killed at any
 point loses at most the results still in flight. The database is in WAL mode
@@ -46,7 +47,8 @@ from typing import Any, Iterable, Mapping, Sequence
 from ..errors import EvaluationError
 from .record import Record
 
-__all__ = ["CachedResult", "ResultCache", "job_key", "canonical_json", "SCHEMA_VERSION"]
+__all__ = ["CachedResult", "CacheEntries", "ResultCache", "job_key", "canonical_json",
+           "SCHEMA_VERSION"]
 
 #: Bumped when the key recipe or the table layout changes (old files are not reused).
 SCHEMA_VERSION = 1
@@ -86,7 +88,7 @@ def canonical_json(obj) -> str:
 
 
 def job_key(model: str, version: str, options: Mapping[str, Any], design: Mapping[str, Any],
-            failed: Mapping[str, int]) -> str:
+            failed: Mapping[str, int], code: str = "") -> str:
     """The cache key of one evaluation: SHA-256 of its canonical ingredients.
 
     Parameters
@@ -94,9 +96,13 @@ def job_key(model: str, version: str, options: Mapping[str, Any], design: Mappin
     model, version : str
         The model's ``name`` and ``version``.
     options, design : mapping
-        ``behavior.options`` and ``behavior.design``.
+        ``behavior.options`` and the design (with the model's declared defaults
+        filled in, so that a design that spells out a default shares its results).
     failed : mapping of str to int
         The relevant failed modes (after ``reacts_to``).
+    code : str
+        The fingerprint of the model's code and data
+        (:func:`markovsys.evaluation.fingerprint.model_fingerprint`).
 
     Returns
     -------
@@ -109,7 +115,7 @@ def job_key(model: str, version: str, options: Mapping[str, Any], design: Mappin
         If an option or design value is not plain data (numbers, strings,
         booleans, dates, lists, mappings), naming its key.
     """
-    data = {"schema": SCHEMA_VERSION, "model": model, "version": version,
+    data = {"schema": SCHEMA_VERSION, "model": model, "version": version, "code": code,
             "options": _canonical(options, "behavior.options"),
             "design": _canonical(design, "behavior.design"),
             "failed": {k: int(n) for k, n in failed.items() if n > 0}}
@@ -155,6 +161,32 @@ CREATE TABLE IF NOT EXISTS results (
 );
 CREATE TABLE IF NOT EXISTS meta (name TEXT PRIMARY KEY, value TEXT NOT NULL);
 """
+
+
+@dataclass(frozen=True)
+class CacheEntries:
+    """What a cache holds for one model name and version (:meth:`ResultCache.summary`).
+
+    Attributes
+    ----------
+    model, version : str
+    n_ok, n_failed : int
+        Stored results that succeeded and failed.
+    first_utc, last_utc : str
+        ISO times of the oldest and newest result.
+    """
+
+    model: str
+    version: str
+    n_ok: int
+    n_failed: int
+    first_utc: str
+    last_utc: str
+
+    @property
+    def n_results(self) -> int:
+        """Every stored result."""
+        return self.n_ok + self.n_failed
 
 
 class ResultCache:
@@ -270,3 +302,24 @@ class ResultCache:
         """Forget the results of ``keys``."""
         self._retry(lambda: self._db.executemany("DELETE FROM results WHERE key = ?",
                                                  [(k,) for k in keys]))
+
+    def summary(self) -> list[CacheEntries]:
+        """The stored results grouped by model name and version, sorted."""
+        rows = self._db.execute(
+            "SELECT model, version, SUM(status = 'ok'), SUM(status != 'ok'), MIN(created_utc), "
+            "MAX(created_utc) FROM results GROUP BY model, version ORDER BY model, version")
+        return [CacheEntries(m, v, int(ok), int(bad), first, last)
+                for m, v, ok, bad, first, last in rows]
+
+    def clear(self, model: str | None = None) -> int:
+        """Forget every result (of the model called ``model`` only, if given).
+
+        Returns
+        -------
+        int
+            How many results were removed.
+        """
+        where, args = ("WHERE model = ?", (model,)) if model is not None else ("", ())
+        n = self._db.execute(f"SELECT COUNT(*) FROM results {where}", args).fetchone()[0]
+        self._retry(lambda: self._db.execute(f"DELETE FROM results {where}", args))
+        return int(n)

@@ -2,7 +2,7 @@
 
 Each job is one behavioural run of [Agte2010]_ (one state, one design). Jobs
 run in *worker processes* that markovsys starts itself (``python -m
-markovsys.evaluation.executors``), never in the calling process, so that
+markovsys.evaluation._worker``), never in the calling process, so that
 
 * a job that runs past its timeout is really stopped: its worker is killed
   (``SIGKILL``) and replaced, and the rest of the run goes on;
@@ -247,7 +247,7 @@ class _Worker:
 
     def __init__(self, stderr=None):
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "markovsys.evaluation.executors"], stdin=subprocess.PIPE,
+            [sys.executable, "-m", "markovsys.evaluation._worker"], stdin=subprocess.PIPE,
             stdout=subprocess.PIPE, stderr=stderr, bufsize=0, env=_worker_env(), close_fds=True)
         self.task: Task | None = None
         self.jobs_done = 0
@@ -299,8 +299,9 @@ class _Worker:
             # before the job began: the interpreter or the model's import is at fault, not
             # the job, so this must stop the run instead of being cached as the job's failure
             return _failed(self.task.job_id, "crash",
-                           f"the worker process ({sys.executable} -m markovsys.evaluation.executors) exited "
-                           f"before starting the job ({how}); see its standard error",
+                           f"the worker process ({sys.executable} -m "
+                           f"markovsys.evaluation._worker) exited before starting the job "
+                           f"({how}); see its standard error",
                            fatal=True)
         return _failed(self.task.job_id, "crash",
                        f"the worker process died during the evaluation ({how})", self.elapsed())
@@ -609,10 +610,3 @@ def make_executor(name: str = "processes", *, workers: int | None = None,
         return DaskExecutor(scheduler, workers, dask_processes)
     raise EvaluationError(f"unknown executor {name!r}; expected one of {', '.join(EXECUTORS)}")
 
-
-if __name__ == "__main__":
-    # run the loop from the imported module, so that pickled classes are
-    # markovsys.evaluation.executors.Outcome, not __main__.Outcome
-    from markovsys.evaluation.executors import _worker_main as _main
-
-    _main()

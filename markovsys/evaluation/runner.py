@@ -14,7 +14,8 @@ and ``pump.failed*3`` when the model reacts only to the pumps), and in the
 model sees counts, not order. The ``truncated`` state is never evaluated.
 
 Each job is keyed by :func:`markovsys.evaluation.cache.job_key` (model name and version,
-options, design, relevant failed modes). Results are stored in the cache one
+the fingerprint of the model's code and data files, options, design, relevant
+failed modes). Results are stored in the cache one
 by one as they arrive, so a run that is killed and started again evaluates
 only what was missing and gives the same answer.
 
@@ -48,6 +49,7 @@ from ..errors import BehaviorError, EvaluationError, ModelSpecError
 from ..labels import TRUNCATED, format_failed
 from .cache import CachedResult, ResultCache, job_key
 from .executors import Executor, Task, make_executor
+from .fingerprint import model_fingerprint
 from .plugins import BehaviorModel, ModelRef, check_model, load_model, relevant_modes
 from .progress import Progress
 from .record import Record
@@ -197,7 +199,7 @@ def _options(chain: Chain) -> tuple[Mapping[str, Any], Mapping[str, Any]]:
 
 def plan_jobs(chain: Chain, model: BehaviorModel, options: Mapping[str, Any] | None = None,
               design: Mapping[str, Any] | None = None,
-              states: Sequence[int] | None = None) -> list[Job]:
+              states: Sequence[int] | None = None, code: str | None = None) -> list[Job]:
     """The unique jobs of a chain, in order of their first state.
 
     Parameters
@@ -209,6 +211,8 @@ def plan_jobs(chain: Chain, model: BehaviorModel, options: Mapping[str, Any] | N
         Default: the spec's ``behavior.options`` and ``behavior.design``.
     states : sequence of int, optional
         Only these state indices (default: every state but ``truncated``).
+    code : str, optional
+        The model's fingerprint (default: :func:`model_fingerprint` of ``model``).
 
     Examples
     --------
@@ -230,12 +234,13 @@ def plan_jobs(chain: Chain, model: BehaviorModel, options: Mapping[str, Any] | N
     options = o if options is None else options
     design = d if design is None else design
     reacts_to = getattr(model, "reacts_to", None)
+    code = model_fingerprint(model) if code is None else code
     by_key: dict[str, tuple[dict, list[int]]] = {}
     for i in (range(chain.n_states) if states is None else states):
         if i == chain.truncated:
             continue
         rel = relevant_modes(chain.state(i).failed, reacts_to)
-        key = job_key(model.name, model.version, options, design, rel)
+        key = job_key(model.name, model.version, options, design, rel, code)
         if key in by_key:
             by_key[key][1].append(i)
         else:
@@ -542,7 +547,8 @@ def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
               for d in ([design] if designs is None else designs)]
     check_inputs(m, spec, options, wanted)
     indices = None if states is None else _state_indices(chain, states)
-    plans = [plan_jobs(chain, m, options, d, indices) for d in wanted]
+    code = model_fingerprint(m)
+    plans = [plan_jobs(chain, m, options, d, indices, code) for d in wanted]
     start = time.monotonic()
     results, described, cache_path = _cached_or_run(
         _interleaved(plans), cache, timeout_s, retry_failed,

@@ -101,19 +101,19 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .assessment.assess import Assessment, assess, mission_averages
-from .assessment.classify import check_metrics
-from .assessment.sensitivity import (AvailabilitySensitivity, ModeImportance, RateSensitivity,
+from ..assessment.assess import Assessment, assess, mission_averages
+from ..assessment.classify import check_metrics
+from ..assessment.sensitivity import (AvailabilitySensitivity, ModeImportance, RateSensitivity,
                                      availability_sensitivities, importance_ranking,
                                      rate_sensitivities)
-from .chain.generator import Chain, build_chain
-from .errors import EvaluationError, SpecError
-from .evaluation.runner import EvaluationResult, evaluate, spec_model
+from ..chain.generator import Chain, build_chain
+from ..errors import EvaluationError, SpecError
+from ..evaluation.runner import EvaluationResult, evaluate, spec_model
+from ..solvers.numeric import Solution, interval_averages, solve
+from ..solvers.sensitivity import rate_parameters
+from ..spec.load import Spec, load_spec
+from ..spec.study import DesignVariable, SeriesPlot, StudyConfig, study_config
 from .run import open_log
-from .solvers.numeric import Solution, interval_averages, solve
-from .solvers.sensitivity import rate_parameters
-from .spec.load import Spec, load_spec
-from .spec.study import DesignVariable, SeriesPlot, StudyConfig, study_config
 
 __all__ = [
     "DesignVariable",
@@ -576,7 +576,7 @@ def study(spec_or_path: Spec | str | os.PathLike, *, out: str | os.PathLike | No
     scheduler : str, optional
         Dask scheduler address (implies ``executor="dask"``).
     cache : path, ResultCache or None
-        Result cache (the CLI's default is :func:`markovsys.run.default_cache_path`,
+        Result cache (the CLI's default is :func:`markovsys.workflows.run.default_cache_path`,
         shared with ``markovsys run``); ``None`` keeps nothing between runs.
     timeout_s : float, optional
         Per-run timeout (default ``behavior.timeout_s``).
@@ -643,7 +643,7 @@ def study(spec_or_path: Spec | str | os.PathLike, *, out: str | os.PathLike | No
                          _warnings(designs, evaluations))
     files = {}
     if out is not None:
-        from .reports.study_report import write_study_report
+        from ..reports.study_report import write_study_report
 
         files = write_study_report(result, os.fspath(out))
     return replace(result, files=files, elapsed_s=time.monotonic() - start)

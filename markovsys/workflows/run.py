@@ -12,7 +12,7 @@ asked: no report without ``out``, no cache without ``cache``.
 Examples
 --------
 >>> import markovsys as ms
->>> from markovsys.run import run
+>>> from markovsys.workflows.run import run
 >>> spec = ms.loads_spec('''
 ... markovsys: 1
 ... name: one-pump
@@ -44,14 +44,14 @@ from dataclasses import dataclass, field, replace
 from typing import Mapping, Sequence
 
 
-from .assessment.assess import Assessment, IntervalResult, assess
-from .assessment.classify import check_metrics
-from .assessment.curves import ClassCurves, ClosedForm, class_curves, closed_form_of
-from .chain.generator import Chain, build_chain
-from .errors import MarkovsysError, SpecError
-from .evaluation.runner import EvaluationResult, evaluate, spec_model
-from .solvers.numeric import Solution, solve
-from .spec.load import Spec, load_spec
+from ..assessment.assess import Assessment, IntervalResult, assess
+from ..assessment.classify import check_metrics
+from ..assessment.curves import ClassCurves, ClosedForm, class_curves, closed_form_of
+from ..chain.generator import Chain, build_chain
+from ..errors import MarkovsysError, SpecError
+from ..evaluation.runner import EvaluationResult, evaluate, spec_model
+from ..solvers.numeric import Solution, solve
+from ..spec.load import Spec, load_spec
 
 __all__ = ["IntervalResult", "RunResult", "run", "default_cache_path", "default_out_dir",
            "open_log"]
@@ -224,7 +224,7 @@ def run(spec_or_path: Spec | str | os.PathLike, *, out: str | os.PathLike | None
                          closed_form=closed_form_of(chain, a.state_classes))
     files = {}
     if out is not None:
-        from .reports.run_report import write_report
+        from ..reports.run_report import write_report
 
         files = write_report(result, os.fspath(out))
     return replace(result, files=files, elapsed_s=time.monotonic() - start)

@@ -1,0 +1,149 @@
+"""The fingerprint of a behavioural model's code and data, part of every cache key.
+
+A cached result may be reused only while the model that produced it is the
+same. A hand-written ``version`` string cannot promise that -- nobody bumps it
+for every edit -- so the key also holds a SHA-256 over what the model is made
+of:
+
+* the source of the module that defines the model's class, and, when that
+  module belongs to a package, every ``.py`` file of that package (its
+  folder, recursively): the model's physics usually lives in sibling modules
+  (the King Air's ``aero.py``, ``weights.py``, ...);
+* every data file the model declares in an optional ``data_files`` attribute
+  (paths absolute or relative to the module's folder; a folder stands for
+  every file in it);
+* the model's ``version``, which stays the place for what the files do not
+  show (an external simulator's version, say).
+
+Files are hashed byte for byte, with their paths relative to the package
+folder: **any** edit re-evaluates, a whitespace-only or comment-only edit
+included, and two identical copies of a model in two folders share results
+(the same code gives the same answers) while two copies that differ in one
+byte do not.
+
+Examples
+--------
+>>> from markovsys.evaluation.table_model import TableModel
+>>> fp = model_fingerprint(TableModel())
+>>> len(fp), fp == model_fingerprint(TableModel())
+(64, True)
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import sys
+import weakref
+from pathlib import Path
+
+from ..errors import BehaviorError
+
+__all__ = ["model_fingerprint", "model_files"]
+
+_SKIP_DIRS = {"__pycache__", ".git", ".hypothesis", ".pytest_cache"}
+_MEMO: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _module_file(model) -> Path | None:
+    cls = model if isinstance(model, type) else type(model)
+    module = sys.modules.get(cls.__module__)
+    path = getattr(module, "__file__", None)
+    return Path(path).resolve() if path else None
+
+
+def _package_root(module_file: Path) -> Path | None:
+    """The folder of the module's package (``None`` for a top-level module)."""
+    folder = module_file.parent
+    return folder if (folder / "__init__.py").is_file() else None
+
+
+def _files_under(folder: Path, suffix: str | None = None) -> list[Path]:
+    out = []
+    for root, dirs, files in os.walk(folder):
+        dirs[:] = sorted(d for d in dirs if d not in _SKIP_DIRS)
+        for name in sorted(files):
+            if suffix is None or name.endswith(suffix):
+                out.append(Path(root) / name)
+    return out
+
+
+def model_files(model) -> tuple[Path, Path, list[Path]]:
+    """The files a model's fingerprint covers.
+
+    Returns
+    -------
+    base : Path
+        The folder the paths are taken relative to (the package or the module's folder).
+    module : Path
+        The module that defines the model's class.
+    files : list of Path
+        Sorted, unique: the module, its package's sources and the declared data files.
+
+    Raises
+    ------
+    BehaviorError
+        If a declared data file does not exist, or the model's module has no file.
+    """
+    module = _module_file(model)
+    if module is None:
+        raise BehaviorError(f"behavioural model {getattr(model, 'name', model)!r}: its module "
+                            "has no source file, so its results cannot be keyed by its code")
+    package = _package_root(module)
+    base = package if package is not None else module.parent
+    files = {module}
+    if package is not None:
+        files.update(_files_under(package, ".py"))
+    for entry in getattr(model, "data_files", ()) or ():
+        path = Path(entry)
+        path = (path if path.is_absolute() else module.parent / path).resolve()
+        if path.is_dir():
+            files.update(_files_under(path))
+        elif path.is_file():
+            files.add(path)
+        else:
+            raise BehaviorError(f"behavioural model {getattr(model, 'name', model)!r} declares "
+                                f"the data file {str(entry)!r}, which does not exist ({path})")
+    return base, module, sorted(files)
+
+
+def _relative(path: Path, base: Path) -> str:
+    try:
+        return path.relative_to(base).as_posix()
+    except ValueError:  # a data file outside the package: its name and content only
+        return "/".join(("<data>", path.name))
+
+
+def model_fingerprint(model) -> str:
+    """SHA-256 (64 hex digits) of the model's ``version``, module, package and data files.
+
+    Computed once per model object, when it is first asked for (just after the
+    model is loaded): a process that keeps a model loaded keeps running the code
+    it imported, and its key says so. A new process (every ``markovsys`` command,
+    every worker) loads and fingerprints the files anew.
+
+    Raises
+    ------
+    BehaviorError
+        If a declared data file is missing or the model has no source file.
+    """
+    try:
+        return _MEMO[model]
+    except (KeyError, TypeError):
+        pass
+    fp = _fingerprint(model)
+    try:
+        _MEMO[model] = fp
+    except TypeError:  # not weak-referenceable: computed each time
+        pass
+    return fp
+
+
+def _fingerprint(model) -> str:
+    base, _, files = model_files(model)
+    h = hashlib.sha256()
+    h.update(str(getattr(model, "version", "")).encode("utf-8") + b"\0")
+    for path in files:
+        h.update(_relative(path, base).encode("utf-8") + b"\0")
+        h.update(hashlib.sha256(path.read_bytes()).digest())
+    return h.hexdigest()
