@@ -50,6 +50,16 @@ components:
 state_space: {max_events: 2}
 """
 
+GROUPS = """
+markovsys: 1
+name: groups
+components:
+  - {name: bus, modes: [{name: failed, rate: 1.0}]}
+  - {name: pump, count: 2, modes: [{name: failed, rate: 1.0}]}
+  - {name: valve, modes: [{name: stuck, rate: 1.0, repair_rate: 3.0}]}
+cascades: [{on: bus.failed, then: [pump.failed], probability: 0.5}]
+"""
+
 UNIT = """
 markovsys: 1
 name: unit
@@ -181,6 +191,13 @@ class TestSolveSymbolic:
         assert solved(TWO_REPAIRABLE, 5)[1].method == "product/laplace"
         assert solved(KING_AIR, 1)[1].method == "product/dag"
 
+    def test_product_of_groups_linked_inside_by_cascades(self):
+        # the numerical solver's split: a cascade links bus and pump, the valve is apart
+        chain, sol = solved(GROUPS, 7)
+        assert sol.method == "product/laplace"
+        num = ms.solve(chain, times=TIMES).probabilities
+        assert_rel(np.array([sol.evaluate(list(sol.probabilities), t) for t in TIMES]), num)
+
     def test_too_large_chain(self):
         text = "markovsys: 1\nname: big\ncomponents:\n" + "".join(
             f"  - {{name: c{i}, modes: [{{name: failed, rate: 1.0}}]}}\n" for i in range(6))
@@ -301,7 +318,7 @@ class TestClassesAndMetrics:
     def test_interval_averages(self):
         durations = [0.5, 2.0]
         avg = self.sol.interval_averages(durations)
-        want = ms.interval_averages(self.chain, durations)
+        want = ms.interval_averages(self.chain, durations).probabilities
         got = np.array([[float(self.sol.evaluate(e)) for e in row] for row in avg])
         assert_rel(got, want)
 
@@ -309,7 +326,7 @@ class TestClassesAndMetrics:
         durations, at_least = [0.5, 2.0], [80.0, 50.0]
         ea = self.sol.expected_availability(durations, list(self.g), at_least)
         assert ea.free_symbols <= set(self.sol.symbols)
-        want = ms.expected_availability(ms.interval_averages(self.chain, durations),
+        want = ms.expected_availability(ms.interval_averages(self.chain, durations).probabilities,
                                         durations, self.g, at_least)
         assert_rel(float(self.sol.evaluate(ea)), want)
         # its derivatives are closed forms too

@@ -75,8 +75,9 @@ import sympy
 from sympy import QQ
 from sympy.polys.matrices import DomainMatrix
 
-from ..chain.generator import Chain
+from ..chain.generator import Chain, build_chain
 from ..errors import SolverError
+from .numeric import product_obstacle, product_parts
 
 __all__ = [
     "SymbolicError",
@@ -150,7 +151,7 @@ class SymbolicSolution:
     method : str
         ``"dag"`` (topological integration, no repair), ``"laplace"`` (Laplace
         transform, repair), or ``"product/dag"``, ``"product/laplace"`` (a product of
-        independent components, each solved by that method).
+        independent groups of components, each solved by that method).
     conditions : tuple of sympy.Expr
         Expressions that must not vanish for the formulas to hold (denominators
         that can be zero at positive rates); usually empty.
@@ -1123,24 +1124,18 @@ def _solve_raw(chain, rates, ring, max_repair_states):
 
 
 def _independent_parts(chain):
-    """One chain per component when the chain is their product, else ``None``.
+    """``(part chain, columns of chain.space.counts)`` per independent group, or ``None``.
 
-    Without cascades, truncation or sequences, and starting from ``nominal``, the
-    components evolve independently, so ``p_state(t) = Π_c p_c(counts_c, t)``
-    (this is what makes repairable systems tractable: each component chain is
-    tiny, while the product has ``Π_c n_c`` states).
+    The split is the numerical solver's (:func:`markovsys.solvers.numeric.product_parts`):
+    when :func:`~markovsys.solvers.numeric.product_obstacle` finds none (aggregated
+    order, no truncation, start in ``nominal``, at least two groups of components
+    that no cascade links), the groups evolve independently, so
+    ``p_state(t) = Π_g p_g(counts_g, t)`` (this is what makes repairable systems
+    tractable: each part is tiny, while the product has ``Π_g n_g`` states).
     """
-    from dataclasses import replace
-
-    from ..chain.generator import build_chain
-
-    spec = chain.spec
-    if (len(spec.components) < 2 or spec.cascades or chain.truncated is not None
-            or spec.state_space.order != "aggregated" or chain.initial[0] != 1.0):
+    if product_obstacle(chain) is not None:
         return None
-    options = replace(spec.state_space, max_events=None)
-    return [build_chain(replace(spec, components=(c,), cascades=(), state_space=options))
-            for c in spec.components]
+    return [(build_chain(sub), cols) for sub, cols in product_parts(chain)]
 
 
 def _multiply(t1, t2):
@@ -1156,14 +1151,12 @@ def _multiply(t1, t2):
 
 def _solve_product(chain, parts, rates, ring, max_repair_states, simplify, groups):
     """Raw terms and expressions of a product chain from its components' solutions."""
-    solved, methods, offset, slices = [], set(), 0, []
-    for part in parts:
+    solved, methods, columns = [], set(), []
+    for part, cols in parts:
         raw, method = _solve_raw(part, rates, ring, max_repair_states)
         methods.add(method)
         index = {tuple(int(v) for v in row): i for i, row in enumerate(part.space.counts)}
-        width = part.space.counts.shape[1]
-        slices.append((offset, offset + width, index))
-        offset += width
+        columns.append((cols, index))
         if simplify:
             exprs = [_simplify_terms(tk, ring, T, groups) for tk in raw]
         else:
@@ -1172,8 +1165,8 @@ def _solve_product(chain, parts, rates, ring, max_repair_states, simplify, group
     raws, probs = [], []
     for row in chain.space.counts:
         acc, expr = None, sympy.Integer(1)
-        for (lo, hi, index), (raw, exprs) in zip(slices, solved):
-            i = index[tuple(int(v) for v in row[lo:hi])]
+        for (cols, index), (raw, exprs) in zip(columns, solved):
+            i = index[tuple(int(v) for v in row[cols])]
             acc = raw[i] if acc is None else _multiply(acc, raw[i])
             expr = expr * exprs[i]
         raws.append(acc)
