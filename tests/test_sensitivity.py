@@ -1,6 +1,7 @@
-"""Tests of markovsys.solvers.sensitivity: exact rate derivatives against closed forms (sympy) and
-finite differences, the three methods against each other, EG/EA sensitivities and the
-importance ranking on hand-checkable systems."""
+"""Tests of markovsys.solvers.sensitivity (exact rate derivatives of p(t) and interval averages
+against closed forms (sympy) and finite differences, the three methods against each other) and
+of markovsys.assessment.sensitivity (EG/EA sensitivities and the importance ranking on
+hand-checkable systems)."""
 
 import math
 
@@ -10,10 +11,11 @@ import sympy
 
 import markovsys as ms
 from markovsys.errors import SolverError
-from markovsys.solvers.sensitivity import (METHODS, availability_sensitivities, generator_derivative,
-                                   importance_ranking, interval_average_sensitivity,
-                                   perturbed_chain, probability_sensitivity, rate_parameters,
-                                   rate_sensitivities)
+from markovsys.assessment.sensitivity import (availability_sensitivities, importance_ranking,
+                                              rate_sensitivities)
+from markovsys.solvers.sensitivity import (METHODS, generator_derivative,
+                                           interval_average_sensitivity, perturbed_chain,
+                                           probability_sensitivity, rate_parameters)
 
 KING_AIR = """
 markovsys: 1
@@ -231,11 +233,12 @@ components: [{name: a, modes: [{name: failed, rate: 0.3, repair_rate: 1.7}]}]
             s = interval_average_sensitivity(chain, durations,
                                              rate_parameters(chain, include_repair=True), method)
             scale = max(1.0, float(np.abs(s.derivatives).max()))
-            np.testing.assert_allclose(s.probabilities, ms.interval_averages(chain, durations),
+            np.testing.assert_allclose(s.probabilities,
+                                       ms.interval_averages(chain, durations).probabilities,
                                        atol=1e-10)
             for k, par in enumerate(s.parameters):
                 fd = central_difference(chain, par,
-                                        lambda c: ms.interval_averages(c, durations))
+                                        lambda c: ms.interval_averages(c, durations).probabilities)
                 np.testing.assert_allclose(s.derivatives[k], fd, atol=3e-7 * scale, rtol=1e-5)
 
     def test_zero_duration_is_an_error(self):
@@ -269,7 +272,7 @@ components: [{name: a, modes: [{name: failed, rate: 0.01}]}]
         g = np.array([2000.0, 500.0, 1800.0, -1000.0, 1500.0, -1000.0, -200.0, -1000.0])
         sens = rate_sensitivities(chain, g, [8.0, 20000.0], averaged=True, perturbation=1e-3)
         for s in sens:
-            avg = ms.interval_averages(chain, [s.time])[0]
+            avg = ms.interval_averages(chain, [s.time]).probabilities[0]
             assert s.expected_performance == pytest.approx(float(avg @ g), rel=1e-12)
             # a tiny forward difference approaches the exact derivative
             assert s.deg_drate_fd == pytest.approx(s.deg_drate, rel=1e-3)
@@ -302,7 +305,7 @@ class TestAvailabilitySensitivities:
         params = rate_parameters(chain, include_repair=True)
         sens = availability_sensitivities(chain, [5.0, 20.0], g, [2.0, 1.0], parameters=params,
                                           perturbation=1e-6)
-        avg = ms.interval_averages(chain, [5.0, 20.0])
+        avg = ms.interval_averages(chain, [5.0, 20.0]).probabilities
         ea = ms.expected_availability(avg, [5.0, 20.0], g, [2.0, 1.0])
         for s in sens:
             assert s.expected_availability == pytest.approx(ea, rel=1e-12)
