@@ -5,7 +5,9 @@ how far to enumerate the state space, and the mission [Agte2010]_. It is parsed
 with a ``yaml.SafeLoader`` (YAML 1.2 booleans, so ``on`` stays a key), checked against the JSON Schema shipped in
 ``markovsys/spec/schema/spec-v1.json`` and then against the rules a schema cannot
 express (unique names, references in cascades, exactly one of ``rate`` and
-``mtbf``). Every error names the file, the line and column and the key path.
+``mtbf``, the ``study`` section's references and ranges, see
+:mod:`markovsys.spec.study`). Every error names the file, the line and column
+and the key path.
 
 The result is a tree of frozen dataclasses; rates are converted to rates per
 ``time_unit`` (``mtbf`` becomes ``1 / mtbf``).
@@ -23,7 +25,7 @@ import json
 import math
 import os
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from typing import Any, Mapping
 
@@ -31,6 +33,7 @@ import jsonschema
 import yaml
 
 from ..errors import SpecError
+from .study import StudyConfig, study_from_mapping
 
 __all__ = [
     "Mode",
@@ -191,8 +194,8 @@ class Spec:
     mission : Mission
     behavior : BehaviorSpec or None
     classes : tuple of ClassSpec
-    study : mapping or None
-        The raw ``study:`` section (interpreted by :mod:`markovsys.study`).
+    study : StudyConfig or None
+        The validated ``study:`` section (run by :mod:`markovsys.workflows.study`).
     source : str
         Path of the file (or ``<string>``).
     """
@@ -205,7 +208,7 @@ class Spec:
     mission: Mission = Mission()
     behavior: BehaviorSpec | None = None
     classes: tuple[ClassSpec, ...] = ()
-    study: Mapping[str, Any] | None = None
+    study: StudyConfig | None = None
     description: str = ""
     source: str = "<string>"
     _marks: Mapping[str, tuple[int, int]] = field(
@@ -259,8 +262,6 @@ class Spec:
         unknown = set(rates) - {m.key for m in self.modes}
         if unknown:
             raise KeyError(f"unknown modes: {sorted(unknown)}")
-        from dataclasses import replace
-
         comps = tuple(
             replace(
                 c,
@@ -450,11 +451,32 @@ def _path_str(parts) -> str:
     return path
 
 
+def _unknown_keys(err) -> list:
+    """The keys an ``additionalProperties: false`` error is about, in a stable order."""
+    allowed = set(err.schema.get("properties", {}))
+    if not isinstance(err.instance, dict):
+        return []
+    return sorted((k for k in err.instance if k not in allowed), key=str)
+
+
+def _schema_error_path(err) -> str:
+    """The key path an error is reported at: an unknown key's own path, else the value's."""
+    path = _path_str(err.absolute_path)
+    if err.validator == "additionalProperties" and _unknown_keys(err):
+        return _join(path, str(_unknown_keys(err)[0]))
+    return path
+
+
 def _describe_schema_error(err) -> str:
     v = err.validator
+    # a schema may say in words what a value must be ("x-expected"): that beats
+    # the generic wording for a wrong type, an empty value or a value not allowed
+    hint = err.schema.get("x-expected") if isinstance(err.schema, dict) else None
+    if hint and v in ("type", "minItems", "minLength", "enum"):
+        return f"expected {hint}, got {err.instance!r}"
     if v == "additionalProperties":
         allowed = sorted(err.schema.get("properties", {}))
-        extra = sorted(set(err.instance) - set(allowed)) if isinstance(err.instance, dict) else []
+        extra = _unknown_keys(err)
         return (f"unknown key{'s' if len(extra) > 1 else ''} {', '.join(map(repr, extra))}; "
                 f"allowed here: {', '.join(allowed)}")
     if v == "required":
@@ -486,6 +508,8 @@ def _describe_schema_error(err) -> str:
                 "with a digit)")
     if v == "minItems":
         return f"needs at least {err.validator_value} item(s)"
+    if v == "minLength":
+        return f"expected a non-empty string, got {err.instance!r}"
     if v == "oneOf":
         return ("expected a rule {metric: NAME, below|above|at_least|at_most: NUMBER}, "
                 f"or {{all: [rules]}}, or {{any: [rules]}}; got {err.instance!r}")
@@ -495,13 +519,75 @@ def _describe_schema_error(err) -> str:
 
 
 def spec_from_mapping(data: Any, source: str = "<mapping>", _marks=None) -> Spec:
-    """Validate an already-parsed spec (a mapping) and build the :class:`Spec`."""
-    marks = dict(_marks or {})
+    """Validate an already-parsed spec (a mapping) and build the :class:`Spec`.
 
+    First the JSON Schema (keys and types of every section), then, section by
+    section, the rules a schema cannot express; the first broken rule is raised.
+
+    Parameters
+    ----------
+    data : mapping
+        The spec as plain data (what ``yaml.safe_load`` gives).
+    source : str
+        Named in the errors.
+    _marks : mapping, optional
+        Line and column of each key path (given by :func:`loads_spec`).
+
+    Returns
+    -------
+    Spec
+
+    Raises
+    ------
+    SpecError
+        Naming the source, the key path and, with ``_marks``, line and column.
+
+    Examples
+    --------
+    >>> spec = spec_from_mapping({"markovsys": 1, "name": "d", "components": [
+    ...     {"name": "pump", "modes": [{"name": "failed", "rate": 0.01}]}],
+    ...     "study": {"metric": "g", "periods": [8]}})
+    >>> spec.study.periods, spec.study.loss_class
+    ((8.0,), None)
+    >>> spec_from_mapping({"markovsys": 1, "name": "d", "components": []}, source="d.yaml")
+    Traceback (most recent call last):
+    ...
+    markovsys.errors.SpecError: d.yaml: components: needs at least 1 item(s)
+    """
+    marks = dict(_marks or {})
+    fail = _failing(marks, source)
+    _check_schema(data, fail)
+    time_unit = data.get("time_unit", "h")
+    components = _components(data["components"], time_unit, fail)
+    behavior = _behavior(data.get("behavior"))
+    spec = Spec(
+        name=data["name"],
+        time_unit=time_unit,
+        components=components,
+        cascades=_cascades(data.get("cascades") or [], components, fail),
+        state_space=_state_space(data.get("state_space") or {}),
+        mission=_mission(data.get("mission") or {}, fail),
+        behavior=behavior,
+        classes=_classes(data.get("classes") or [], behavior, fail),
+        description=data.get("description", ""),
+        source=source,
+        _marks=marks,
+    )
+    if "study" in data:  # last: it refers to the modes and the classes
+        spec = replace(spec, study=study_from_mapping(data["study"], spec))
+    return spec
+
+
+def _failing(marks, source):
+    """``fail(path, message)``: raise a :class:`SpecError` at ``path`` of ``source``."""
     def fail(path, message):
         line, col = _locate(marks, path)
         raise SpecError(message, file=source, line=line, column=col, key_path=path or None)
+    return fail
 
+
+def _check_schema(data, fail) -> None:
+    """The JSON Schema, and the format version (the schema's ``1`` also accepts ``1.0``)."""
     if not isinstance(data, dict):
         fail("", f"expected a mapping at the top level, got {type(data).__name__}")
     errors = sorted(_validator().iter_errors(data),
@@ -514,78 +600,87 @@ def spec_from_mapping(data: Any, source: str = "<mapping>", _marks=None) -> Spec
             if sub.validator not in ("additionalProperties", "required", "minProperties",
                                      "maxProperties"):
                 err = sub
-        fail(_path_str(err.absolute_path), _describe_schema_error(err))
-
+        fail(_schema_error_path(err), _describe_schema_error(err))
     if type(data["markovsys"]) is not int:
         fail("markovsys", f"must be the integer 1, got {data['markovsys']!r}")
-    time_unit = data.get("time_unit", "h")
-    components = []
-    comp_names: dict[str, int] = {}
-    for ci, c in enumerate(data["components"]):
-        cpath = f"components[{ci}]"
-        if c["name"] in comp_names:
-            fail(f"{cpath}.name", f"duplicate component name {c['name']!r} (also "
-                                  f"components[{comp_names[c['name']]}])")
-        comp_names[c["name"]] = ci
-        modes = []
-        mode_names = set()
-        for mi, m in enumerate(c["modes"]):
-            mpath = f"{cpath}.modes[{mi}]"
-            if m["name"] in mode_names:
-                fail(f"{mpath}.name", f"duplicate mode name {m['name']!r} in component "
-                                      f"{c['name']!r}")
-            mode_names.add(m["name"])
-            has_rate, has_mtbf = "rate" in m, "mtbf" in m
-            if has_rate == has_mtbf:
-                fail(mpath, "give exactly one of 'rate' (per time unit) and 'mtbf' "
-                            f"(in {time_unit}); got {'both' if has_rate else 'neither'}")
-            for key in ("rate", "mtbf", "repair_rate"):
-                val = m.get(key)
-                try:
-                    ok = val is None or (math.isfinite(float(val)) and float(val) < 1e100)
-                except OverflowError:
-                    ok = False
-                if not ok:
-                    fail(f"{mpath}.{key}", f"must be a finite number below 1e100, got "
-                                           f"{str(val)[:40]}")
-            rate = float(m["rate"]) if has_rate else 1.0 / float(m["mtbf"])
-            if not (rate > 0 and math.isfinite(rate)):
-                fail(f"{mpath}.{'rate' if has_rate else 'mtbf'}",
-                     f"gives the rate {rate!r}; it must be finite and > 0")
-            rr = m.get("repair_rate")
-            modes.append(Mode(c["name"], m["name"], rate,
-                              float(rr) if rr is not None else None))
-        components.append(Component(c["name"], tuple(modes), int(c.get("count", 1)),
-                                    c.get("description", "")))
-    mode_keys = {f"{c.name}.{m.name}": c for c in components for m in c.modes}
 
+
+def _components(raw, time_unit, fail) -> tuple[Component, ...]:
+    components: list[Component] = []
+    for ci, c in enumerate(raw):
+        first = next((i for i, d in enumerate(components) if d.name == c["name"]), None)
+        if first is not None:
+            fail(f"components[{ci}].name", f"duplicate component name {c['name']!r} (also "
+                                           f"components[{first}])")
+        components.append(_component(c, f"components[{ci}]", time_unit, fail))
+    return tuple(components)
+
+
+def _component(c, cpath, time_unit, fail) -> Component:
+    modes = []
+    for mi, m in enumerate(c["modes"]):
+        mpath = f"{cpath}.modes[{mi}]"
+        if m["name"] in {x.name for x in modes}:
+            fail(f"{mpath}.name", f"duplicate mode name {m['name']!r} in component "
+                                  f"{c['name']!r}")
+        modes.append(_mode(c["name"], m, mpath, time_unit, fail))
+    return Component(c["name"], tuple(modes), int(c.get("count", 1)), c.get("description", ""))
+
+
+def _mode(component, m, mpath, time_unit, fail) -> Mode:
+    has_rate, has_mtbf = "rate" in m, "mtbf" in m
+    if has_rate == has_mtbf:
+        fail(mpath, "give exactly one of 'rate' (per time unit) and 'mtbf' "
+                    f"(in {time_unit}); got {'both' if has_rate else 'neither'}")
+    for key in ("rate", "mtbf", "repair_rate"):
+        val = m.get(key)
+        try:
+            ok = val is None or (math.isfinite(float(val)) and float(val) < 1e100)
+        except OverflowError:
+            ok = False
+        if not ok:
+            fail(f"{mpath}.{key}", f"must be a finite number below 1e100, got {str(val)[:40]}")
+    rate = float(m["rate"]) if has_rate else 1.0 / float(m["mtbf"])
+    if not (rate > 0 and math.isfinite(rate)):
+        fail(f"{mpath}.{'rate' if has_rate else 'mtbf'}",
+             f"gives the rate {rate!r}; it must be finite and > 0")
+    rr = m.get("repair_rate")
+    return Mode(component, m["name"], rate, float(rr) if rr is not None else None)
+
+
+def _cascades(raw, components, fail) -> tuple[Cascade, ...]:
+    mode_keys = {f"{c.name}.{m.name}": c for c in components for m in c.modes}
+    defined = ", ".join(sorted(mode_keys))
     cascades = []
-    for ki, k in enumerate(data.get("cascades", []) or []):
+    for ki, k in enumerate(raw):
         kpath = f"cascades[{ki}]"
         if k["on"] not in mode_keys:
             fail(f"{kpath}.on", f"refers to the undefined mode {k['on']!r}; defined modes: "
-                                f"{', '.join(sorted(mode_keys))}")
+                                f"{defined}")
         targets = []
         for ti, t in enumerate(k["then"]):
             ref, _, units = t.partition("*")
             if ref not in mode_keys:
                 fail(f"{kpath}.then[{ti}]", f"refers to the undefined mode {ref!r}; defined "
-                                            f"modes: {', '.join(sorted(mode_keys))}")
+                                            f"modes: {defined}")
             n = None if units == "all" else (int(units) if units else 1)
             if n is not None and n > mode_keys[ref].count:
                 fail(f"{kpath}.then[{ti}]", f"asks for {n} units of {ref!r}, which has only "
                                             f"{mode_keys[ref].count}")
             targets.append(CascadeTarget(ref, n))
         cascades.append(Cascade(k["on"], tuple(targets), float(k.get("probability", 1.0))))
+    return tuple(cascades)
 
-    ss = data.get("state_space", {}) or {}
-    state_space = StateSpaceOptions(
+
+def _state_space(ss) -> StateSpaceOptions:
+    return StateSpaceOptions(
         max_events=ss.get("max_events"),
         order=ss.get("order", "aggregated"),
         max_states=int(ss.get("max_states", StateSpaceOptions.max_states)),
     )
 
-    ms = data.get("mission", {}) or {}
+
+def _mission(ms, fail) -> Mission:
     times = tuple(float(t) for t in ms.get("times", []))
     for ti, t in enumerate(times):
         if not math.isfinite(t):
@@ -594,44 +689,30 @@ def spec_from_mapping(data: Any, source: str = "<mapping>", _marks=None) -> Spec
         Interval(float(iv["duration"]), iv["metric"], float(iv["at_least"]), iv.get("name", ""))
         for iv in ms.get("intervals", [])
     )
-    mission = Mission(times, intervals)
+    return Mission(times, intervals)
 
-    behavior = None
-    if "behavior" in data:
-        b = data["behavior"]
-        behavior = BehaviorSpec(b["model"], dict(b.get("options", {})),
-                                dict(b.get("design", {})), b.get("timeout_s"))
 
+def _behavior(b) -> BehaviorSpec | None:
+    if b is None:
+        return None
+    return BehaviorSpec(b["model"], dict(b.get("options", {})), dict(b.get("design", {})),
+                        b.get("timeout_s"))
+
+
+def _classes(raw, behavior, fail) -> tuple[ClassSpec, ...]:
     classes = []
-    class_names = set()
-    for qi, q in enumerate(data.get("classes", []) or []):
+    for qi, q in enumerate(raw):
         qpath = f"classes[{qi}]"
-        if q["name"] in class_names:
+        if q["name"] in {c.name for c in classes}:
             fail(f"{qpath}.name", f"duplicate class name {q['name']!r}")
         if q["name"] == "unknown":
             fail(f"{qpath}.name", "'unknown' is reserved for states whose evaluation failed")
-        class_names.add(q["name"])
-        last = qi == len(data["classes"]) - 1
-        if q.get("when") is None and not last:
+        if q.get("when") is None and qi != len(raw) - 1:
             fail(qpath, "only the last class may omit 'when' (it is the default class)")
         classes.append(ClassSpec(q["name"], q.get("when"), q.get("description", "")))
     if classes and behavior is None:
         fail("classes", "classes need a 'behavior' section that gives the metrics they test")
-
-    return Spec(
-        name=data["name"],
-        time_unit=time_unit,
-        components=tuple(components),
-        cascades=tuple(cascades),
-        state_space=state_space,
-        mission=mission,
-        behavior=behavior,
-        classes=tuple(classes),
-        study=data.get("study"),
-        description=data.get("description", ""),
-        source=source,
-        _marks=marks,
-    )
+    return tuple(classes)
 
 
 def _locate(marks, path):

@@ -1,4 +1,4 @@
-# expect: components[0].modes[0]: unknown key 'rat'
+# expect: components[0].modes[0].rat: unknown key 'rat'
 markovsys: 1
 name: t
 components:

@@ -1,0 +1,323 @@
+"""The ``study:`` section of a spec: its typed records and the checks a schema cannot make.
+
+The JSON Schema (``markovsys/spec/schema/spec-v1.json``, ``$defs/study``) checks
+the keys and the types of the section, as for every other section. What needs
+the rest of the spec or compares values is checked here, while the spec is
+loaded (:func:`markovsys.spec.spec_from_mapping` calls :func:`study_from_mapping`):
+
+* every period is finite, and the periods are distinct (``> 0`` is in the schema);
+* ``rate_perturbation`` is finite, non-zero and ``> -1``;
+* every entry of ``rates`` is a mode key ``component.mode`` of the spec, or
+  ``component.mode:repair`` of a mode with a repair rate;
+* ``loss_class`` is one of the spec's classes; its default is ``system_loss``
+  if there is such a class, else the first class, else ``None``;
+* every design variable has finite ``low < high`` and ``low <= baseline <= high``;
+* ``plots.series.designs`` (default ``[baseline]``) names designs of the
+  study: ``baseline``, ``<variable>-low``, ``<variable>-high``.
+
+Every error is a :class:`~markovsys.errors.SpecError` naming file, line,
+column and key path. :mod:`markovsys.workflows.study` runs the study this section describes.
+
+Examples
+--------
+>>> import markovsys as ms
+>>> spec = ms.loads_spec('''
+... markovsys: 1
+... name: s
+... components: [{name: a, modes: [{name: failed, rate: 0.01}]}]
+... study:
+...   metric: g
+...   periods: [10, 100]
+...   variables: {x: {low: 0.9, baseline: 1.0, high: 1.1}}
+... ''')
+>>> spec.study.periods
+(10.0, 100.0)
+>>> spec.study.variables[0]
+DesignVariable(name='x', low=0.9, baseline=1.0, high=1.1, label='')
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Mapping
+
+from ..errors import SpecError
+
+if TYPE_CHECKING:  # the spec layer's loader imports this module, not the reverse
+    from .load import Spec
+
+__all__ = ["BASELINE", "DesignVariable", "SeriesPlot", "StudyConfig", "study_config",
+           "study_from_mapping", "design_names"]
+
+#: The name of the design that has every variable at its baseline value.
+BASELINE = "baseline"
+
+
+@dataclass(frozen=True)
+class DesignVariable:
+    """One design variable of the study: its low, baseline and high values.
+
+    Attributes
+    ----------
+    name : str
+        The key the behavioural model reads in ``design`` (with its unit, e.g.
+        ``wing_area_ft2``).
+    low, baseline, high : float
+        ``low < high`` and ``low <= baseline <= high``.
+    label : str
+        For tables and plots (default: the name).
+
+    Examples
+    --------
+    >>> DesignVariable("wing_area_ft2", 272.7, 303.0, 333.3).title
+    'wing_area_ft2'
+    >>> DesignVariable("s", 0.0, 4.0, 15.0, "wing sweep [deg]").title
+    'wing sweep [deg]'
+    """
+
+    name: str
+    low: float
+    baseline: float
+    high: float
+    label: str = ""
+
+    @property
+    def title(self) -> str:
+        """The label, or the name."""
+        return self.label or self.name
+
+
+@dataclass(frozen=True)
+class SeriesPlot:
+    """Which behavioural time series to plot (``study.plots.series``).
+
+    Attributes
+    ----------
+    states : tuple of str
+        State labels (``nominal``, ``left_engine.failed``, ...).
+    designs : tuple of str
+        Design names (``baseline``, ``<variable>-low``, ``<variable>-high``).
+    x : str or None
+        The series on the x axis.
+    y : tuple of str or None
+        The series to plot against it (``None``: all).
+    options : mapping
+        Merged into ``behavior.options`` for these runs only.
+    """
+
+    states: tuple[str, ...]
+    designs: tuple[str, ...]
+    x: str | None = None
+    y: tuple[str, ...] | None = None
+    options: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """The validated ``study:`` section of a spec (``Spec.study``).
+
+    Attributes
+    ----------
+    metric : str
+        The metric whose expectation EG is differentiated.
+    periods : tuple of float
+        Distinct periods > 0, in the spec's ``time_unit``.
+    variables : tuple of DesignVariable
+        In spec order (may be empty: a rates-only study).
+    probabilities : {"end", "average"}
+        Class probabilities at the end of each period, or averaged over it.
+    rate_perturbation : float
+        Relative step of the forward difference beside the exact rate derivative.
+    rates : tuple of str or None
+        The rates to differentiate against (``None``: every rate).
+    loss_class : str or None
+        The class whose probability ranks the failure modes.
+    scatter_x : str or None
+        The metric on the x axis of the per-state scatter.
+    series : SeriesPlot or None
+        Time series to plot.
+    """
+
+    metric: str
+    periods: tuple[float, ...]
+    variables: tuple[DesignVariable, ...] = ()
+    probabilities: str = "end"
+    rate_perturbation: float = 0.10
+    rates: tuple[str, ...] | None = None
+    loss_class: str | None = None
+    scatter_x: str | None = None
+    series: SeriesPlot | None = None
+
+
+def study_config(spec: "Spec") -> StudyConfig:
+    """The validated ``study:`` section of ``spec``, which a study needs.
+
+    Parameters
+    ----------
+    spec : Spec
+
+    Returns
+    -------
+    StudyConfig
+        ``spec.study`` (validated when the spec was loaded).
+
+    Raises
+    ------
+    SpecError
+        If the spec has no ``study`` section.
+
+    Examples
+    --------
+    >>> import markovsys as ms
+    >>> text = '''
+    ... markovsys: 1
+    ... name: s
+    ... components: [{name: a, modes: [{name: failed, rate: 0.01}]}]
+    ... '''
+    >>> study_config(ms.loads_spec(text + "study: {metric: g, periods: [8]}")).metric
+    'g'
+    >>> study_config(ms.loads_spec(text, source="s.yaml"))
+    Traceback (most recent call last):
+    ...
+    markovsys.errors.SpecError: s.yaml: the spec has no 'study' section; add one ...
+    """
+    if spec.study is None:
+        raise SpecError("the spec has no 'study' section; add one with at least 'metric' and "
+                        "'periods' (see markovsys.workflows.study)", file=spec.source)
+    return spec.study
+
+
+def design_names(variables) -> tuple[str, ...]:
+    """The names of the designs of a study: ``baseline``, then ``<name>-low``, ``<name>-high``.
+
+    Examples
+    --------
+    >>> design_names([DesignVariable("x", 1, 2, 3), DesignVariable("y", 1, 2, 3)])
+    ('baseline', 'x-low', 'x-high', 'y-low', 'y-high')
+    """
+    return (BASELINE,) + tuple(f"{v.name}-{level}" for v in variables for level in ("low", "high"))
+
+
+def study_from_mapping(raw: Mapping[str, Any], spec: "Spec") -> StudyConfig:
+    """Build the :class:`StudyConfig` of a schema-valid ``study:`` mapping.
+
+    Parameters
+    ----------
+    raw : mapping
+        The ``study`` section as parsed, already checked against the JSON
+        Schema (``$defs/study``): the keys and types are right.
+    spec : Spec
+        The rest of the spec (its modes and classes are referred to, its
+        source positions locate the errors).
+
+    Returns
+    -------
+    StudyConfig
+
+    Raises
+    ------
+    SpecError
+        At the file, line and key path of the first value that breaks a rule
+        of the module notes.
+
+    Examples
+    --------
+    >>> import markovsys as ms
+    >>> spec = ms.loads_spec('''
+    ... markovsys: 1
+    ... name: s
+    ... components: [{name: a, modes: [{name: failed, rate: 0.01, repair_rate: 1}]}]
+    ... ''')
+    >>> study_from_mapping({"metric": "g", "periods": [1], "rates": "a.failed:repair"},
+    ...                    spec).rates
+    ('a.failed:repair',)
+    >>> study_from_mapping({"metric": "g", "periods": [1, 1.0]}, spec)
+    Traceback (most recent call last):
+    ...
+    markovsys.errors.SpecError: <string>:2:1: study.periods: periods must be distinct, got [1, 1.0]
+    """
+    periods = _periods(spec, raw["periods"])
+    delta = _finite(spec, "study.rate_perturbation", raw.get("rate_perturbation", 0.10))
+    if not (delta != 0 and delta > -1):
+        raise spec.error("study.rate_perturbation", f"must be non-zero and > -1 (0.1 for +10 %), "
+                                                    f"got {delta!r}")
+    rates = _rates(spec, raw["rates"]) if "rates" in raw else None
+    variables = tuple(_variable(spec, name, v)
+                      for name, v in (raw.get("variables") or {}).items())
+    plots = raw.get("plots") or {}
+    series = None
+    if plots.get("series") is not None:
+        series = _series(spec, plots["series"], design_names(variables))
+    return StudyConfig(raw["metric"], periods, variables, raw.get("probabilities", "end"),
+                       delta, rates, _loss_class(spec, raw.get("loss_class")),
+                       plots.get("scatter_x"), series)
+
+
+def _finite(spec, path, value) -> float:
+    try:
+        v = float(value)
+    except OverflowError:  # an integer beyond the float range
+        v = math.inf
+    if not math.isfinite(v):
+        raise spec.error(path, f"expected a finite number, got {str(value)[:40]}")
+    return v
+
+
+def _names(value) -> tuple[str, ...]:
+    """A schema-valid name or list of names, as a tuple."""
+    return (value,) if isinstance(value, str) else tuple(value)
+
+
+def _periods(spec, raw) -> tuple[float, ...]:
+    periods = tuple(_finite(spec, f"study.periods[{i}]", t) for i, t in enumerate(raw))
+    if len(set(periods)) != len(periods):
+        raise spec.error("study.periods", f"periods must be distinct, got {raw!r}")
+    return periods
+
+
+def _rates(spec, raw) -> tuple[str, ...]:
+    rates = _names(raw)
+    valid = [m.key for m in spec.modes] + [m.key + ":repair" for m in spec.modes
+                                             if m.repair_rate_per_time_unit]
+    for i, r in enumerate(rates):
+        if r not in valid:
+            path = "study.rates" if isinstance(raw, str) else f"study.rates[{i}]"
+            raise spec.error(path, f"{r!r} is not a rate of the spec; valid: {', '.join(valid)}")
+    return rates
+
+
+def _loss_class(spec, loss) -> str | None:
+    names = [c.name for c in spec.classes]
+    if loss is not None:
+        if loss not in names:
+            raise spec.error("study.loss_class", f"no class {loss!r}; classes: "
+                                                 f"{', '.join(names) or 'none (add classes:)'}")
+        return loss
+    if "system_loss" in names:
+        return "system_loss"
+    return names[0] if names else None
+
+
+def _variable(spec, name, raw) -> DesignVariable:
+    path = f"study.variables.{name}"
+    lo, mid, hi = (_finite(spec, f"{path}.{k}", raw[k]) for k in ("low", "baseline", "high"))
+    if not lo < hi:
+        raise spec.error(f"{path}.high", f"high ({hi:g}) must be greater than low ({lo:g})")
+    if not lo <= mid <= hi:
+        raise spec.error(f"{path}.baseline", f"baseline ({mid:g}) must lie between low "
+                                             f"({lo:g}) and high ({hi:g})")
+    return DesignVariable(name, lo, mid, hi, raw.get("label", ""))
+
+
+def _series(spec, raw, known) -> SeriesPlot:
+    path = "study.plots.series"
+    designs = _names(raw.get("designs", [BASELINE]))
+    for i, d in enumerate(designs):
+        if d not in known:
+            where = f"{path}.designs" if isinstance(raw.get("designs"), str) else \
+                f"{path}.designs[{i}]"
+            raise spec.error(where, f"no design {d!r}; designs: {', '.join(known)}")
+    y = _names(raw["y"]) if "y" in raw else None
+    return SeriesPlot(_names(raw["states"]), designs, raw.get("x"), y,
+                      dict(raw.get("options") or {}))
