@@ -1,8 +1,11 @@
-"""Tests of markovsys.spec: loading, defaults, and the malformed-spec corpus."""
+"""Tests of markovsys.spec: loading, defaults, the study section, and the malformed-spec corpus."""
 
+import dataclasses
 import pathlib
+import re
 import subprocess
 import sys
+import textwrap
 
 import pytest
 
@@ -30,7 +33,7 @@ def check_like_validate(path):
 
         spec_model(spec)
     if spec.study is not None:
-        from markovsys.study import study_config
+        from markovsys.spec import study_config
 
         study_config(spec)
 
@@ -149,3 +152,255 @@ class TestSchema:
             assert f"`{key}`" in readme, f"README does not document top-level key {key!r}"
         for key in schema["$defs"]["mode"]["properties"]:
             assert f"`{key}`" in readme, f"README does not document mode key {key!r}"
+
+    def test_schema_is_valid_draft_2020_12(self):
+        import jsonschema
+
+        from markovsys.spec import spec_schema
+
+        jsonschema.Draft202012Validator.check_schema(spec_schema())
+
+    def test_readme_study_section_documents_every_study_key(self):
+        from markovsys.spec import spec_schema
+
+        defs = spec_schema()["$defs"]
+        readme = (ROOT / "README.md").read_text()
+        section = readme.split("**Study.**", 1)[1].split("\n## ", 1)[0]
+        keys = (set(defs["study"]["properties"]) | set(defs["study"]["properties"]["plots"]
+                ["properties"]) | set(defs["design_variable"]["properties"])
+                | set(defs["series_plot"]["properties"]))
+        for key in sorted(keys):
+            assert re.search(rf"\b{key}\b", section), f"README 'Study' lacks {key!r}"
+
+
+# A spec with a repairable mode and classes; its 'study:' key is on line 10, so
+# row r of a study section (0-based) is on line 11 + r.
+STUDY_BASE = """\
+markovsys: 1
+name: s
+components:
+  - {name: a, modes: [{name: failed, rate: 1.0e-3}]}
+  - {name: b, modes: [{name: failed, rate: 5.0e-4, repair_rate: 0.01}]}
+behavior: {model: table, options: {default: {g: 1}}}
+classes:
+  - {name: system_loss, when: {metric: g, below: 0.5}}
+  - {name: operational}
+study:
+"""
+STUDY_LINE = 10
+MIN = "metric: g\nperiods: [8]\n"
+
+
+def study_spec(section, base=STUDY_BASE):
+    """Load ``base`` with ``section`` (YAML, unindented) as its study section."""
+    text = base + textwrap.indent(textwrap.dedent(section).strip("\n"), "  ") + "\n"
+    return ms.loads_spec(text, source="test.yaml")
+
+
+class TestStudySection:
+    """``study:`` is checked when the spec is loaded: schema, then the cross-checks."""
+
+    def test_minimal_section_and_defaults(self):
+        from markovsys.spec import StudyConfig
+
+        cfg = study_spec(MIN).study
+        assert cfg == StudyConfig("g", (8.0,), loss_class="system_loss")
+        assert (cfg.variables, cfg.probabilities, cfg.rate_perturbation) == ((), "end", 0.1)
+        assert (cfg.rates, cfg.scatter_x, cfg.series) == (None, None, None)
+
+    def test_loss_class_defaults_to_system_loss_else_the_first_class_else_none(self):
+        second = STUDY_BASE.replace("classes:\n", "classes:\n  - {name: crash, when: "
+                                    "{metric: g, below: 0.1}}\n")
+        assert study_spec(MIN, base=second).study.loss_class == "system_loss"
+        first = STUDY_BASE.replace("system_loss", "crash")
+        assert study_spec(MIN, base=first).study.loss_class == "crash"
+        no_classes = STUDY_BASE.split("classes:")[0] + "study:\n"
+        assert study_spec(MIN, base=no_classes).study.loss_class is None
+
+    def test_full_section(self):
+        from markovsys.spec import DesignVariable, SeriesPlot
+
+        cfg = study_spec(MIN + textwrap.dedent("""
+            probabilities: average
+            rate_perturbation: -0.1
+            rates: [a.failed, "b.failed:repair"]
+            loss_class: operational
+            variables:
+              x: {low: 0.9, baseline: 1.0, high: 1.1, label: "x [-]"}
+              y: {low: 1, baseline: 1, high: 3}
+            plots:
+              scatter_x: g
+              series:
+                states: [nominal, a.failed]
+                designs: [baseline, x-high, y-low]
+                x: t
+                y: g
+                options: {series: true}
+        """)).study
+        assert (cfg.probabilities, cfg.rate_perturbation) == ("average", -0.1)
+        assert cfg.rates == ("a.failed", "b.failed:repair")
+        assert cfg.loss_class == "operational"
+        assert cfg.variables == (DesignVariable("x", 0.9, 1.0, 1.1, "x [-]"),
+                                 DesignVariable("y", 1.0, 1.0, 3.0))
+        assert cfg.scatter_x == "g"
+        assert cfg.series == SeriesPlot(("nominal", "a.failed"), ("baseline", "x-high", "y-low"),
+                                        "t", ("g",), {"series": True})
+
+    def test_single_names_and_empty_parts(self):
+        cfg = study_spec(MIN + textwrap.dedent("""
+            rates: b.failed
+            variables:
+            plots:
+              series: {states: nominal, designs: baseline, options: }
+        """)).study
+        assert cfg.rates == ("b.failed",)
+        assert cfg.variables == ()
+        assert (cfg.series.states, cfg.series.designs) == (("nominal",), ("baseline",))
+        assert (cfg.series.x, cfg.series.y, cfg.series.options) == (None, None, {})
+        assert study_spec(MIN + "plots:").study.series is None
+        assert study_spec(MIN + "plots: {series: {states: [nominal]}}").study.series.designs \
+            == ("baseline",)
+
+    def test_king_air_study(self):
+        cfg = ms.load_spec(ROOT / "specs" / "king-air-200.yaml").study
+        assert cfg.metric == "ps_ft_min" and cfg.periods == (8.0, 20000.0)
+        assert len(cfg.variables) == 11 and cfg.variables[-1].title == "wing sweep [deg]"
+        assert cfg.series.designs == ("baseline", "vtail_area_ft2-low")
+
+    def test_records_are_frozen(self):
+        cfg = study_spec(MIN + "variables: {x: {low: 1, baseline: 2, high: 3}}\n"
+                               "plots: {series: {states: [nominal]}}").study
+        for record, name in ((cfg, "metric"), (cfg.variables[0], "low"), (cfg.series, "x")):
+            with pytest.raises(dataclasses.FrozenInstanceError):
+                setattr(record, name, None)
+
+    def test_study_config_returns_the_section_or_says_it_is_missing(self):
+        from markovsys.spec import study_config
+
+        spec = study_spec(MIN)
+        assert study_config(spec) is spec.study
+        with pytest.raises(ms.SpecError, match="the spec has no 'study' section; add one") as e:
+            study_config(ms.loads_spec(STUDY_BASE.replace("study:\n", ""), source="n.yaml"))
+        assert e.value.file == "n.yaml"
+
+    def test_replace_keeps_the_study(self):
+        spec = study_spec(MIN)
+        assert dataclasses.replace(spec, behavior=None).study is spec.study
+        assert spec.with_rates({"a.failed": 1.0}).study is spec.study
+
+    def test_whole_section_of_the_wrong_type(self):
+        for value in ("[1]", ""):
+            with pytest.raises(ms.SpecError, match="expected object, got") as e:
+                ms.loads_spec(STUDY_BASE.replace("study:", "study: " + value))
+            assert (e.value.key_path, e.value.line) == ("study", STUDY_LINE)
+
+    # (section, key path, row of the reported line in the section (-1: 'study:'), message)
+    ERRORS = [
+        # unknown keys, at the key itself
+        (MIN + "bogus: 1", "study.bogus", 2, "unknown key 'bogus'; allowed here: loss_class, "
+         "metric, periods, plots, probabilities, rate_perturbation, rates, variables"),
+        (MIN + "variables:\n  x: {low: 1, baseline: 2, high: 3}\n  y:\n    low: 1\n"
+         "    baseline: 2\n    high: 3\n    mid: 3", "study.variables.y.mid", 8,
+         "unknown key 'mid'; allowed here: baseline, high, label, low"),
+        (MIN + "plots:\n  scatter: g", "study.plots.scatter", 3,
+         "unknown key 'scatter'; allowed here: scatter_x, series"),
+        (MIN + "plots:\n  series:\n    states: [nominal]\n    z: 1", "study.plots.series.z",
+         5, "unknown key 'z'; allowed here: designs, options, states, x, y"),
+        # metric and periods
+        ("periods: [8]", "study", -1, "'metric' is required but missing"),
+        ("metric: g", "study", -1, "'periods' is required but missing"),
+        ("metric: 3\nperiods: [8]", "study.metric", 0, "expected a metric name, got 3"),
+        ("metric: ''\nperiods: [8]", "study.metric", 0, "expected a metric name, got ''"),
+        ("metric: g\nperiods: 8", "study.periods", 1,
+         "expected a non-empty list of times in the spec's time_unit, got 8"),
+        ("metric: g\nperiods: []", "study.periods", 1, "expected a non-empty list of times"),
+        ("metric: g\nperiods: [x]", "study.periods[0]", 1, "expected a finite number, got 'x'"),
+        ("metric: g\nperiods:\n  - 8\n  - -1", "study.periods[1]", 3, "must be > 0, got -1"),
+        ("metric: g\nperiods: [8, .inf]", "study.periods[1]", 1,
+         "expected a finite number, got inf"),
+        ("metric: g\nperiods: [8, 20, 8.0]", "study.periods", 1,
+         "periods must be distinct, got [8, 20, 8.0]"),
+        # probabilities, rate_perturbation
+        (MIN + "probabilities: mean", "study.probabilities", 2,
+         "expected 'end' (p at the end of the period) or 'average' (mean of p over it), "
+         "got 'mean'"),
+        (MIN + "rate_perturbation: 0", "study.rate_perturbation", 2,
+         "must be non-zero and > -1 (0.1 for +10 %), got 0.0"),
+        (MIN + "rate_perturbation: -1", "study.rate_perturbation", 2, "non-zero and > -1"),
+        (MIN + "rate_perturbation: ten", "study.rate_perturbation", 2,
+         "expected a finite number, got 'ten'"),
+        (MIN + "rate_perturbation: 1e400", "study.rate_perturbation", 2,
+         "expected a finite number, got inf"),
+        # rates
+        (MIN + "rates: [a.failed, a.broken]", "study.rates[1]", 2,
+         "'a.broken' is not a rate of the spec; valid: a.failed, b.failed, b.failed:repair"),
+        (MIN + "rates: ['a.failed:repair']", "study.rates[0]", 2,
+         "'a.failed:repair' is not a rate of the spec"),
+        (MIN + "rates: a.broken", "study.rates", 2, "'a.broken' is not a rate of the spec"),
+        (MIN + "rates: []", "study.rates", 2, "expected a non-empty list of mode keys"),
+        (MIN + "rates: [a.failed, 3]", "study.rates[1]", 2,
+         "expected a mode key 'component.mode', got 3"),
+        # loss_class
+        (MIN + "loss_class: crash", "study.loss_class", 2,
+         "no class 'crash'; classes: system_loss, operational"),
+        (MIN + "loss_class: 3", "study.loss_class", 2, "expected a class name, got 3"),
+        # variables
+        (MIN + "variables: [x]", "study.variables", 2,
+         "expected a mapping of design variable names to {low, baseline, high}"),
+        (MIN + "variables:\n  1: {low: 1, baseline: 2, high: 3}", "study.variables", 2,
+         "expected a variable name, got 1"),
+        (MIN + "variables:\n  x: 3", "study.variables.x", 3,
+         "expected a mapping {low, baseline, high, label}, got 3"),
+        (MIN + "variables:\n  x: {low: 1, high: 2}", "study.variables.x", 3,
+         "'baseline' is required but missing"),
+        (MIN + "variables:\n  x: {low: x, baseline: 1, high: 2}", "study.variables.x.low", 3,
+         "expected a finite number, got 'x'"),
+        (MIN + "variables:\n  x: {low: 1, baseline: 1, high: .inf}", "study.variables.x.high",
+         3, "expected a finite number, got inf"),
+        (MIN + "variables:\n  x: {low: 1, baseline: 1, high: 1" + "0" * 400 + "}",
+         "study.variables.x.high", 3, "expected a finite number, got 1000"),
+        (MIN + "variables:\n  x: {low: 2, baseline: 2, high: 1}", "study.variables.x.high", 3,
+         "high (1) must be greater than low (2)"),
+        (MIN + "variables:\n  x:\n    low: 2\n    baseline: 2\n    high: 2",
+         "study.variables.x.high", 6, "high (2) must be greater than low (2)"),
+        (MIN + "variables:\n  x:\n    low: 1\n    baseline: 3\n    high: 2",
+         "study.variables.x.baseline", 5, "baseline (3) must lie between low (1) and high (2)"),
+        (MIN + "variables:\n  x: {low: 1, baseline: 0.5, high: 2}", "study.variables.x.baseline",
+         3, "baseline (0.5) must lie between low (1) and high (2)"),
+        (MIN + "variables:\n  x: {low: 1, baseline: 1, high: 2, label: 3}",
+         "study.variables.x.label", 3, "expected string, got int 3"),
+        # plots
+        (MIN + "plots: [g]", "study.plots", 2, "expected object or null, got list ['g']"),
+        (MIN + "plots: {scatter_x: 3}", "study.plots.scatter_x", 2,
+         "expected a metric name, got 3"),
+        (MIN + "plots:\n  series:\n    designs: [baseline]", "study.plots.series", 3,
+         "'states' is required but missing"),
+        (MIN + "plots:\n  series: [nominal]", "study.plots.series", 3,
+         "expected a mapping {states, designs, x, y, options}, got ['nominal']"),
+        (MIN + "plots:\n  series:\n    states: []", "study.plots.series.states", 4,
+         "expected a non-empty list of state labels, got []"),
+        (MIN + "plots:\n  series:\n    states: [nominal]\n    designs: [x-low]",
+         "study.plots.series.designs[0]", 5, "no design 'x-low'; designs: baseline"),
+        (MIN + "variables: {x: {low: 1, baseline: 2, high: 3}}\nplots:\n  series:\n"
+         "    states: [nominal]\n    designs: [baseline, x-mid]",
+         "study.plots.series.designs[1]", 6,
+         "no design 'x-mid'; designs: baseline, x-low, x-high"),
+        (MIN + "plots:\n  series:\n    states: [nominal]\n    designs: x-low",
+         "study.plots.series.designs", 5, "no design 'x-low'"),
+        (MIN + "plots:\n  series:\n    states: [nominal]\n    x: 3", "study.plots.series.x",
+         5, "expected a series name, got 3"),
+        (MIN + "plots:\n  series:\n    states: [nominal]\n    y: []", "study.plots.series.y",
+         5, "expected a non-empty list of series names, got []"),
+        (MIN + "plots:\n  series:\n    states: [nominal]\n    options: [1]",
+         "study.plots.series.options", 5, "expected a mapping of behavior options, got [1]"),
+    ]
+
+    @pytest.mark.parametrize("section, path, row, message", ERRORS,
+                             ids=[f"{i}-{e[1]}" for i, e in enumerate(ERRORS)])
+    def test_error_names_file_line_and_key(self, section, path, row, message):
+        with pytest.raises(ms.SpecError) as info:
+            study_spec(section)
+        err = info.value
+        assert message in err.message
+        assert (err.file, err.key_path, err.line) == ("test.yaml", path, STUDY_LINE + 1 + row)
+        assert str(err).startswith(f"test.yaml:{err.line}:{err.column}: {path}: ")
