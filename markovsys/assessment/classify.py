@@ -37,6 +37,7 @@ import operator
 from typing import Any, Iterator, Mapping, Sequence
 
 from ..labels import TRUNCATED, UNKNOWN
+from ..spec.uses import metric_uses, rule_metrics
 
 __all__ = ["UNKNOWN", "TRUNCATED", "UNCLASSIFIED", "EVALUATED", "classify", "rule_holds",
            "rule_metrics", "class_names", "check_metrics"]
@@ -90,31 +91,6 @@ def _holds(rule, metrics) -> bool:
     return bool(_COMPARE[op](float(metrics[name]), float(bound)))
 
 
-def _leaves(rule, path) -> Iterator[tuple[str, str]]:
-    for combo in ("all", "any"):
-        if combo in rule:
-            for i, r in enumerate(rule[combo]):
-                yield from _leaves(r, f"{path}.{combo}[{i}]")
-            return
-    yield f"{path}.metric", rule["metric"]
-
-
-def rule_metrics(classes: Sequence, prefix: str = "classes") -> list[tuple[str, str]]:
-    """Every metric the rules test, as ``(key path, metric)`` in spec order.
-
-    Examples
-    --------
-    >>> from markovsys.spec.load import ClassSpec
-    >>> rule_metrics([ClassSpec("x", {"any": [{"metric": "a", "below": 1}]}), ClassSpec("y")])
-    [('classes[0].when.any[0].metric', 'a')]
-    """
-    out = []
-    for i, c in enumerate(classes):
-        if c.when is not None:
-            out.extend(_leaves(c.when, f"{prefix}[{i}].when"))
-    return out
-
-
 def class_names(classes: Sequence) -> list[str]:
     """Names of the classes reported for a spec, in order, reserved ones last."""
     names = [c.name for c in classes] if classes else [EVALUATED]
@@ -166,10 +142,7 @@ def check_metrics(spec, returned: set[str], model_name: str) -> None:
     """
     if not returned:
         return
-    uses = rule_metrics(spec.classes)
-    uses += [(f"mission.intervals[{i}].metric", iv.metric)
-             for i, iv in enumerate(spec.mission.intervals)]
-    for path, metric in uses:
+    for path, metric in metric_uses(spec, study=False):
         if metric not in returned:
             raise spec.error(path, f"metric {metric!r} is not returned by the behavioural model "
                                    f"{model_name!r}; it returns: {', '.join(sorted(returned))}")

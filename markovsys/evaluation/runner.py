@@ -48,6 +48,7 @@ from ..chain.generator import Chain
 from ..errors import BehaviorError, EvaluationError, ModelSpecError
 from ..labels import TRUNCATED, format_failed
 from .cache import CachedResult, ResultCache, job_key
+from .contract import check_contract, full_design
 from .executors import Executor, Task, make_executor
 from .fingerprint import model_fingerprint
 from .plugins import BehaviorModel, ModelRef, check_model, load_model, relevant_modes
@@ -282,16 +283,19 @@ def model_ref(name_or_model, spec=None) -> tuple[BehaviorModel, ModelRef]:
 
 
 def spec_model(spec) -> tuple[BehaviorModel, ModelRef]:
-    """The model named by ``spec.behavior.model`` (see :func:`model_ref`), with its
-    options and the spec's design checked (:func:`check_inputs`).
+    """The model named by ``spec.behavior.model`` (see :func:`model_ref`), with the spec
+    held to the model's contract (:func:`~markovsys.evaluation.contract.check_contract`:
+    modes, metrics, design variables) and its options and design checked by the model
+    (:func:`check_inputs`).
 
     Raises
     ------
     ModelSpecError
         If it cannot be loaded; the error points at ``behavior.model`` in the spec.
     SpecError
-        If the spec has no ``behavior`` section, or the model rejects the options
-        or the design.
+        If the spec has no ``behavior`` section, names a mode, metric or design
+        variable the model does not declare, or the model rejects the options or
+        the design.
     """
     if spec.behavior is None:
         raise spec.error("behavior", "evaluating states needs a 'behavior' section naming "
@@ -302,6 +306,7 @@ def spec_model(spec) -> tuple[BehaviorModel, ModelRef]:
         line, column = spec.locate("behavior.model")
         raise ModelSpecError(str(exc), file=spec.source, line=line, column=column,
                              key_path="behavior.model") from None
+    check_contract(model, spec)
     check_inputs(model, spec)
     return model, ref
 
@@ -543,7 +548,7 @@ def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
     m, ref = spec_model(spec) if model is None else model_ref(model, spec)
     spec_options, spec_design = _options(chain)
     options = spec_options if options is None else dict(options)
-    wanted = [spec_design if d is None else dict(d)
+    wanted = [full_design(m, spec_design if d is None else d)
               for d in ([design] if designs is None else designs)]
     check_inputs(m, spec, options, wanted)
     indices = None if states is None else _state_indices(chain, states)

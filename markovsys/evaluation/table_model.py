@@ -136,6 +136,18 @@ class TableModel:
     version = "1"
     reacts_to = None
 
+    def metrics_for(self, options: Mapping[str, Any]) -> dict[str, Any]:
+        """The metrics of the table: every metric named in a row or the default row
+        (nothing if the options are malformed; :meth:`check_options` says why)."""
+        from .contract import ModelMetric
+
+        try:
+            rows, default = _table(options)
+        except ValueError:
+            return {}
+        names = {k for row in rows.values() for k in row} | set(default or {})
+        return {k: ModelMetric(description="from the table") for k in sorted(names)}
+
     def check_options(self, options: Mapping[str, Any], modes: Mapping[str, int]) -> None:
         """Check the table against the spec's modes (:func:`check_table_options`)."""
         check_table_options(options, modes)

@@ -1,0 +1,67 @@
+"""Where a spec names metrics: class rules, availability intervals and the study.
+
+The metrics are the behavioural model's; a spec only refers to them. Every
+check that a named metric exists -- against what a model declares before a
+run, or what it returned after -- walks the same list, so each reports the
+same key path.
+
+Examples
+--------
+>>> import markovsys as ms
+>>> spec = ms.loads_spec('''
+... markovsys: 1
+... name: s
+... components: [{name: a, modes: [{name: f, rate: 1}]}]
+... mission: {intervals: [{duration: 1, metric: flow, at_least: 2}]}
+... behavior: {model: table}
+... classes: [{name: loss, when: {any: [{metric: flow, below: 1}, {metric: head, below: 3}]}}]
+... ''')
+>>> metric_uses(spec)
+[('classes[0].when.any[0].metric', 'flow'), ('classes[0].when.any[1].metric', 'head'), \
+('mission.intervals[0].metric', 'flow')]
+"""
+
+from __future__ import annotations
+
+from typing import Iterator, Sequence
+
+__all__ = ["rule_metrics", "metric_uses"]
+
+
+def _leaves(rule, path) -> Iterator[tuple[str, str]]:
+    for combo in ("all", "any"):
+        if combo in rule:
+            for i, r in enumerate(rule[combo]):
+                yield from _leaves(r, f"{path}.{combo}[{i}]")
+            return
+    yield f"{path}.metric", rule["metric"]
+
+
+def rule_metrics(classes: Sequence, prefix: str = "classes") -> list[tuple[str, str]]:
+    """Every metric the class rules test, as ``(key path, metric)`` in spec order.
+
+    Examples
+    --------
+    >>> from markovsys.spec.load import ClassSpec
+    >>> rule_metrics([ClassSpec("x", {"any": [{"metric": "a", "below": 1}]}), ClassSpec("y")])
+    [('classes[0].when.any[0].metric', 'a')]
+    """
+    out = []
+    for i, c in enumerate(classes):
+        if c.when is not None:
+            out.extend(_leaves(c.when, f"{prefix}[{i}].when"))
+    return out
+
+
+def metric_uses(spec, study: bool = True) -> list[tuple[str, str]]:
+    """Every metric ``spec`` names, as ``(key path, metric)``: the class rules, the
+    ``mission.intervals`` and (with ``study``) ``study.metric`` and ``study.plots.scatter_x``."""
+    uses = rule_metrics(spec.classes)
+    uses += [(f"mission.intervals[{i}].metric", iv.metric)
+             for i, iv in enumerate(spec.mission.intervals)]
+    cfg = getattr(spec, "study", None) if study else None
+    if cfg is not None:
+        uses.append(("study.metric", cfg.metric))
+        if cfg.scatter_x is not None:
+            uses.append(("study.plots.scatter_x", cfg.scatter_x))
+    return uses
