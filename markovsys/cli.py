@@ -210,7 +210,8 @@ def _evaluation_arguments(p) -> None:
 
 
 def _evaluation_options(args, spec, default_out) -> dict:
-    """Keyword arguments of :func:`markovsys.workflows.run.run` and :func:`markovsys.workflows.study.study`
+    """Keyword arguments of :func:`markovsys.workflows.run.run` and
+    :func:`markovsys.workflows.study.study`
     from the options of :func:`_evaluation_arguments`, checked, with the CLI's defaults
     (the cache beside the spec, the results folder).
 

@@ -14,7 +14,7 @@ from markovsys.assessment.curves import ClosedForm, class_curves, closed_form_of
 from markovsys.reports import formatting, run_report, study_report
 from markovsys.reports.run_report import (closed_form, html_report, markdown,
                                           plot_class_probabilities, write_report)
-from markovsys.run import run
+from markovsys.workflows.run import run
 
 SPEC = """
 markovsys: 1

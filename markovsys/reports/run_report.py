@@ -6,7 +6,7 @@ self-contained HTML page (no external files: plots are PNGs embedded as
 base64) with the class probabilities over time on logarithmic axes, the
 behavioural time series of the most probable states, and the state table.
 
-The report only formats: the run workflow (:func:`markovsys.run.run`) computes
+The report only formats: the run workflow (:func:`markovsys.workflows.run.run`) computes
 the class curves and the closed form it shows
 (:mod:`markovsys.assessment.curves`). Numbers, tables, the page and the plots'
 canvas are those of :mod:`markovsys.reports.formatting`; plots use matplotlib
@@ -75,7 +75,7 @@ def closed_form(result, fmt: str = "markdown") -> str | None:
 
 
 def to_dict(result) -> dict:
-    """The JSON form of a :class:`markovsys.run.RunResult` (``nan`` becomes ``null``)."""
+    """The JSON form of a :class:`markovsys.workflows.run.RunResult` (``nan`` becomes ``null``)."""
     chain, ev, sol = result.chain, result.evaluation, result.solution
     states = []
     for i in range(chain.n_states):

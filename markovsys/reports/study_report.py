@@ -1,6 +1,6 @@
 """The report of a design study: tables (CSV, JSON), plots (PNG), Markdown and HTML.
 
-What :func:`markovsys.study.study` computed, in the forms of [Agte2010]_:
+What :func:`markovsys.workflows.study.study` computed, in the forms of [Agte2010]_:
 
 Tables
     ``study.json`` (every number), ``runs.csv`` (per design and state: the
@@ -22,7 +22,7 @@ Reports
     ``report.md`` (refers to the PNG files beside it) and ``report.html``
     (self-contained: the PNGs embedded as base64).
 
-The report only formats what :class:`markovsys.study.StudyResult` carries; numbers,
+The report only formats what :class:`markovsys.workflows.study.StudyResult` carries; numbers,
 tables, the page and the plots' canvas are those of
 :mod:`markovsys.reports.formatting`. Plots use matplotlib's object API on an
 ``Agg`` canvas (no display needed).
@@ -74,7 +74,8 @@ def _numbers(mapping) -> dict:
 
 
 def to_dict(result) -> dict:
-    """The JSON form of a :class:`markovsys.study.StudyResult` (``nan`` becomes ``null``)."""
+    """The JSON form of a :class:`markovsys.workflows.study.StudyResult` (``nan`` becomes
+    ``null``)."""
     spec, chain, cfg = result.spec, result.chain, result.config
     state_classes = result.state_classes
     designs = []

@@ -85,8 +85,8 @@ from ._kernel import (DENSE_MAX_STATES, INTERVAL_METHODS, SOLVE_METHODS, check_m
 
 __all__ = ["Solution", "IntervalAverages", "solve", "interval_averages", "steady_state",
            "expm_generator", "expm_and_integral", "poisson_weights", "independent_groups",
-           "product_obstacle", "product_parts", "DENSE_MAX_STATES", "SOLVE_METHODS", "INTERVAL_METHODS", "UNIFORMIZATION_TOLERANCE",
-           "STEADY_STATE_TOLERANCE"]
+           "product_obstacle", "product_parts", "DENSE_MAX_STATES", "SOLVE_METHODS",
+           "INTERVAL_METHODS", "UNIFORMIZATION_TOLERANCE", "STEADY_STATE_TOLERANCE"]
 
 #: Probability mass uniformization may leave out per time (the Poisson tails
 #: beyond the truncation points).

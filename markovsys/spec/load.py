@@ -2,8 +2,8 @@
 
 A spec describes components, their failure modes and rates, cascades, repair,
 how far to enumerate the state space, and the mission [Agte2010]_. It is parsed
-with a ``yaml.SafeLoader`` (YAML 1.2 booleans, so ``on`` stays a key), checked against the JSON Schema shipped in
-``markovsys/spec/schema/spec-v1.json`` and then against the rules a schema cannot
+with a ``yaml.SafeLoader`` (YAML 1.2 booleans, so ``on`` stays a key), checked
+against the JSON Schema shipped in ``markovsys/spec/schema/spec-v1.json`` and then against the rules a schema cannot
 express (unique names, references in cascades, exactly one of ``rate`` and
 ``mtbf``, the ``study`` section's references and ranges, see
 :mod:`markovsys.spec.study`). Every error names the file, the line and column
