@@ -349,8 +349,8 @@ def check_inputs(model: BehaviorModel, spec, options: Mapping[str, Any] | None =
     each mode key of the spec to its unit count) and ``check_design(self, design)``,
     each raising on input it cannot evaluate (an unknown name, a value out of
     range). An exception with a ``key`` attribute names the offending option
-    (relative to ``options``, e.g. ``states.a.failed``). They are called once per options mapping and once per design, and
-    their message becomes a :class:`~markovsys.errors.SpecError` at the key of
+    (relative to ``options``, e.g. ``states.a.failed``). They are called once per
+    options mapping and once per design, and their message becomes a :class:`~markovsys.errors.SpecError` at the key of
     the spec that set the value (``behavior.options``, ``behavior.design`` or
     ``study.variables``), so a typo is reported once, with its line, instead of
     failing every state in the workers.
