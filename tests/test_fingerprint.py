@@ -156,3 +156,17 @@ class TestCacheCommand:
     def test_no_cache_yet(self, tmp_path, capsys):
         assert main(["cache", "info", str(tmp_path / "none.sqlite")]) == 0
         assert "no result cache" in capsys.readouterr().out
+
+
+def test_installed_simulator_versions_are_in_the_key(monkeypatch):
+    from importlib import metadata
+
+    from behavior.kingair.model import KingAirClimbingTurn
+    from markovsys.evaluation import fingerprint
+
+    before = model_fingerprint(KingAirClimbingTurn())
+    real = metadata.version
+    monkeypatch.setattr(fingerprint.metadata, "version",
+                        lambda d: "99.0" if d == "jsbsim" else real(d))
+    assert fingerprint.installed_versions(KingAirClimbingTurn())["jsbsim"] == "99.0"
+    assert model_fingerprint(KingAirClimbingTurn()) != before

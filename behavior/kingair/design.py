@@ -47,7 +47,8 @@ from typing import Any
 
 from .errors import DesignError
 
-__all__ = ["Design", "TABLE1", "TABLE1_VARIABLES", "table1_designs"]
+__all__ = ["Design", "TABLE1", "TABLE1_VARIABLES", "VALID_RANGES", "MAY_BE_NONPOSITIVE", "unit_of",
+           "table1_designs"]
 
 
 @dataclass(frozen=True)
@@ -255,12 +256,33 @@ _RANGES: tuple[tuple[str, float, float], ...] = (
     ("fuel_integral_frac", 0.0, 1.0),
 )
 
+#: (low, high) of every variable with a range check, bounds inclusive.
+VALID_RANGES: dict[str, tuple[float, float]] = {name: (lo, hi) for name, lo, hi in _RANGES}
+
+_UNITS = {"ft": "ft", "ft2": "ft^2", "deg": "deg", "lb": "lb", "in": "in", "psi": "psi",
+          "kt": "kt", "frac": "-", "count": "-", "factor": "-", "taper": "-", "tc": "-",
+          "root": "-", "tip": "-"}
+
+
+def unit_of(name: str) -> str:
+    """The unit of a design variable, from the suffix of its name.
+
+    >>> unit_of("wing_area_ft2"), unit_of("wing_tc_root"), unit_of("cruise_speed_kt")
+    ('ft^2', '-', 'kt')
+    """
+    return _UNITS[name.rsplit("_", 1)[-1]]
+
+
 _MAY_BE_NONPOSITIVE = {
     "wing_sweep_deg", "htail_sweep_deg", "vtail_sweep_deg", "wing_dihedral_deg",
     "htail_dihedral_deg", "wing_incidence_root_deg", "wing_incidence_tip_deg",
     "htail_incidence_deg", "wing_root_z_ft", "vtail_root_z_ft", "nacelle_z_ft",
     "fuselage_tail_end_z_ft", "fuel_integral_frac", "passenger_count",
 }
+
+
+#: Variables that may be zero or negative (every other one must be > 0).
+MAY_BE_NONPOSITIVE = frozenset(_MAY_BE_NONPOSITIVE)
 
 
 def _validate(d: Design) -> None:

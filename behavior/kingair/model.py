@@ -63,6 +63,47 @@ __all__ = [
 METRIC_NAMES = ("ps_ft_min", "bank_deg", "ps_raw_ft_min", "bank_raw_deg", "lost")
 """Keys of the mapping :func:`evaluate` returns."""
 
+MODE_MEANINGS = {
+    "left_engine.failed": "the left PT6A-41 shut down, its propeller feathered",
+    "rudder.stuck": "the rudder stuck at neutral",
+    "ailerons.stuck": "the ailerons stuck at neutral",
+}
+"""The failure modes the model flies, with their meaning (the contract's ``modes``)."""
+
+
+def _metrics():
+    from markovsys.evaluation.contract import ModelMetric
+
+    return {
+        "ps_ft_min": ModelMetric("ft/min", description="specific excess power over the last "
+                                 "10 s of the turn; -1000 for a lost aircraft [Agte2010]"),
+        "bank_deg": ModelMetric("deg", description="bank angle over the last 10 s; 0 for a lost "
+                                "aircraft"),
+        "ps_raw_ft_min": ModelMetric("ft/min", description="specific excess power as flown "
+                                     "(not filtered for a loss)"),
+        "bank_raw_deg": ModelMetric("deg", description="bank angle as flown (not filtered)"),
+        "lost": ModelMetric("-", 0.0, 1.0, description="1 if the aircraft was lost in the "
+                            "turn (a loss limit was crossed), else 0"),
+    }
+
+
+def _design_variables():
+    from markovsys.evaluation.contract import ModelVariable
+
+    from behavior.kingair.design import (MAY_BE_NONPOSITIVE, TABLE1, VALID_RANGES, Design,
+                                         unit_of)
+
+    out = {}
+    for name, default in Design.baseline().to_mapping().items():
+        lo, hi = VALID_RANGES.get(name, (None, None))
+        what = "Table 1 of [Agte2010]" if name in TABLE1 else "fixed King Air 200 geometry"
+        if name not in MAY_BE_NONPOSITIVE and lo is None:
+            what += "; must be > 0"
+        out[name] = ModelVariable(float(default), unit_of(name), lo, hi, what)
+    return out
+
+
+
 OPTION_NAMES = ("cache_dir", "source", "series")
 """Options of :class:`KingAirClimbingTurn` (``behavior.options`` of a spec)."""
 
@@ -279,7 +320,12 @@ class KingAirClimbingTurn:
 
     name = "kingair-climbing-turn"
     version = "1"
+    #: The simulators whose installed versions are part of every cache key.
+    depends_on = ("jsbsim", "optvl")
     reacts_to = FAILURE_MODES
+    modes = MODE_MEANINGS
+    metrics = _metrics()
+    design_variables = _design_variables()
 
     def check_options(self, options):
         """Reject unknown option keys and bad option values.

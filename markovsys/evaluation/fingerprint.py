@@ -12,8 +12,10 @@ of:
 * every data file the model declares in an optional ``data_files`` attribute
   (paths absolute or relative to the module's folder; a folder stands for
   every file in it);
-* the model's ``version``, which stays the place for what the files do not
-  show (an external simulator's version, say).
+* the installed versions of the distributions the model names in an optional
+  ``depends_on`` attribute (the King Air's ``jsbsim`` and ``optvl``: an
+  upgraded simulator re-evaluates);
+* the model's ``version``, which stays the place for what neither shows.
 
 Files are hashed byte for byte, with their paths relative to the package
 folder: **any** edit re-evaluates, a whitespace-only or comment-only edit
@@ -35,11 +37,12 @@ import hashlib
 import os
 import sys
 import weakref
+from importlib import metadata
 from pathlib import Path
 
 from ..errors import BehaviorError
 
-__all__ = ["model_fingerprint", "model_files"]
+__all__ = ["model_fingerprint", "model_files", "installed_versions"]
 
 _SKIP_DIRS = {"__pycache__", ".git", ".hypothesis", ".pytest_cache"}
 _MEMO: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
@@ -139,10 +142,24 @@ def model_fingerprint(model) -> str:
     return fp
 
 
+def installed_versions(model) -> dict[str, str]:
+    """``{distribution: installed version}`` of the model's ``depends_on`` (``"missing"``
+    for one that is not installed)."""
+    out = {}
+    for dist in getattr(model, "depends_on", ()) or ():
+        try:
+            out[str(dist)] = metadata.version(str(dist))
+        except metadata.PackageNotFoundError:
+            out[str(dist)] = "missing"
+    return out
+
+
 def _fingerprint(model) -> str:
     base, _, files = model_files(model)
     h = hashlib.sha256()
     h.update(str(getattr(model, "version", "")).encode("utf-8") + b"\0")
+    for dist, version in sorted(installed_versions(model).items()):
+        h.update(f"{dist}=={version}".encode("utf-8") + b"\0")
     for path in files:
         h.update(_relative(path, base).encode("utf-8") + b"\0")
         h.update(hashlib.sha256(path.read_bytes()).digest())

@@ -1,4 +1,4 @@
-# expect: behavior.design.wing_aera_ft2: model 'kingair-climbing-turn' rejects the design
+# expect: behavior.design.wing_aera_ft2: the behavioural model 'kingair-climbing-turn' has no design variable 'wing_aera_ft2'
 markovsys: 1
 name: t
 components:
