@@ -57,7 +57,15 @@ def _validate(args):
 
         model, _ = spec_model(spec)
         checked.append(f"model {model.name!r} version {model.version} loads")
-    if spec.study is not None:
+    if spec.study is not None and spec.behavior is not None:
+        # every design the study will fly, checked by the model, as `study` does
+        from .evaluation.runner import check_inputs
+        from .workflows.study import study_designs
+
+        designs = study_designs(spec, spec.study)
+        check_inputs(model, spec, designs=[d.design for d in designs])
+        checked.append("study section valid")
+    elif spec.study is not None:
         checked.append("study section valid")
     print(f"{args.spec}: valid markovsys spec {spec.name!r}: {len(spec.components)} components, "
           f"{len(spec.modes)} failure modes, {len(spec.cascades)} cascades; "
@@ -320,6 +328,63 @@ def _cache_add(p) -> None:
     p.add_argument("--model", metavar="M", help="only the results of the model called M")
 
 
+# ---------------------------------------------------------------- models
+def _contract_lines(name: str, model) -> list[str]:
+    from .evaluation.contract import model_contract
+
+    c = model_contract(model)
+    lines = [f"{name}: {model.name!r} version {model.version}"]
+    deps = getattr(model, "depends_on", ()) or ()
+    if deps:
+        from .evaluation.fingerprint import installed_versions
+
+        lines.append("  depends on: " + ", ".join(f"{d} {v}" for d, v in
+                                                  installed_versions(model).items()))
+    if c.modes is None:
+        lines.append("  modes: any (the model sees every failed mode)")
+    else:
+        tail = " (and ignores any other)" if c.accepts_any_mode else ""
+        lines.append(f"  modes{tail}:")
+        lines += [f"    {k}" + (f": {v}" if v else "") for k, v in sorted(c.modes.items())]
+    if c.metrics is None:
+        lines.append("  metrics: not declared (known after a run)")
+    else:
+        lines.append("  metrics:" if c.metrics else "  metrics: from its options")
+        for k, m in c.metrics.items():
+            bounds = "" if m.low is None and m.high is None else (
+                f" in [{'-inf' if m.low is None else f'{m.low:g}'}, "
+                f"{'inf' if m.high is None else f'{m.high:g}'}]")
+            lines.append(f"    {k} [{m.unit or '-'}]{bounds}" + (f": {m.description}"
+                                                                 if m.description else ""))
+    if c.design_variables is not None:
+        lines.append(f"  design variables ({len(c.design_variables)}):")
+        lines += [f"    {k} = {v.default:g} {v.unit}, valid {v.range_text()}"
+                  for k, v in c.design_variables.items()]
+    return lines
+
+
+def _models(args) -> int:
+    from .evaluation.plugins import available_models, load_model
+
+    failed = False
+    for name, ref in sorted(available_models().items()):
+        if args.name and name != args.name:
+            continue
+        try:
+            print("\n".join(_contract_lines(name, load_model(name))))
+        except MarkovsysError as exc:
+            failed = True
+            print(f"{name}: {ref}: cannot be loaded: {exc}")
+    if args.name and args.name not in available_models():
+        raise MarkovsysError(f"no installed behavioural model {args.name!r}; installed: "
+                             f"{', '.join(sorted(available_models()))}")
+    return EXIT_FAILURE if failed else EXIT_OK
+
+
+def _models_add(p) -> None:
+    p.add_argument("name", nargs="?", help="only this model")
+
+
 # ---------------------------------------------------------------- main
 #: name -> (help, add_arguments, run): every command, in the order ``--help`` lists them.
 COMMANDS: dict[str, tuple[str, Callable, Callable]] = {
@@ -332,6 +397,8 @@ COMMANDS: dict[str, tuple[str, Callable, Callable]] = {
     "study": ("design study: every design x every state, design and failure-rate "
               "sensitivities, report", _study_add, _study),
     "cache": ("show or clear the result cache of a spec", _cache_add, _cache),
+    "models": ("list the installed behavioural models with their contracts", _models_add,
+               _models),
 }
 
 

@@ -98,7 +98,7 @@ def _design_variables():
         lo, hi = VALID_RANGES.get(name, (None, None))
         what = "Table 1 of [Agte2010]" if name in TABLE1 else "fixed King Air 200 geometry"
         if name not in MAY_BE_NONPOSITIVE and lo is None:
-            what += "; must be > 0"
+            lo, what = 0.0, what + "; must be > 0"
         out[name] = ModelVariable(float(default), unit_of(name), lo, hi, what)
     return out
 

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import inspect
 import os
+import re
 import sys
 import time
 from dataclasses import dataclass, field
@@ -312,10 +313,15 @@ def spec_model(spec) -> tuple[BehaviorModel, ModelRef]:
 
 
 def _named_key(exc: Exception, names, prefix: str, default: str) -> str:
-    """``prefix.NAME`` for the first of ``names`` that the message quotes, else ``default``."""
+    """``prefix.NAME`` for the first of ``names`` that the message quotes (else names as a
+    word), or ``default``."""
     text = str(exc)
+    names = [str(n) for n in names]
     for name in names:
         if repr(name) in text or f"'{name}'" in text:
+            return f"{prefix}.{name}"
+    for name in names:
+        if re.search(rf"(?<![\w.]){re.escape(name)}(?![\w])", text):
             return f"{prefix}.{name}"
     return default
 
