@@ -19,6 +19,7 @@ from .assessment.metrics import (availability, class_probabilities, expected_ava
 from .chain.generator import Chain, State, build_chain
 from .errors import (BehaviorError, ChainError, EvaluationError, MarkovsysError, MetricsError,
                      SolverError, SpecError)
+from .evaluation.contract import ModelMetric, ModelVariable
 from .evaluation.plugins import Evaluation
 from .evaluation.runner import EvaluationResult, evaluate
 from .solvers.numeric import IntervalAverages, Solution, interval_averages, solve, steady_state
@@ -51,7 +52,7 @@ __all__ = [
     "build_chain", "Chain", "State",
     "solve", "Solution", "interval_averages", "IntervalAverages", "steady_state",
     "SymbolicError", "SymbolicSolution", "format_symbolic", "solve_symbolic",
-    "evaluate", "EvaluationResult", "Evaluation",
+    "evaluate", "EvaluationResult", "Evaluation", "ModelMetric", "ModelVariable",
     "assess", "Assessment", "IntervalResult",
     "availability", "class_probabilities", "expected_availability", "expected_performance",
     "performance_vector", "reliability", "unknown_probability",

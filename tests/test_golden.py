@@ -22,6 +22,9 @@ CASES = golden.cases()
 #: temporary cache and then read it back, so its study.json said ``cached: true`` for
 #: every state even on a cold run; it now says where each result came from.
 FIXED = ("study.json.designs",)
+#: Cache keys: their recipe now holds the fingerprint of the model's code (issue 11), so
+#: every key differs by design; what they key is compared everywhere else.
+KEYS = ("key", "job")
 
 
 def _diff(want, got, path="$"):
@@ -30,7 +33,7 @@ def _diff(want, got, path="$"):
         if set(want) != set(got):
             return f"{path}: keys {sorted(set(want) ^ set(got))} differ"
         for k in want:
-            if k == "cached" and any(f in path for f in FIXED):
+            if k == "cached" and any(f in path for f in FIXED) or k in KEYS:
                 continue
             d = _diff(want[k], got[k], f"{path}.{k}")
             if d:

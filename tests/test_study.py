@@ -161,9 +161,9 @@ class TestStudyConfig:
          "study.plots.series.designs[0]", "no design 'x-low'"),
     ])
     def test_errors_name_the_line(self, section, path, message):
-        spec = spec_with(section)
+        # the spec layer validates the section as it loads the spec
         with pytest.raises(SpecError, match=message) as err:
-            study_config(spec)
+            spec_with(section)
         assert err.value.key_path == path
         assert err.value.line is not None and err.value.file == "test.yaml"
 
@@ -305,7 +305,7 @@ class TestStudyEndToEnd:
         spec.write_text(text)
         r = study(spec, cache=None, executor="serial")
         chain = ms.build_chain(ms.load_spec(spec))
-        avg = np.vstack([ms.interval_averages(chain, [T])[0] for T in (10.0, 1000.0)])
+        avg = np.vstack([ms.interval_averages(chain, [T]).probabilities[0] for T in (10.0, 1000.0)])
         np.testing.assert_allclose(r.probabilities, avg, rtol=1e-12)
         g = np.array([g_of(lab, 1.0, 2.0) for lab in chain.labels])
         np.testing.assert_allclose(r.expected_performance["baseline"], avg @ g, rtol=1e-12)

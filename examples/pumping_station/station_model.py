@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 
-from markovsys import Evaluation
+from markovsys import Evaluation, ModelMetric, ModelVariable
 
 __all__ = ["PumpingStation", "operating_point_m3_per_s"]
 
@@ -80,9 +80,27 @@ class PumpingStation:
 
     name = "pumping-station"
     version = "1"
+    # the contract markovsys checks a spec against before any evaluation
+    modes = {"pump.failed": "a pump and its motor stopped",
+             "valve.stuck": "the discharge valve jammed part-closed"}
     # the bus acts only through the cascade to the pumps, so bus.failed+pump.failed*3 and
-    # pump.failed*3 share one evaluation
-    reacts_to = ("pump.failed", "valve.stuck")
+    # pump.failed*3 share one evaluation: other modes are ignored on purpose
+    accepts_any_mode = True
+    metrics = {
+        "flow_m3_per_h": ModelMetric("m3/h", 0.0, None, "flow delivered at the operating point"),
+        "head_m": ModelMetric("m", 0.0, None, "head at the operating point"),
+        "power_kW": ModelMetric("kW", 0.0, None, "power drawn from the bus"),
+        "rise_time_s": ModelMetric("s", 0.0, None, "start-up time to 90 % of the steady flow"),
+    }
+    design_variables = {
+        "pump_count": ModelVariable(3, "-", 1, 12, "identical pumps in parallel"),
+        "pump_shutoff_head_m": ModelVariable(60.0, "m", 1.0, None, "head at zero flow"),
+        "pump_max_flow_m3_per_h": ModelVariable(250.0, "m3/h", 1.0, None,
+                                                "flow of one pump at zero head"),
+        "pipe_diameter_m": ModelVariable(0.30, "m", 0.01, None, "pipeline bore"),
+        "pipe_length_m": ModelVariable(2000.0, "m", 1.0, None, "pipeline length"),
+        "static_lift_m": ModelVariable(25.0, "m", 0.0, None, "well to reservoir level"),
+    }
 
     def evaluate(self, failed_modes, design, options):
         unknown = set(design) - set(DESIGN_BASELINE)

@@ -42,7 +42,7 @@ from typing import Any, Mapping
 from ..spec.uses import metric_uses
 
 __all__ = ["ModelMetric", "ModelVariable", "Contract", "model_contract", "check_contract",
-           "full_design"]
+           "full_design", "reacting_modes"]
 
 
 @dataclass(frozen=True)
@@ -137,6 +137,16 @@ def model_contract(model, options: Mapping[str, Any] | None = None) -> Contract:
                     bool(getattr(model, "accepts_any_mode", False)),
                     None if metrics is None else dict(metrics),
                     getattr(model, "design_variables", None))
+
+
+def reacting_modes(model) -> tuple[str, ...] | None:
+    """The modes a model's evaluations depend on: ``reacts_to``, else the keys of its
+    declared ``modes``, else ``None`` (every mode)."""
+    reacts_to = getattr(model, "reacts_to", None)
+    if reacts_to is not None:
+        return tuple(reacts_to)
+    modes = getattr(model, "modes", None)
+    return None if modes is None else tuple(modes)
 
 
 def full_design(model, design: Mapping[str, Any]) -> dict[str, Any]:

@@ -49,7 +49,7 @@ from ..chain.generator import Chain
 from ..errors import BehaviorError, EvaluationError, ModelSpecError
 from ..labels import TRUNCATED, format_failed
 from .cache import CachedResult, ResultCache, job_key
-from .contract import check_contract, full_design
+from .contract import check_contract, full_design, reacting_modes
 from .executors import Executor, Task, make_executor
 from .fingerprint import model_fingerprint
 from .plugins import BehaviorModel, ModelRef, check_model, load_model, relevant_modes
@@ -235,7 +235,7 @@ def plan_jobs(chain: Chain, model: BehaviorModel, options: Mapping[str, Any] | N
     o, d = _options(chain)
     options = o if options is None else options
     design = d if design is None else design
-    reacts_to = getattr(model, "reacts_to", None)
+    reacts_to = reacting_modes(model)
     code = model_fingerprint(model) if code is None else code
     by_key: dict[str, tuple[dict, list[int]]] = {}
     for i in (range(chain.n_states) if states is None else states):
