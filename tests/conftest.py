@@ -4,4 +4,4 @@
 broken on purpose), so doctest collection must not import them.
 """
 
-collect_ignore_glob = ["models/*"]
+collect_ignore_glob = ["models/*", "data/*"]

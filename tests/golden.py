@@ -95,8 +95,10 @@ def cases() -> dict:
     plain = ["validate", "states", "solve", "export-prism", "export-graphml", "export-dot"]
     out = {
         "king-air": (reduced_king_air(), plain + ["run", "study"]),
-        "pumping-station": (ROOT / "examples" / "pumping_station" / "station.yaml",
-                            plain + ["run"]),
+        # a frozen copy of the example (spec and model) as it was when the outputs were
+        # captured: the example itself moves on (functional dependencies, issue 11)
+        "pumping-station": (ROOT / "tests" / "data" / "golden" / "pumping_station" /
+                            "station.yaml", plain + ["run"]),
         "readme": (readme_spec(), plain),
     }
     for seed in range(8):

@@ -70,8 +70,20 @@ def test_diff_finds_a_planted_change():
     assert _diff({"a": [1.0, "x"]}, {"a": [1.0 + 1e-14, "x"]}) is None
 
 
+@pytest.fixture
+def own_models():
+    """Forget the user models a case loaded (the frozen station_model is not the example's)."""
+    import sys
+
+    from markovsys.evaluation import plugins
+
+    yield
+    plugins._LOADED.clear()
+    sys.modules.pop("station_model", None)
+
+
 @pytest.mark.parametrize("name", sorted(CASES))
-def test_commands_match_the_golden_outputs(name, tmp_path):
+def test_commands_match_the_golden_outputs(name, tmp_path, own_models):
     spec, commands = CASES[name]
     want = json.loads((DATA / f"{name}.json").read_text())
     got = json.loads(json.dumps(golden.run_case(name, spec, commands, tmp_path)))

@@ -1,0 +1,57 @@
+# A frozen copy of examples/pumping_station/station.yaml for tests/test_golden.py.
+# A water pumping station: three pumps on one electrical bus, one control valve.
+# The behavioural model is the user's own module station_model.py beside this file.
+markovsys: 1
+name: pumping-station
+description: >
+  Three centrifugal pumps in parallel lift water through a 2 km pipeline into a
+  reservoir. A bus failure stops every pump (a cascade); a stuck valve throttles
+  the flow. No repair during the period (as in Agte et al.): the question is
+  how the station degrades over a year of unattended operation.
+time_unit: h
+components:
+  - name: pump
+    count: 3
+    description: centrifugal pump with its motor
+    modes:
+      - {name: failed, mtbf: 8000}
+  - name: bus
+    description: the 400 V bus that feeds every pump motor
+    modes:
+      - {name: failed, mtbf: 50000}
+  - name: valve
+    description: discharge control valve; when stuck it is jammed part-closed
+    modes:
+      - {name: stuck, mtbf: 30000}
+cascades:
+  - on: bus.failed
+    then: [pump.failed*all]
+state_space:
+  max_events: 3                 # four failure events go to 'truncated'
+  order: aggregated
+mission:
+  times: [24, 720, 4380, 8760]           # a day, a month, half a year, a year
+  intervals:                              # one year: winter and summer demand
+    - {name: winter, duration: 4380, metric: flow_m3_per_h, at_least: 250}
+    - {name: summer, duration: 4380, metric: flow_m3_per_h, at_least: 350}
+behavior:
+  model: station_model:PumpingStation    # found beside this spec
+  timeout_s: 30
+  design:
+    pump_count: 3
+    pump_shutoff_head_m: 60.0
+    pump_max_flow_m3_per_h: 250.0
+    pipe_diameter_m: 0.30
+    pipe_length_m: 2000.0
+    static_lift_m: 25.0
+  options:
+    friction_factor: 0.02
+    valve_loss_stuck: 60.0
+classes:                                  # worst first
+  - name: system_loss
+    description: less than the minimum supply
+    when: {metric: flow_m3_per_h, below: 150}
+  - name: mission_loss
+    description: the minimum supply, but not the peak demand
+    when: {metric: flow_m3_per_h, below: 300}
+  - name: operational
