@@ -1,5 +1,7 @@
 """Layer 5, assessing the system: classification of the states, class probabilities,
-expected performance EG (eq. 2), expected availability EA (eq. 1) [Agte2010]_.
+expected performance EG (eq. 2), expected availability EA (eq. 1), their rate
+sensitivities and the importance of the failure modes [Agte2010]_; and what
+reports draw (class curves, closed forms).
 
 Imports the layers below (spec, chain, solvers, evaluation).
 
@@ -8,10 +10,15 @@ References
 .. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.
 """
 
+from .assess import Assessment, IntervalResult, assess, classify_states, mission_averages
 from .classify import check_metrics, class_names, classify
 from .metrics import (availability, class_probabilities, expected_availability,
                       expected_performance, performance_vector, reliability, unknown_probability)
+from .sensitivity import (AvailabilitySensitivity, ModeImportance, RateSensitivity,
+                          availability_sensitivities, importance_ranking, rate_sensitivities)
 
-__all__ = ["check_metrics", "class_names", "classify", "availability", "class_probabilities",
+__all__ = ["Assessment", "IntervalResult", "assess", "classify_states", "mission_averages",
+           "check_metrics", "class_names", "classify", "availability", "class_probabilities",
            "expected_availability", "expected_performance", "performance_vector", "reliability",
-           "unknown_probability"]
+           "unknown_probability", "AvailabilitySensitivity", "ModeImportance", "RateSensitivity",
+           "availability_sensitivities", "importance_ranking", "rate_sensitivities"]

@@ -549,14 +549,9 @@ def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
     """
     if design is not None and designs is not None:
         raise EvaluationError("give either design or designs, not both")
-    spec = chain.spec
-    timeout_s = _timeout(spec, timeout_s)
-    m, ref = spec_model(spec) if model is None else model_ref(model, spec)
-    spec_options, spec_design = _options(chain)
-    options = spec_options if options is None else dict(options)
-    wanted = [full_design(m, spec_design if d is None else d)
-              for d in ([design] if designs is None else designs)]
-    check_inputs(m, spec, options, wanted)
+    timeout_s = _timeout(chain.spec, timeout_s)
+    m, ref, options, wanted = _checked_inputs(chain, model, options,
+                                              [design] if designs is None else designs)
     indices = None if states is None else _state_indices(chain, states)
     code = model_fingerprint(m)
     plans = [plan_jobs(chain, m, options, d, indices, code) for d in wanted]
@@ -570,6 +565,22 @@ def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
                         truncated=indices is None)
                 for jobs, d in zip(plans, wanted))
     return out if designs is not None else out[0]
+
+
+def _checked_inputs(chain, model, options, designs):
+    """The model (the spec's, or ``model`` held to the spec's contract), its options and
+    the designs with the model's defaults filled in, all checked by the model."""
+    spec = chain.spec
+    if model is None:
+        m, ref = spec_model(spec)
+    else:
+        m, ref = model_ref(model, spec)
+        check_contract(m, spec)
+    spec_options, spec_design = _options(chain)
+    options = spec_options if options is None else dict(options)
+    wanted = [full_design(m, spec_design if d is None else d) for d in designs]
+    check_inputs(m, spec, options, wanted)
+    return m, ref, options, wanted
 
 
 def _state_indices(chain: Chain, labels: Sequence[str]) -> list[int]:

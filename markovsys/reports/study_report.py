@@ -40,6 +40,7 @@ import os
 
 import numpy as np
 
+from ..spec.study import BASELINE
 from .formatting import (document_head, figure, html_image, html_page, html_section,
                          json_number, markdown_page, markdown_section, method_note, number_text,
                          page_css, png_bytes, probability_text, text_section, time_text,
@@ -47,8 +48,6 @@ from .formatting import (document_head, figure, html_image, html_page, html_sect
 
 __all__ = ["to_dict", "write_study_report", "summary_text", "markdown", "html_report",
            "plot_scatter", "plot_series", "plot_tornado", "tables"]
-
-_BASELINE = "baseline"
 
 _METHOD = "behavioural-Markov modelling and the ±10 % design study"
 
@@ -98,8 +97,8 @@ def to_dict(result) -> dict:
             "states": states})
     return {
         **document_head(spec),
-        "model": {"name": result.evaluations[_BASELINE].model,
-                  "version": result.evaluations[_BASELINE].version,
+        "model": {"name": result.evaluations[BASELINE].model,
+                  "version": result.evaluations[BASELINE].version,
                   "options": dict(spec.behavior.options)},
         "study": {"metric": cfg.metric, "periods": list(cfg.periods),
                   "probabilities": cfg.probabilities, "rate_perturbation": cfg.rate_perturbation,
@@ -145,9 +144,9 @@ def tables(result) -> list[tuple[str, list[str], list[list[str]], str]]:
     how = "at the end of" if cfg.probabilities == "end" else "averaged over"
     out.append(("State probabilities", ["state"] + [f"p ({p})" for p in per], rows,
                 f"probabilities {how} each period"))
-    base = result.evaluations[_BASELINE]
+    base = result.evaluations[BASELINE]
     metrics = list(base.metric_names)
-    base_classes = result.state_classes[_BASELINE]
+    base_classes = result.state_classes[BASELINE]
     rows = []
     for k, lab in enumerate(result.chain.labels):
         s = base.states[k]
@@ -228,7 +227,7 @@ def tables(result) -> list[tuple[str, list[str], list[list[str]], str]]:
 
 
 def _header_lines(result) -> list[str]:
-    r, ev = result.runs, result.evaluations[_BASELINE]
+    r, ev = result.runs, result.evaluations[BASELINE]
     lines = [
         f"spec {result.spec.name!r} ({result.spec.source}); model {ev.model!r} version "
         f"{ev.version}; metric {result.config.metric}",

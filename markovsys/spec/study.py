@@ -48,7 +48,7 @@ if TYPE_CHECKING:  # the spec layer's loader imports this module, not the revers
     from .load import Spec
 
 __all__ = ["BASELINE", "DesignVariable", "SeriesPlot", "StudyConfig", "study_config",
-           "study_from_mapping", "design_names"]
+           "study_from_mapping", "design_names", "design_name"]
 
 #: The name of the design that has every variable at its baseline value.
 BASELINE = "baseline"
@@ -196,7 +196,17 @@ def design_names(variables) -> tuple[str, ...]:
     >>> design_names([DesignVariable("x", 1, 2, 3), DesignVariable("y", 1, 2, 3)])
     ('baseline', 'x-low', 'x-high', 'y-low', 'y-high')
     """
-    return (BASELINE,) + tuple(f"{v.name}-{level}" for v in variables for level in ("low", "high"))
+    return (BASELINE,) + tuple(design_name(v.name, level) for v in variables
+                               for level in ("low", "high"))
+
+
+def design_name(variable: str, level: str) -> str:
+    """The name of the design that sets ``variable`` to its ``level`` (``low``/``high``).
+
+    >>> design_name("wing_sweep_deg", "high")
+    'wing_sweep_deg-high'
+    """
+    return f"{variable}-{level}"
 
 
 def study_from_mapping(raw: Mapping[str, Any], spec: "Spec") -> StudyConfig:

@@ -11,7 +11,7 @@ state; then, for each period of interest,
   only in expectation (insensitive nominally, sensitive over a lifetime) stand
   out -- where robustness is cheap;
 * failure-rate sensitivities at the baseline design: exact derivatives of EG,
-  of the class probabilities and of EA (:mod:`markovsys.solvers.sensitivity`) with the
+  of the class probabilities and of EA (:mod:`markovsys.assessment.sensitivity`) with the
   paper's +10 % forward difference beside them, and the importance ranking of
   the failure modes by their effect on the loss probability.
 
@@ -112,7 +112,8 @@ from ..evaluation.runner import EvaluationResult, evaluate, spec_model
 from ..solvers.numeric import Solution, interval_averages, solve
 from ..solvers.sensitivity import rate_parameters
 from ..spec.load import Spec, load_spec
-from ..spec.study import DesignVariable, SeriesPlot, StudyConfig, study_config
+from ..spec.study import (BASELINE, DesignVariable, SeriesPlot, StudyConfig, design_name,
+                          study_config)
 from .run import open_log
 
 __all__ = [
@@ -130,8 +131,6 @@ __all__ = [
     "study",
     "default_study_dir",
 ]
-
-BASELINE = "baseline"
 
 
 # ------------------------------------------------------------------ designs
@@ -181,7 +180,7 @@ def study_designs(spec: Spec, config: StudyConfig) -> tuple[DesignPoint, ...]:
         for level, value in (("low", v.low), ("high", v.high)):
             d = dict(base)
             d[v.name] = value
-            out.append(DesignPoint(f"{v.name}-{level}", v.name, level, value, d))
+            out.append(DesignPoint(design_name(v.name, level), v.name, level, value, d))
     return tuple(out)
 
 
@@ -279,7 +278,7 @@ def design_sensitivities(variables: Sequence[DesignVariable], periods: Sequence[
     """
     out = []
     for v in variables:
-        lo, hi = f"{v.name}-low", f"{v.name}-high"
+        lo, hi = design_name(v.name, "low"), design_name(v.name, "high")
         dx = v.high - v.low
         for i, t in enumerate(periods):
             el, eb, eh = (float(np.asarray(eg[n], dtype=float)[i]) for n in (lo, BASELINE, hi))
