@@ -157,3 +157,20 @@ def test_models_lists_the_contracts(capsys):
     assert "kingair-climbing-turn" in out and "rudder.stuck: the rudder stuck at neutral" in out
     assert "ps_ft_min [ft/min]" in out and "wing_area_ft2 = 303 ft^2" in out
     assert "table: 'table' version 1" in out
+
+
+def test_king_air_run_and_study_share_the_baseline_keys():
+    """`run` flies behavior.design (empty), the study's baseline spells out the Table 1
+    values: with the declared defaults filled in, both are the same jobs (188 rows, not 196)."""
+    from markovsys.evaluation.runner import plan_jobs
+    from markovsys.workflows.study import study_designs
+
+    spec = ms.load_spec(ROOT / "specs" / "king-air-200.yaml")
+    chain = ms.build_chain(spec)
+    model, _ = __import__("markovsys.evaluation.runner", fromlist=["spec_model"]).spec_model(spec)
+    from markovsys.evaluation.contract import full_design
+
+    run_keys = {j.key for j in plan_jobs(chain, model, design=full_design(model, {}))}
+    base = study_designs(spec, spec.study)[0]
+    study_keys = {j.key for j in plan_jobs(chain, model, design=full_design(model, base.design))}
+    assert len(run_keys) == 8 and run_keys == study_keys
