@@ -6,6 +6,11 @@ sorted and joined with ``+``; a state of the ``sequence`` order joins the modes
 with ``>`` in order of occurrence. The absorbing state beyond ``max_events`` is
 ``truncated``; states whose evaluation failed are class ``unknown``.
 
+Labels name root causes only. What a behavioural model sees (the *effective*
+view) adds ``component.inoperative`` (:data:`INOPERATIVE`) for the working
+units of a component that ``requires`` one that is down
+(:func:`inoperative_key`); it never appears in a label.
+
 Every module that writes or reads these forms calls this one, so the format
 is defined once (a base module: it imports nothing of markovsys).
 
@@ -22,8 +27,9 @@ from __future__ import annotations
 import re
 from typing import Iterable, Mapping, Sequence
 
-__all__ = ["NOMINAL", "TRUNCATED", "UNKNOWN", "AND", "THEN", "mode_term", "failed_terms",
-           "format_failed", "aggregated_label", "sequence_label", "parse_label"]
+__all__ = ["NOMINAL", "TRUNCATED", "UNKNOWN", "AND", "THEN", "INOPERATIVE", "inoperative_key",
+           "mode_term", "failed_terms", "format_failed", "aggregated_label", "sequence_label",
+           "parse_label"]
 
 #: The state with nothing failed.
 NOMINAL = "nominal"
@@ -35,8 +41,20 @@ UNKNOWN = "unknown"
 AND = "+"
 #: Joins the failed modes of a sequence state, in order of occurrence.
 THEN = ">"
+#: The pseudo-mode of the effective view: working units of a component made
+#: inoperative by a required component that is down (a reserved mode name).
+INOPERATIVE = "inoperative"
 
 _TERM = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*\.[A-Za-z_][A-Za-z0-9_]*)(?:\*([1-9][0-9]*))?$")
+
+
+def inoperative_key(component: str) -> str:
+    """The effective-view key of a component's inoperative units, ``component.inoperative``.
+
+    >>> inoperative_key("pump")
+    'pump.inoperative'
+    """
+    return f"{component}.{INOPERATIVE}"
 
 
 def mode_term(key: str, count: int) -> str:

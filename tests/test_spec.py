@@ -92,6 +92,30 @@ cascades:
         assert "must be > 0" in str(err)
         assert str(err).startswith("x.yaml:5:")
 
+    def test_requires_and_dormant_factor(self):
+        spec = ms.loads_spec("""
+markovsys: 1
+name: d
+components:
+  - {name: gen, modes: [{name: failed, rate: 1.0e-5}]}
+  - {name: bus, requires: [gen], modes: [{name: failed, rate: 1.0e-5}]}
+  - name: pump
+    count: 3
+    requires: [bus]
+    modes: [{name: failed, rate: 1.0e-4, dormant_factor: 0.25}, {name: leak, rate: 1.0e-6}]
+""")
+        assert spec.component("pump").requires == ("bus",)
+        assert spec.component("gen").requires == ()
+        assert [m.dormant_factor for m in spec.modes] == [1.0, 1.0, 0.25, 1.0]
+        assert spec.requirements("pump") == ("gen", "bus")
+        assert spec.dependents == ("bus", "pump")
+        # only pump has a dormant factor: its rates depend on everything it needs
+        assert spec.rate_couplings() == (("pump", "gen"), ("pump", "bus"))
+        # rate changes keep the dependencies
+        new = spec.with_rates({"pump.failed": 1.0})
+        assert new.mode("pump.failed").dormant_factor == 0.25
+        assert new.component("pump").requires == ("bus",)
+
     def test_with_rates_replaces_only_named_modes(self):
         spec = ms.load_spec(ROOT / "specs" / "king-air-200.yaml")
         new = spec.with_rates({"rudder.stuck": 1e-3})
@@ -152,6 +176,8 @@ class TestSchema:
             assert f"`{key}`" in readme, f"README does not document top-level key {key!r}"
         for key in schema["$defs"]["mode"]["properties"]:
             assert f"`{key}`" in readme, f"README does not document mode key {key!r}"
+        for key in schema["$defs"]["component"]["properties"]:
+            assert f"`{key}`" in readme, f"README does not document component key {key!r}"
 
     def test_schema_is_valid_draft_2020_12(self):
         import jsonschema

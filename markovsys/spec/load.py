@@ -4,8 +4,9 @@ A spec describes components, their failure modes and rates, cascades, repair,
 how far to enumerate the state space, and the mission [Agte2010]_. It is parsed
 with a ``yaml.SafeLoader`` (YAML 1.2 booleans, so ``on`` stays a key), checked
 against the JSON Schema shipped in ``markovsys/spec/schema/spec-v1.json`` and then against the rules a schema cannot
-express (unique names, references in cascades, exactly one of ``rate`` and
-``mtbf``, the ``study`` section's references and ranges, see
+express (unique names, references in cascades and in ``requires`` and their
+cycles, exactly one of ``rate`` and ``mtbf``, ``dormant_factor`` only where
+``requires`` is, the ``study`` section's references and ranges, see
 :mod:`markovsys.spec.study`). Every error names the file, the line and column
 and the key path.
 
@@ -33,6 +34,7 @@ import jsonschema
 import yaml
 
 from ..errors import SpecError
+from ..labels import INOPERATIVE
 from .study import StudyConfig, study_from_mapping
 
 __all__ = [
@@ -70,12 +72,17 @@ class Mode:
     repair_rate_per_time_unit : float or None
         Repair rate of one failed unit, per ``Spec.time_unit``; ``None`` if the
         mode is not repaired.
+    dormant_factor : float
+        Multiplies the failure rate of a unit while it is inoperative (a
+        component it ``requires`` is down); in [0, 1], default 1 (an inoperative
+        unit fails as often as a working one). Dimensionless.
     """
 
     component: str
     name: str
     rate_per_time_unit: float
     repair_rate_per_time_unit: float | None = None
+    dormant_factor: float = 1.0
 
     @property
     def key(self) -> str:
@@ -85,12 +92,26 @@ class Mode:
 
 @dataclass(frozen=True)
 class Component:
-    """A component: ``count`` identical units sharing the same failure modes."""
+    """A component: ``count`` identical units sharing the same failure modes.
+
+    Attributes
+    ----------
+    name : str
+    modes : tuple of Mode
+    count : int
+        Identical units.
+    description : str
+    requires : tuple of str
+        Names of the components it needs (a functional dependency): while any
+        of them is down, its working units are inoperative (see
+        :meth:`Spec.requirements`). Adds no states: states count failed units only.
+    """
 
     name: str
     modes: tuple[Mode, ...]
     count: int = 1
     description: str = ""
+    requires: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -233,6 +254,70 @@ class Spec:
             if c.name == name:
                 return c
         raise KeyError(name)
+
+    def requirements(self, name: str) -> tuple[str, ...]:
+        """Every component ``name`` needs, directly or through others, in spec order.
+
+        A required component is *down* while any of its units is failed in any
+        mode, or while it is itself inoperative; so the component ``name`` is
+        inoperative exactly while some unit of some component of this tuple is
+        failed. Names that are not components of this spec (a part of a spec
+        cut out by a solver) are left out.
+
+        Examples
+        --------
+        >>> spec = loads_spec('''
+        ... markovsys: 1
+        ... name: s
+        ... components:
+        ...   - {name: gen, modes: [{name: failed, rate: 1}]}
+        ...   - {name: bus, requires: [gen], modes: [{name: failed, rate: 1}]}
+        ...   - {name: pump, requires: [bus], modes: [{name: failed, rate: 1}]}
+        ... ''')
+        >>> spec.requirements("pump"), spec.requirements("gen")
+        (('gen', 'bus'), ())
+        """
+        known = {c.name: c for c in self.components}
+        seen: set[str] = set()
+        todo = list(known[name].requires)
+        while todo:
+            r = todo.pop()
+            if r in seen or r not in known:
+                continue
+            seen.add(r)
+            todo.extend(known[r].requires)
+        return tuple(c.name for c in self.components if c.name in seen)
+
+    @property
+    def dependents(self) -> tuple[str, ...]:
+        """The components with ``requires``, in spec order (those with an
+        ``inoperative`` entry in the effective view)."""
+        return tuple(c.name for c in self.components if c.requires)
+
+    def rate_couplings(self) -> tuple[tuple[str, str], ...]:
+        """Pairs ``(dependent, required)`` whose failure rates the chain couples.
+
+        A dependent's failure rates depend on the state of a required component
+        (transitively) only when one of its modes has ``dormant_factor != 1``;
+        components so linked do not evolve independently. With every dormant
+        factor 1, ``requires`` changes only what a model sees, never the chain.
+
+        Examples
+        --------
+        >>> spec = loads_spec('''
+        ... markovsys: 1
+        ... name: s
+        ... components:
+        ...   - {name: bus, modes: [{name: failed, rate: 1}]}
+        ...   - {name: pump, requires: [bus], modes: [{name: failed, rate: 1, dormant_factor: 0.5}]}
+        ...   - {name: fan, requires: [bus], modes: [{name: failed, rate: 1}]}
+        ... ''')
+        >>> spec.rate_couplings()
+        (('pump', 'bus'),)
+        """
+        return tuple((c.name, r) for c in self.components
+                     if any(m.dormant_factor != 1.0 for m in c.modes)
+                     for r in self.requirements(c.name))
 
     def locate(self, key_path: str) -> tuple[int | None, int | None]:
         """Line and column (1-based) of ``key_path`` in the source, if known.
@@ -559,6 +644,7 @@ def spec_from_mapping(data: Any, source: str = "<mapping>", _marks=None) -> Spec
     _check_schema(data, fail)
     time_unit = data.get("time_unit", "h")
     components = _components(data["components"], time_unit, fail)
+    _check_requires(components, fail)
     behavior = _behavior(data.get("behavior"))
     spec = Spec(
         name=data["name"],
@@ -623,8 +709,53 @@ def _component(c, cpath, time_unit, fail) -> Component:
         if m["name"] in {x.name for x in modes}:
             fail(f"{mpath}.name", f"duplicate mode name {m['name']!r} in component "
                                   f"{c['name']!r}")
+        if m["name"] == INOPERATIVE:
+            fail(f"{mpath}.name", f"the mode name {INOPERATIVE!r} is reserved: "
+                                  f"'{c['name']}.{INOPERATIVE}' counts the working units a "
+                                  "failed required component makes inoperative (see 'requires')")
         modes.append(_mode(c["name"], m, mpath, time_unit, fail))
-    return Component(c["name"], tuple(modes), int(c.get("count", 1)), c.get("description", ""))
+        if "dormant_factor" in m and not c.get("requires"):
+            fail(f"{mpath}.dormant_factor",
+                 f"component {c['name']!r} has no 'requires', so it is never inoperative and "
+                 "a dormant_factor (the failure rate factor while inoperative) has no effect")
+    return Component(c["name"], tuple(modes), int(c.get("count", 1)), c.get("description", ""),
+                     tuple(c.get("requires", ())))
+
+
+def _check_requires(components, fail) -> None:
+    """Each ``requires`` names other components, once each, without a cycle."""
+    names = {c.name: ci for ci, c in enumerate(components)}
+    defined = ", ".join(c.name for c in components)
+    for ci, c in enumerate(components):
+        for ri, r in enumerate(c.requires):
+            rpath = f"components[{ci}].requires[{ri}]"
+            if r == c.name:
+                fail(rpath, f"component {c.name!r} requires itself")
+            if r not in names:
+                fail(rpath, f"refers to the undefined component {r!r}; defined components: "
+                            f"{defined}")
+            if r in c.requires[:ri]:
+                fail(rpath, f"{r!r} appears twice in the requires of {c.name!r} (also "
+                            f"requires[{c.requires.index(r)}])")
+    # a cycle: depth-first search, reported at the requirement that closes it
+    state = dict.fromkeys(names, 0)  # 0 new, 1 on the path, 2 done
+
+    def visit(name, path):
+        state[name] = 1
+        c = components[names[name]]
+        for ri, r in enumerate(c.requires):
+            if state[r] == 1:
+                cycle = path[path.index(r):] + [name, r]
+                fail(f"components[{names[name]}].requires[{ri}]",
+                     "requires form a cycle: " + " requires ".join(cycle)
+                     + "; a component cannot need itself, even through others")
+            if state[r] == 0:
+                visit(r, path + [name])
+        state[name] = 2
+
+    for c in components:
+        if state[c.name] == 0:
+            visit(c.name, [])
 
 
 def _mode(component, m, mpath, time_unit, fail) -> Mode:
@@ -645,7 +776,11 @@ def _mode(component, m, mpath, time_unit, fail) -> Mode:
         fail(f"{mpath}.{'rate' if has_rate else 'mtbf'}",
              f"gives the rate {rate!r}; it must be finite and > 0")
     rr = m.get("repair_rate")
-    return Mode(component, m["name"], rate, float(rr) if rr is not None else None)
+    dormant = m.get("dormant_factor", 1.0)
+    if not 0.0 <= float(dormant) <= 1.0:  # the schema lets NaN through
+        fail(f"{mpath}.dormant_factor", f"must be a number in [0, 1], got {dormant!r}")
+    return Mode(component, m["name"], rate, float(rr) if rr is not None else None,
+                float(dormant))
 
 
 def _cascades(raw, components, fail) -> tuple[Cascade, ...]:
