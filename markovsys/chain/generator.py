@@ -5,6 +5,13 @@ and assembles the generator ``Q`` (rows sum to zero, ``dp/dt = p Q``) as a
 ``scipy.sparse`` CSR matrix [Agte2010]_. The networkx graph is built on first
 use only, so large chains never pay for it.
 
+States name root causes (failed units per mode). What a behavioural model sees
+is the *effective view* (:meth:`Chain.effective`, :attr:`State.effective`):
+the failed modes plus ``<component>.inoperative``, the working units of a
+component with ``requires`` while a component it needs is down. The whole
+view is one array, :attr:`Chain.effective_counts` (columns
+:attr:`Chain.effective_keys`), computed once per chain.
+
 References
 ----------
 .. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.
@@ -20,8 +27,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..spec.load import Spec
-from ..labels import TRUNCATED, aggregated_label, sequence_label
-from .statespace import StateSpace, enumerate_states
+from ..labels import TRUNCATED, aggregated_label, inoperative_key, sequence_label
+from .statespace import StateSpace, enumerate_states, requirements
 
 if TYPE_CHECKING:  # networkx is imported when a graph is asked for
     import networkx as nx
@@ -40,11 +47,17 @@ class State:
     label : str
         Stable label (``nominal``, ``a.x+b.y*2``, ``a.x>b.y`` or ``truncated``).
     failed : Mapping[str, int]
-        Failed units per mode key (only modes with at least one failed unit).
+        Failed units per mode key (only modes with at least one failed unit):
+        the root causes, which the label names.
     sequence : tuple of str or None
         Failed modes in order of occurrence (``sequence`` order only).
     events : int
         Fewest failure events that lead to the state (-1 for ``truncated``).
+    effective : Mapping[str, int]
+        What a behavioural model sees: ``failed`` and, for each component with
+        ``requires`` that is inoperative, ``"<component>.inoperative"``: its
+        working units (count minus failed units), when there are any. Equal to
+        ``failed`` for a spec without ``requires``.
     """
 
     index: int
@@ -52,6 +65,7 @@ class State:
     failed: Mapping[str, int]
     sequence: tuple[str, ...] | None
     events: int
+    effective: Mapping[str, int]
 
     @property
     def is_truncated(self) -> bool:
@@ -140,17 +154,87 @@ class Chain:
             hint = f"; did you mean {', '.join(near)}?" if near else ""
             raise KeyError(f"no state labelled {label!r}{hint}") from None
 
+    @property
+    def inoperative_keys(self) -> tuple[str, ...]:
+        """``<component>.inoperative`` for each component with ``requires``, in spec order
+        (the columns of :attr:`inoperative`)."""
+        return tuple(inoperative_key(c) for c in self.spec.dependents)
+
+    @cached_property
+    def inoperative(self) -> np.ndarray:
+        """Inoperative units of each component with ``requires``, per state.
+
+        ndarray of int64, shape (n_states, len(inoperative_keys)): in a state
+        where a component it needs (transitively) has a failed unit, the
+        component's working units (count minus failed units), else 0; 0 in
+        ``truncated``. Computed once for all states.
+        """
+        spec, counts = self.spec, self.space.counts
+        col = {k: j for j, k in enumerate(self.mode_keys)}
+        out = np.zeros((self.n_states, len(spec.dependents)), dtype=np.int64)
+        why = "the effective view needs its state"
+        for j, name in enumerate(spec.dependents):
+            comp = spec.component(name)
+            needed = [col[m.key] for r in requirements(spec, name, why)
+                      for m in spec.component(r).modes]
+            down = (counts[:, needed] > 0).any(axis=1)
+            working = comp.count - counts[:, [col[m.key] for m in comp.modes]].sum(axis=1)
+            out[:, j] = np.where(down, working, 0)
+        if self.space.truncated is not None:
+            out[self.space.truncated] = 0
+        return out
+
+    @property
+    def effective_keys(self) -> tuple[str, ...]:
+        """The columns of :attr:`effective_counts`: mode keys, then inoperative keys."""
+        return self.mode_keys + self.inoperative_keys
+
+    @cached_property
+    def effective_counts(self) -> np.ndarray:
+        """The effective view of every state as one array (``space.counts`` then
+        :attr:`inoperative`; the ``truncated`` row is -1 then 0), shape
+        (n_states, len(effective_keys)); equal to ``space.counts`` without ``requires``."""
+        if not self.spec.dependents:
+            return self.space.counts
+        return np.hstack([self.space.counts, self.inoperative])
+
+    def effective(self, i: int) -> dict[str, int]:
+        """What a behavioural model sees in state ``i`` (see :attr:`State.effective`):
+        the failed modes, then the components' inoperative units, entries > 0 only
+        (``{}`` for ``truncated``).
+
+        Examples
+        --------
+        >>> import markovsys as ms
+        >>> chain = ms.build_chain(ms.loads_spec('''
+        ... markovsys: 1
+        ... name: station
+        ... components:
+        ...   - {name: bus, modes: [{name: failed, rate: 1.0e-5, repair_rate: 0.2}]}
+        ...   - {name: pump, count: 3, requires: [bus], modes: [{name: failed, rate: 1.0e-4}]}
+        ... '''))
+        >>> chain.effective(chain.index("bus.failed+pump.failed"))
+        {'bus.failed': 1, 'pump.failed': 1, 'pump.inoperative': 2}
+        >>> chain.effective(chain.index("pump.failed*2"))
+        {'pump.failed': 2}
+        """
+        if i == self.space.truncated:
+            return {}
+        keys, row = self.effective_keys, self.effective_counts[i]
+        return {keys[m]: int(n) for m, n in enumerate(row) if n > 0}
+
     def state(self, i: int) -> State:
         """The :class:`State` at index ``i``."""
         keys = self.mode_keys
         if i == self.space.truncated:
-            return State(i, TRUNCATED, {}, None, -1)
+            return State(i, TRUNCATED, {}, None, -1, {})
         row = self.space.counts[i]
         failed = {keys[m]: int(n) for m, n in enumerate(row) if n > 0}
         seq = None
         if self.space.sequences is not None:
             seq = tuple(keys[m] for m in self.space.sequences[i])
-        return State(i, self.labels[i], failed, seq, int(self.space.events[i]))
+        effective = self.effective(i) if self.spec.dependents else failed
+        return State(i, self.labels[i], failed, seq, int(self.space.events[i]), effective)
 
     @property
     def states(self) -> list[State]:
@@ -161,15 +245,18 @@ class Chain:
     def graph(self) -> nx.DiGraph:
         """The transition graph.
 
-        Nodes are labels with attributes ``index``, ``failed`` and ``events``;
-        edges carry ``rate`` (per time unit) and ``kind`` (``failure`` or
-        ``repair``).
+        Nodes are labels with attributes ``index``, ``failed``, ``events`` and
+        ``inoperative`` (the ``<component>.inoperative`` entries of the
+        effective view, ``{}`` without ``requires``); edges carry ``rate`` (per
+        time unit) and ``kind`` (``failure`` or ``repair``).
         """
         import networkx as nx
 
         g = nx.DiGraph(name=self.spec.name, time_unit=self.spec.time_unit)
         for st in self.states:
-            g.add_node(st.label, index=st.index, failed=dict(st.failed), events=st.events)
+            inoperative = {k: n for k, n in st.effective.items() if k not in st.failed}
+            g.add_node(st.label, index=st.index, failed=dict(st.failed), events=st.events,
+                       inoperative=inoperative)
         q = self.generator.tocoo()
         labels = self.labels
         kinds = self._edge_kinds()

@@ -29,6 +29,19 @@ the same instant on units still working (``*N`` for N units, ``*all`` for all
 working units), and may set off further cascades. A cascade fires at most once
 per event, so cycles end.
 
+Functional dependencies
+-----------------------
+A component with ``requires`` is *inoperative* while a component it needs
+(directly or through others, :meth:`~markovsys.spec.load.Spec.requirements`)
+has a failed unit. That is not a state of its own: states count failed units
+(root causes) only, and the effective view a behavioural model sees is made
+from them (:meth:`markovsys.chain.generator.Chain.effective`). It changes the
+chain only through the modes' ``dormant_factor``: in a state where its
+component is inoperative, a mode fails at ``working units x rate x
+dormant_factor``. With every dormant factor 1 the generator is the one of the
+same spec without ``requires``, bit for bit. Repairs and cascades are those of
+the root causes (a cascade still fails inoperative units: they are working).
+
 State order
 -----------
 Index 0 is ``nominal`` and ``truncated`` (if any) is last. In the
@@ -74,7 +87,8 @@ from ..errors import ChainError
 from ..labels import NOMINAL, TRUNCATED, aggregated_label, sequence_label
 from ..spec.load import Spec
 
-__all__ = ["StateSpace", "enumerate_states", "state_codes", "ENUMERATION_METHODS"]
+__all__ = ["StateSpace", "enumerate_states", "state_codes", "requirements",
+           "ENUMERATION_METHODS"]
 
 #: Values of ``method`` for :func:`enumerate_states`.
 ENUMERATION_METHODS = ("auto", "vectorized", "reference")
@@ -133,6 +147,15 @@ class _Model:
         self.comp_modes = [[index[m.key] for m in c.modes] for c in spec.components]
         self.rate = [m.rate_per_time_unit for m in self.modes]
         self.repair = [m.repair_rate_per_time_unit for m in self.modes]
+        self.dormant = [m.dormant_factor for m in self.modes]
+        # mode -> the modes whose failed units make its component inoperative, for the
+        # modes whose rate that changes (dormant_factor != 1)
+        self.needs: dict[int, list[int]] = {}
+        for m, mode in enumerate(self.modes):
+            if mode.dormant_factor != 1.0:
+                why = "a dormant_factor != 1 makes its failure rates depend on it"
+                self.needs[m] = [index[x.key] for r in requirements(spec, mode.component, why)
+                                 for x in spec.component(r).modes]
         self.cascades_on: dict[int, list[tuple[int, float, list[tuple[int, int | None]]]]] = {}
         for ci, k in enumerate(spec.cascades):
             targets = [(index[t.mode], t.units) for t in k.then]
@@ -151,6 +174,26 @@ class _Model:
 
     def working(self, counts, comp):
         return self.comp_count[comp] - sum(counts[m] for m in self.comp_modes[comp])
+
+    def failure_rate(self, counts, mode: int, working: int) -> float:
+        """Rate of one more failure in ``mode`` from a state with ``working`` units:
+        ``working x rate``, times the dormant factor while the component is inoperative."""
+        base = working * self.rate[mode]
+        needs = self.needs.get(mode)
+        if needs is not None and any(counts[x] > 0 for x in needs):
+            base = base * self.dormant[mode]
+        return base
+
+    def failure_rates(self, frontier: np.ndarray, mode: int, sel: np.ndarray,
+                      working: np.ndarray) -> np.ndarray:
+        """:meth:`failure_rate` for the rows ``sel`` of ``frontier`` at once (the same
+        floating-point operations), ``working`` being their working units."""
+        base = working * self.rate[mode]
+        needs = self.needs.get(mode)
+        if needs is not None:
+            inoperative = (frontier[np.ix_(sel, needs)] > 0).any(axis=1)
+            base = np.where(inoperative, base * self.dormant[mode], base)
+        return base
 
     def outcomes(self, counts, mode):
         """Distribution of what one spontaneous failure in ``mode`` adds.
@@ -280,6 +323,29 @@ class _Model:
         results.append((rows, counts, prob))
 
 
+def requirements(spec: Spec, name: str, why: str) -> tuple[str, ...]:
+    """:meth:`Spec.requirements`, refusing a required component the spec lacks.
+
+    :meth:`Spec.requirements` leaves out names that are not components, as in
+    a part of a spec cut out by the product form of
+    :mod:`markovsys.solvers.numeric`; where the answer matters (a dependent's
+    rates, the effective view) that would be silently wrong, so it is a
+    :class:`ChainError` saying ``why`` it matters.
+    """
+    known = {c.name for c in spec.components}
+    todo, seen = [name], set()
+    while todo:
+        comp = spec.component(todo.pop())
+        for r in comp.requires:
+            if r not in known:
+                raise ChainError(f"{spec.source}: component {comp.name!r} of {spec.name!r} "
+                                 f"requires {r!r}, which is not in the spec, and {why}")
+            if r not in seen:
+                seen.add(r)
+                todo.append(r)
+    return spec.requirements(name)
+
+
 def enumerate_states(spec: Spec, method: str = "auto") -> StateSpace:
     """Enumerate the states and transitions of ``spec``.
 
@@ -397,7 +463,7 @@ def _enumerate_aggregated_reference(spec: Spec, model: _Model) -> StateSpace:
             for m in range(nm):
                 w = model.working(s, model.comp_of[m])
                 if w > 0:
-                    base = w * model.rate[m]
+                    base = model.failure_rate(s, m, w)
                     for p, added in model.outcomes(s, m):
                         t = list(s)
                         for a in added:
@@ -718,7 +784,7 @@ class _LevelByLevel:
             sel = np.flatnonzero(w > 0)
             if sel.size:
                 level.extend(self._failures(frontier_codes, frontier, m, sel,
-                                            w[sel] * model.rate[m]))
+                                            model.failure_rates(frontier, m, sel, w[sel])))
             if model.repair[m]:
                 sel = np.flatnonzero(frontier[:, m] > 0)
                 if sel.size:
@@ -874,7 +940,7 @@ def _enumerate_sequences(spec: Spec, model: _Model, agg: StateSpace) -> StateSpa
         for m in range(nm):
             w = model.working(c, model.comp_of[m])
             if w > 0:
-                base = w * model.rate[m]
+                base = model.failure_rate(c, m, w)
                 for p, added in model.outcomes(c, m):
                     t = s + added
                     targets.append((t, base * p, 0, m))
