@@ -315,7 +315,7 @@ class TestWorkerProtocol:
 class TestProgress:
     def test_line_has_count_rate_eta(self):
         out = io.StringIO()
-        bar = Progress(4, stream=out, enabled=True, min_interval_s=0.0)
+        bar = Progress(4, stream=out, enabled=True)
         bar.update()
         bar.update(failed=True)
         line = bar.line()
@@ -323,11 +323,41 @@ class TestProgress:
         bar.close()
         assert out.getvalue().endswith("\n")
 
-    def test_quiet_when_not_a_tty(self):
+    def test_a_log_gets_plain_lines_at_every_tenth(self):
         out = io.StringIO()
-        with Progress(2, stream=out) as bar:
+        with Progress(1000, label="evaluating m", stream=out, clock=lambda: 0.0) as bar:
+            for i in range(1000):
+                bar.update(failed=i == 5)
+        lines = out.getvalue().splitlines()
+        assert len(lines) == 10 and "\r" not in out.getvalue()
+        assert lines[0].startswith("evaluating m: 100/1000 (10 %), 1 failed")
+        assert lines[-1].startswith("evaluating m: 1000/1000 (100 %)")
+
+    def test_a_log_gets_a_line_every_30_s(self):
+        out, now = io.StringIO(), [0.0]
+        bar = Progress(1000, stream=out, clock=lambda: now[0])
+        for _ in range(3):
+            now[0] += 31.0
+            bar.update()
+        assert len(out.getvalue().splitlines()) == 3
+
+    def test_disabled_writes_nothing(self):
+        out = io.StringIO()
+        with Progress(2, stream=out, enabled=False) as bar:
             bar.update(2)
         assert out.getvalue() == ""
+
+    def test_a_terminal_gets_a_live_bar(self):
+        class Terminal(io.StringIO):
+            def isatty(self):
+                return True
+
+        out = Terminal()
+        with Progress(3, label="evaluating m", stream=out) as bar:
+            for _ in range(3):
+                bar.update(failed=True)
+        assert "\r" in out.getvalue() and "3/3" in out.getvalue()
+        assert "3 failed" in out.getvalue()
 
     def test_format_duration(self):
         assert format_duration(0) == "0:00" and format_duration(3600) == "1:00:00"
