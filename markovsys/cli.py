@@ -211,7 +211,8 @@ def _evaluation_arguments(p) -> None:
     p.add_argument("--retry-failed", action="store_true",
                    help="evaluate again the jobs whose cached result is a failure")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                   help="progress bar (default: on a terminal)")
+                   help="progress: a live bar on a terminal, else a plain line at every 10 %% "
+                        "or 30 s (default); --no-progress: none")
     p.add_argument("--strict", action="store_true",
                    help="exit with 1 if any evaluation failed")
     p.add_argument("-q", "--quiet", action="store_true", help="print no summary")
