@@ -17,6 +17,17 @@ checker. Two forms are written:
 Every state gets a label ``"st_<index>"`` in the explicit form; in both forms
 ``"nominal"`` and ``"truncated"`` are labelled.
 
+Functional dependencies (``requires``): in both forms each component with
+``requires`` gets a label ``"inoperative_<component>"`` that holds in the
+states where it is inoperative. The structured form expresses them through the
+required components' counters: a Boolean formula ``inoperative_<component>``
+(some mode of a component it needs, transitively, has a failed unit), the
+count ``inoperative_units_<component>`` of its working units then, and for a
+mode with ``dormant_factor != 1`` two commands, one per value of that formula,
+the inoperative one at ``working x rate x dormant_factor`` (none when the
+factor is 0). In the explicit form the rates come from the generator, factors
+included.
+
 References
 ----------
 .. [Kwiatkowska2011] M. Kwiatkowska, G. Norman, D. Parker, "PRISM 4.0:
@@ -102,6 +113,31 @@ def _header(chain: Chain, form: str) -> list[str]:
             "ctmc", ""]
 
 
+def _inoperative_formulas(chain: Chain, var: dict[str, str]) -> list[str]:
+    """``inoperative_<c>`` (a Boolean over the counters of what ``c`` needs) and
+    ``inoperative_units_<c>`` for each component with ``requires``."""
+    spec = chain.spec
+    lines = []
+    for name in spec.dependents:
+        needed = [var[m.key] for r in spec.requirements(name) for m in spec.component(r).modes]
+        lines.append(f"formula inoperative_{name} = ({' + '.join(needed)}) > 0;")
+        lines.append(f"formula inoperative_units_{name} = inoperative_{name} ? working_{name} "
+                     ": 0;")
+    return lines
+
+
+def _failure_variants(c, m) -> list[tuple[str, str]]:
+    """(extra guard, rate) of the commands of one failure mode: one, or one per value of
+    ``inoperative_<c>`` when the mode's dormant factor is not 1 (none at factor 0)."""
+    rate = f"working_{c.name} * {_num(m.rate_per_time_unit)}"
+    if not c.requires or m.dormant_factor == 1.0:
+        return [("", rate)]
+    out = [(f" & !inoperative_{c.name}", rate)]
+    if m.dormant_factor > 0.0:
+        out.append((f" & inoperative_{c.name}", f"{rate} * {_num(m.dormant_factor)}"))
+    return out
+
+
 def _structured(chain: Chain) -> str:
     spec = chain.spec
     kmax = spec.state_space.max_events
@@ -112,6 +148,7 @@ def _structured(chain: Chain) -> str:
     for c in spec.components:
         w = f"{c.count} - (" + " + ".join(var[m.key] for m in c.modes) + ")"
         lines.append(f"formula working_{c.name} = {w};")
+    lines += _inoperative_formulas(chain, var)
     lines += ["", "module system", "  trunc : bool init false;"]
     for c in spec.components:
         for m in c.modes:
@@ -120,19 +157,22 @@ def _structured(chain: Chain) -> str:
     for c in spec.components:
         for m in c.modes:
             v = var[m.key]
-            rate = f"working_{c.name} * {_num(m.rate_per_time_unit)}"
-            guard = f"!trunc & working_{c.name} > 0"
-            if kmax is None:
-                lines.append(f"  [] {guard} -> {rate} : ({v}'={v}+1);")
-            else:
-                lines.append(f"  [] {guard} & failed_units < {kmax} -> {rate} : ({v}'={v}+1);")
-                lines.append(f"  [] {guard} & failed_units >= {kmax} -> {rate} : {reset};")
+            for extra, rate in _failure_variants(c, m):
+                guard = f"!trunc & working_{c.name} > 0{extra}"
+                if kmax is None:
+                    lines.append(f"  [] {guard} -> {rate} : ({v}'={v}+1);")
+                else:
+                    lines.append(f"  [] {guard} & failed_units < {kmax} -> {rate} : "
+                                 f"({v}'={v}+1);")
+                    lines.append(f"  [] {guard} & failed_units >= {kmax} -> {rate} : {reset};")
             if m.repair_rate_per_time_unit:
                 lines.append(f"  [] !trunc & {v} > 0 -> {v} * "
                              f"{_num(m.repair_rate_per_time_unit)} : ({v}'={v}-1);")
     lines += ["endmodule", ""]
     lines.append('label "nominal" = !trunc & failed_units = 0;')
     lines.append('label "truncated" = trunc;')
+    for name in spec.dependents:
+        lines.append(f'label "inoperative_{name}" = !trunc & inoperative_{name};')
     return "\n".join(lines) + "\n"
 
 
@@ -156,15 +196,31 @@ def _explicit(chain: Chain) -> str:
     out.write('label "nominal" = s=0;\n')
     if chain.truncated is not None:
         out.write(f'label "truncated" = s={chain.truncated};\n')
+    for j, name in enumerate(chain.spec.dependents):
+        where = np.flatnonzero(chain.inoperative[:, j] > 0)
+        states = " | ".join(f"s={int(i)}" for i in where) or "false"
+        out.write(f'label "inoperative_{name}" = {states};\n')
     return out.getvalue()
 
 
 def to_graphml(chain: Chain) -> str:
-    """The transition graph as GraphML (node attribute ``failed`` as text)."""
+    """The transition graph as GraphML.
+
+    Node attributes ``index``, ``events``, ``failed`` (``comp.mode*N`` joined
+    by ``,``) and, for a spec with ``requires``, ``inoperative``: the rest of
+    the effective view, ``comp.inoperative*N`` joined by ``,`` (empty where
+    nothing is inoperative).
+    """
     g = nx.DiGraph()
+    dependents = bool(chain.spec.dependents)
     for node, data in chain.graph.nodes(data=True):
+        extra = {}
+        if dependents:  # without requires the file stays as it was
+            extra["inoperative"] = ",".join(f"{k}*{v}"
+                                            for k, v in sorted(data["inoperative"].items()))
         g.add_node(node, index=data["index"], events=data["events"],
-                   failed=",".join(f"{k}*{v}" for k, v in sorted(data["failed"].items())))
+                   failed=",".join(f"{k}*{v}" for k, v in sorted(data["failed"].items())),
+                   **extra)
     for a, b, data in chain.graph.edges(data=True):
         g.add_edge(a, b, **data)
     buf = io.BytesIO()
@@ -202,4 +258,3 @@ def export(chain: Chain, to: str) -> str:
 
 
 __all__.append("export")
-del np
