@@ -118,7 +118,9 @@ def _solve(args):
         if fmt is None:
             raise MarkovsysError(f"--symbolic prints text, latex or markdown, not "
                                  f"{args.format}; use --format text|latex|markdown")
-        print(format_symbolic(solve_symbolic(chain), fmt=fmt))
+        limits = {k: v for k, v in (("max_states", args.max_states),
+                                    ("max_repair_states", args.max_repair_states)) if v}
+        print(format_symbolic(solve_symbolic(chain, **limits), fmt=fmt))
         return EXIT_OK
     from .solvers.numeric import solve
 
@@ -165,6 +167,11 @@ def _solve_add(p):
                         "for independent groups, else uniformization)")
     p.add_argument("--symbolic", action="store_true",
                    help="print closed-form p_k(t) (small chains only; no numerical solve)")
+    p.add_argument("--max-states", type=int, metavar="N",
+                   help="with --symbolic: largest chain solved in closed form (default 40)")
+    p.add_argument("--max-repair-states", type=int, metavar="N",
+                   help="with --symbolic: largest chain with repair solved in closed form "
+                        "(default 16; the partial fractions grow quickly)")
 
 
 

@@ -121,3 +121,13 @@ class TestExport:
         assert "explicit form" in text and 'label "st_0" = s=0;' in text
         with pytest.raises(ms.MarkovsysError, match="structured"):
             to_prism(ms.build_chain(spec), form="structured")
+
+
+def test_solve_symbolic_takes_the_size_limits(tmp_path, capsys):
+    spec = tmp_path / "rep.yaml"
+    spec.write_text("markovsys: 1\nname: rep\ncomponents:\n"
+                    "  - {name: b, count: 3, modes: [{name: f, rate: 0.2, repair_rate: 2}]}\n")
+    assert main(["solve", str(spec), "--symbolic", "--max-repair-states", "2"]) == 2
+    assert "--max-repair-states" in capsys.readouterr().err
+    assert main(["solve", str(spec), "--symbolic", "--max-repair-states", "4"]) == 0
+    assert "nominal" in capsys.readouterr().out

@@ -1078,7 +1078,8 @@ def solve_symbolic(chain: Chain, max_states: int = MAX_STATES,
         raise SymbolicError(
             f"the chain of {chain.spec.name!r} has {n} states, more than max_states = "
             f"{max_states} for a closed-form solution; lower state_space.max_events, or pass a "
-            "larger max_states (closed forms grow quickly), or use the numerical solver")
+            "larger max_states (--max-states; closed forms grow quickly), or use the "
+            "numerical solver")
     rates = _rate_symbols(chain)
     syms = [r.symbol for r in rates]
     ring = _ring(syms)[0]
@@ -1118,7 +1119,8 @@ def _solve_raw(chain, rates, ring, max_repair_states):
         raise SymbolicError(
             f"the chain of {chain.spec.name!r} has repair (cycles) and {n} states, more than "
             f"max_repair_states = {max_repair_states} for the Laplace-transform solution; "
-            "lower state_space.max_events, pass a larger max_repair_states, or use the "
+            "lower state_space.max_events, pass a larger max_repair_states "
+            "(--max-repair-states on the command line), or use the "
             "numerical solver")
     return _solve_laplace(n, edges, p0, [r.symbol for r in rates], ring), "laplace"
 
