@@ -34,21 +34,26 @@ def state_expressions(chain, form):
     return exprs
 
 
-def storm_transient(chain, times, form="auto"):
-    """Storm's probability of each of our states at each time, shape (n_times, n_states)."""
+def _program(chain, form):
+    """Storm's parse of our PRISM export of ``chain`` in ``form``."""
     import stormpy
 
-    if form == "auto":
-        form = "structured" if (not chain.spec.cascades
-                                and chain.spec.state_space.order == "aggregated") else "explicit"
     text = to_prism(chain, form)
     fd, path = tempfile.mkstemp(suffix=".pm")
     try:
         with os.fdopen(fd, "w") as fh:
             fh.write(text)
-        prog = stormpy.parse_prism_program(path, prism_compatibility=True)
+        return stormpy.parse_prism_program(path, prism_compatibility=True)
     finally:
         os.unlink(path)
+
+
+def storm_transient(chain, times, form="auto"):
+    """Storm's probability of each of our states at each time, shape (n_times, n_states)."""
+    import stormpy
+
+    form = _form(chain, form)
+    prog = _program(chain, form)
     exprs = state_expressions(chain, form)
     out = np.empty((len(times), chain.n_states))
     model = None
@@ -69,6 +74,19 @@ def _form(chain, form):
         return "structured" if (not chain.spec.cascades
                                 and chain.spec.state_space.order == "aggregated") else "explicit"
     return form
+
+
+def storm_label_probability(chain, label, times, form="auto"):
+    """Storm's probability that the export's ``label`` holds at each time, shape (n_times,)."""
+    import stormpy
+
+    prog = _program(chain, _form(chain, form))
+    props = stormpy.parse_properties(
+        ";".join(f'P=? [F[{float(t)!r},{float(t)!r}] "{label}"]' for t in times), prog)
+    model = stormpy.build_model(prog, props)
+    assert model.nr_states == chain.n_states, (model.nr_states, chain.n_states)
+    init = model.initial_states[0]
+    return np.array([stormpy.model_checking(model, p).get_value(init) for p in props])
 
 
 def storm_build(chain, form="auto"):

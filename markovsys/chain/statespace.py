@@ -969,9 +969,11 @@ def _assemble(counts, sequences, events, pending, index, nm, keys=None):
     for i, p in enumerate(pending):
         j = index.get(p[1])
         if j is None:
-            if truncated is None:
+            # a zero rate (a dormant factor 0) leads nowhere: no 'truncated' for it alone,
+            # as in the vectorized enumeration, which drops zero rates before the lookup
+            if truncated is None and p[2] > 0:
                 truncated = n
-            j = truncated
+            j = n
         cols[i] = j
     rates = np.fromiter((p[2] for p in pending), dtype=np.float64, count=len(pending))
     kinds = np.fromiter((p[3] for p in pending), dtype=np.int8, count=len(pending))

@@ -19,7 +19,8 @@ Every state gets a label ``"st_<index>"`` in the explicit form; in both forms
 
 Functional dependencies (``requires``): in both forms each component with
 ``requires`` gets a label ``"inoperative_<component>"`` that holds in the
-states where it is inoperative. The structured form expresses them through the
+states where it has inoperative units (a ``<component>.inoperative`` entry in
+the effective view: a component it needs is down and it has working units). The structured form expresses them through the
 required components' counters: a Boolean formula ``inoperative_<component>``
 (some mode of a component it needs, transitively, has a failed unit), the
 count ``inoperative_units_<component>`` of its working units then, and for a
@@ -172,7 +173,7 @@ def _structured(chain: Chain) -> str:
     lines.append('label "nominal" = !trunc & failed_units = 0;')
     lines.append('label "truncated" = trunc;')
     for name in spec.dependents:
-        lines.append(f'label "inoperative_{name}" = !trunc & inoperative_{name};')
+        lines.append(f'label "inoperative_{name}" = !trunc & inoperative_units_{name} > 0;')
     return "\n".join(lines) + "\n"
 
 
