@@ -1,6 +1,9 @@
 """Layer 5, assessing the system: classification of the states, class probabilities,
 expected performance EG (eq. 2), expected availability EA (eq. 1), their rate
-sensitivities and the importance of the failure modes [Agte2010]_; and what
+sensitivities and the importance of the failure modes [Agte2010]_; reliability
+measures (MTTF, first-passage reliability, steady-state availability and failure
+frequency) and importance measures (Birnbaum, Fussell-Vesely, RAW, RRW,
+criticality) on the chain; and what
 reports draw (class curves, closed forms).
 
 Imports the layers below (spec, chain, solvers, evaluation).
@@ -14,6 +17,9 @@ from .assess import Assessment, IntervalResult, assess, classify_states, mission
 from .classify import check_metrics, class_names, classify
 from .metrics import (availability, class_probabilities, expected_availability,
                       expected_performance, performance_vector, reliability, unknown_probability)
+from .importance import ImportanceMeasures, importance_measures, loss_class_of
+from .reliability import (SteadyState, first_passage_probability, mean_time_to,
+                          steady_state_measures)
 from .sensitivity import (AvailabilitySensitivity, ModeImportance, RateSensitivity,
                           availability_sensitivities, importance_ranking, rate_sensitivities)
 
@@ -21,4 +27,6 @@ __all__ = ["Assessment", "IntervalResult", "assess", "classify_states", "mission
            "check_metrics", "class_names", "classify", "availability", "class_probabilities",
            "expected_availability", "expected_performance", "performance_vector", "reliability",
            "unknown_probability", "AvailabilitySensitivity", "ModeImportance", "RateSensitivity",
-           "availability_sensitivities", "importance_ranking", "rate_sensitivities"]
+           "availability_sensitivities", "importance_ranking", "rate_sensitivities",
+           "ImportanceMeasures", "importance_measures", "loss_class_of", "SteadyState",
+           "first_passage_probability", "mean_time_to", "steady_state_measures"]

@@ -38,7 +38,7 @@ References
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -48,8 +48,10 @@ from ..evaluation.runner import EvaluationResult
 from ..labels import TRUNCATED, UNKNOWN
 from ..solvers.numeric import IntervalAverages, Solution, interval_averages
 from .classify import class_names, classify
+from .importance import ImportanceMeasures, importance_measures, loss_class_of
 from .metrics import (class_probabilities, expected_availability, expected_performance,
                       unknown_probability)
+from .reliability import SteadyState, mean_time_to, steady_state_measures
 
 __all__ = ["IntervalResult", "Assessment", "classify_states", "mission_averages", "assess"]
 
@@ -107,6 +109,19 @@ class Assessment:
     expected_availability : float or None
         EA (eq. 1); ``None`` without ``mission.intervals``.
     intervals : tuple of IntervalResult
+    mean_time_to : mapping of str to float or None
+        Mean time to first entering each class worse than the last (or a worse
+        one), in the time unit; ``None`` where infinite
+        (:func:`markovsys.assessment.reliability.mean_time_to`). Empty unless
+        ``assess(..., reliability=True)``.
+    steady_state : SteadyState or None
+        Long-run class probabilities, availability and failure frequencies of a
+        repairable chain (:func:`markovsys.assessment.reliability.steady_state_measures`).
+    importance : tuple of ImportanceMeasures
+        Birnbaum, Fussell-Vesely, RAW, RRW and criticality of every failure mode
+        for the loss class at each time
+        (:func:`markovsys.assessment.importance.importance_measures`); empty
+        unless ``assess(..., importance=True)``.
     """
 
     times: tuple[float, ...]
@@ -120,6 +135,9 @@ class Assessment:
     performance_unknown_probability: Mapping[str, np.ndarray]
     expected_availability: float | None
     intervals: tuple[IntervalResult, ...] = ()
+    mean_time_to: Mapping[str, float | None] = field(default_factory=dict)
+    steady_state: SteadyState | None = None
+    importance: tuple[ImportanceMeasures, ...] = ()
 
 
 def classify_states(spec, evaluation: EvaluationResult) -> tuple[tuple[str, ...], tuple[str, ...]]:
@@ -169,7 +187,8 @@ def _intervals(spec, evaluation, averages: IntervalAverages):
 
 def assess(chain: Chain, solution: Solution, evaluation: EvaluationResult, *,
            averages: IntervalAverages | None = None,
-           metrics: Sequence[str] | None = None) -> Assessment:
+           metrics: Sequence[str] | None = None, reliability: bool = False,
+           importance: bool = False) -> Assessment:
     """Classes, class probabilities, EG, EA and the unknown and truncated mass of one design.
 
     Parameters
@@ -184,6 +203,14 @@ def assess(chain: Chain, solution: Solution, evaluation: EvaluationResult, *,
         them to share one computation between designs).
     metrics : sequence of str, optional
         Metrics whose EG is computed (default: every metric the model returned).
+    reliability : bool
+        Also the mean time to each class and the steady state
+        (:mod:`markovsys.assessment.reliability`; a sparse solve per class).
+    importance : bool
+        Also the importance measures of the failure modes for the loss class at
+        the solution's times (:mod:`markovsys.assessment.importance`; an exact
+        derivative and two re-solved chains per mode). Meaningful for point
+        probabilities ``p(t)``, not period averages.
 
     Returns
     -------
@@ -203,5 +230,13 @@ def assess(chain: Chain, solution: Solution, evaluation: EvaluationResult, *,
     if spec.mission.intervals:
         ea, intervals = _intervals(spec, evaluation,
                                    mission_averages(chain) if averages is None else averages)
+    ordered = [c.name for c in spec.classes]
+    mtt, ss, imp = {}, None, ()
+    if reliability:
+        mtt = mean_time_to(chain, state_classes, ordered)
+        ss = steady_state_measures(chain, state_classes, names, ordered)
+    loss = loss_class_of(spec)
+    if importance and loss is not None:
+        imp = importance_measures(chain, state_classes, loss, solution.times)
     return Assessment(tuple(solution.times), state_classes, notes, names, cp, cp[UNKNOWN],
-                      cp[TRUNCATED], eg, eg_unknown, ea, intervals)
+                      cp[TRUNCATED], eg, eg_unknown, ea, intervals, mtt, ss, imp)

@@ -1,0 +1,269 @@
+"""Importance measures of the failure modes for a loss class, defined on the Markov chain.
+
+Let ``L`` be the states of the loss class (the first of the spec's classes, or
+``study.loss_class``), ``P(t) = P(X(t) in L)`` and, for a failure mode ``m`` of
+a component, ``q_m(t)`` the *unit unavailability*: the probability that one
+unit of the component, alone (its own modes' failure and repair rates, no
+cascades), is failed in mode ``m`` at ``t``. At each time ``t``:
+
+Birnbaum
+    ``I_B = (dP/dλ_m) / (dq_m/dλ_m)``: the change of the loss probability per
+    change of the mode's unit unavailability, both driven by its rate. ``dP/dλ_m``
+    is the exact Fréchet derivative of ``p(t)``
+    (:func:`markovsys.solvers.sensitivity.probability_sensitivity`), ``dq_m/dλ_m``
+    that of the unit's own chain (:func:`scipy.linalg.expm_frechet`).
+Fussell–Vesely
+    ``I_FV = P(X(t) in L and mode m present in X(t)) / P``: the fraction of the
+    loss probability in states in which a unit has failed in mode ``m``.
+RAW (risk achievement worth)
+    ``P(1_m) / P`` with ``P(1_m)`` the loss probability of the chain that starts
+    just after the mode's event (the distribution over the states the event
+    leads to from ``nominal``, its cascades included) and whose repair of the
+    mode is switched off: the mode is failed throughout.
+RRW (risk reduction worth)
+    ``P / P(0_m)`` with ``P(0_m)`` the loss probability of the chain in which
+    the mode never occurs. (:func:`markovsys.solvers.sensitivity.perturbed_chain`
+    needs a positive factor: the rate is scaled by :data:`NEVER`, ``1e-200``,
+    which changes no probability by more than ``1e-190``.)
+Criticality
+    ``I_CR = I_B q_m / P``.
+
+Reduction to the fault tree
+---------------------------
+For independent components with one mode each and ``count: 1`` (no cascades),
+``P`` is the structure function's multilinear polynomial in the ``q_i``
+[RausandHoyland2004]_, and depends on ``λ_i`` only through ``q_i``. Then the
+chain rule gives ``I_B = ∂P/∂q_i`` (Birnbaum's definition, ``P(1_i) - P(0_i)``);
+``λ_i = 0`` is ``q_i = 0`` and "failed from 0 and never repaired" is
+``q_i = 1``, so RAW ``= P(1_i)/P`` and RRW ``= P/P(0_i)`` exactly; the
+criticality is ``I_B q_i / P`` by definition; and
+``I_FV = P(i failed and system failed)/P = q_i P(1_i)/P``, which is the
+cut-set definition ``P(some minimal cut set containing i failed)/P`` for
+series, parallel and k-out-of-n structures (for a general structure the
+cut-set form is smaller: the system may fail through a cut set without ``i``
+while ``i`` is failed too). For a mode of ``count: n`` identical units, ``I_B``
+is the sum of the Birnbaum importances of the ``n`` units (their ``q`` rise
+together) and RAW starts with one unit failed (every unit's repair of the mode
+off).
+
+Accuracy
+--------
+The solvers are accurate to about :data:`~markovsys.assessment.reliability.ACCURACY`
+(``1e-12``) absolute on probabilities and on the probability changes
+``λ dP/dλ``. A measure computed from a probability or change below it is
+``None`` ("< noise"), never a number with a sign: Birnbaum and criticality when
+``|λ dP/dλ| < 1e-12``; FV, RAW, RRW and criticality when ``P < 1e-12``; FV,
+RAW and RRW when their numerator or denominator (``P(L and m)``, ``P(1_m)``,
+``P(0_m)``) is. Birnbaum and criticality are ``None`` at ``t = 0`` too
+(``dq/dλ = 0``). An infinite RRW (the loss needs the mode) is ``None`` as well.
+
+Examples
+--------
+>>> import markovsys as ms
+>>> chain = ms.build_chain(ms.loads_spec('''
+... markovsys: 1
+... name: series
+... components:
+...   - {name: a, modes: [{name: failed, rate: 0.1}]}
+...   - {name: b, modes: [{name: failed, rate: 0.2}]}
+... '''))
+>>> rows = importance_measures(chain, ("ok", "loss", "loss", "loss"), "loss", [1.0])
+>>> a = rows[0]
+>>> q2 = 1 - np.exp(-0.2)
+>>> bool(abs(a.birnbaum - (1 - q2)) < 1e-12)  # series: I_B(a) = 1 - q_b
+True
+
+References
+----------
+.. [RausandHoyland2004] M. Rausand, A. Høyland, "System Reliability Theory:
+   Models, Statistical Methods, and Applications", 2nd ed., Wiley, 2004
+   (ch. 5, importance of components: Birnbaum, criticality, Vesely–Fussell,
+   RAW and RRW).
+.. [Levitin2003] G. Levitin, A. Lisnianski, "Multi-State System Reliability",
+   World Scientific, 2003 (importance measures of multi-state systems).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..chain.generator import Chain
+from ..solvers._kernel import check_times
+from ..solvers.numeric import solve
+from ..solvers.sensitivity import (REPAIR_SUFFIX, RateParameter, perturbed_chain,
+                                   probability_sensitivity, rate_parameters)
+from .reliability import ACCURACY
+
+__all__ = ["ImportanceMeasures", "importance_measures", "unit_unavailability", "loss_class_of",
+           "NEVER"]
+
+#: The factor of a rate in the chain "the mode never occurs" (RRW) and of the repair rate
+#: in "the mode stays failed" (RAW).
+NEVER = 1e-200
+
+
+@dataclass(frozen=True)
+class ImportanceMeasures:
+    """The importance of one failure mode for the loss class at one time.
+
+    Attributes
+    ----------
+    mode : str
+        ``component.mode``.
+    time : float
+    loss_class : str
+    loss_probability : float
+        ``P``.
+    unit_unavailability : float
+        ``q_m``.
+    birnbaum, fussell_vesely, raw, rrw, criticality : float or None
+        See the module notes; ``None`` below the accuracy.
+    """
+
+    mode: str
+    time: float
+    loss_class: str
+    loss_probability: float
+    unit_unavailability: float
+    birnbaum: float | None
+    fussell_vesely: float | None
+    raw: float | None
+    rrw: float | None
+    criticality: float | None
+
+
+def loss_class_of(spec) -> str | None:
+    """The class the importance measures are for: ``study.loss_class`` where set, else the
+    first (worst) of the spec's classes; ``None`` without classes."""
+    if spec.study is not None and spec.study.loss_class:
+        return spec.study.loss_class
+    return spec.classes[0].name if spec.classes else None
+
+
+def unit_unavailability(spec, mode: str, times: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+    """``q_m(t)`` of one unit alone and its exact derivative ``dq_m/dλ_m``.
+
+    The unit's chain: working, or failed in one of its component's modes
+    (failure rates ``λ_j``, repair rates ``μ_j``).
+
+    Examples
+    --------
+    >>> import markovsys as ms
+    >>> spec = ms.loads_spec('''
+    ... markovsys: 1
+    ... name: unit
+    ... components: [{name: a, modes: [{name: failed, rate: 0.5}]}]
+    ... ''')
+    >>> q, dq = unit_unavailability(spec, "a.failed", [2.0])
+    >>> bool(abs(q[0] - (1 - np.exp(-1))) < 1e-15), bool(abs(dq[0] - 2 * np.exp(-1)) < 1e-15)
+    (True, True)
+    """
+    comp = spec.component(mode.split(".", 1)[0])
+    keys = [m.key for m in comp.modes]
+    j = keys.index(mode) + 1
+    q = np.zeros((len(keys) + 1, len(keys) + 1))
+    for k, m in enumerate(comp.modes, start=1):
+        q[0, k] = m.rate_per_time_unit
+        q[k, 0] = m.repair_rate_per_time_unit or 0.0
+        q[k, k] = -q[k, 0]
+    q[0, 0] = -q[0, 1:].sum()
+    e = np.zeros_like(q)
+    e[0, j], e[0, 0] = 1.0, -1.0
+    t = check_times(times, nonempty=True)
+    out, d = np.zeros(t.size), np.zeros(t.size)
+    for i, ti in enumerate(t):
+        if ti > 0:
+            ex, lx = sla.expm_frechet(q * ti, e * ti)
+            out[i], d[i] = ex[0, j], lx[0, j]
+    return out, d
+
+
+def _loss_at(chain: Chain, t: np.ndarray, loss: np.ndarray) -> np.ndarray:
+    return solve(chain, t).probabilities[:, loss].sum(axis=1)
+
+
+def _forced_failed(chain: Chain, par: RateParameter, t: np.ndarray,
+                   loss: np.ndarray) -> np.ndarray | None:
+    """``P(1_m)``: the loss probability from just after the mode's event, its repair off."""
+    s = chain.space
+    start = int(np.argmax(chain.initial))
+    m = chain.mode_keys.index(par.mode)
+    sel = (s.rows == start) & (s.mode_of == m) & (s.kinds == 0)
+    if not np.any(sel):
+        return None
+    init = np.zeros(chain.n_states)
+    np.add.at(init, s.cols[sel], s.rates[sel])
+    ch = chain
+    if chain.spec.mode(par.mode).repair_rate_per_time_unit:
+        ch = perturbed_chain(chain, par.mode + REPAIR_SUFFIX, NEVER)
+    ch = dataclasses.replace(ch, initial=init / init.sum(), _cache={})
+    return _loss_at(ch, t, loss)
+
+
+def _ratio(num: float, den: float) -> float | None:
+    return num / den if num >= ACCURACY and den >= ACCURACY else None
+
+
+def _row(par, time, loss_class, p, dp, q, dq, p_fv, p1, p0) -> ImportanceMeasures:
+    """The measures of one mode at one time from the probabilities they are made of."""
+    big = p >= ACCURACY
+    lam = par.value_per_time_unit
+    birnbaum = dp / dq if dq > 0 and abs(dp * lam) >= ACCURACY else None
+    crit = birnbaum * q / p if birnbaum is not None and big else None
+    return ImportanceMeasures(
+        par.mode, time, loss_class, p, q, birnbaum, _ratio(p_fv, p),
+        None if p1 is None else _ratio(p1, p), _ratio(p, p0), crit)
+
+
+def importance_measures(chain: Chain, state_classes: Sequence[str], loss_class: str,
+                        times: Sequence[float], *, method: str = "auto"
+                        ) -> tuple[ImportanceMeasures, ...]:
+    """Birnbaum, Fussell–Vesely, RAW, RRW and criticality of every failure mode.
+
+    Parameters
+    ----------
+    chain : Chain
+    state_classes : sequence of str
+        Class of each state, by index.
+    loss_class : str
+        The class whose probability the measures are about.
+    times : sequence of float
+        Times ``>= 0``.
+    method : str
+        Method of :func:`markovsys.solvers.sensitivity.probability_sensitivity`.
+
+    Returns
+    -------
+    tuple of ImportanceMeasures
+        Time-major: every mode (in spec order) at the first time, then the next.
+
+    Notes
+    -----
+    Costs one exact derivative and two solves of a rebuilt chain per mode.
+    """
+    t = check_times(times, nonempty=True)
+    cls = np.asarray(state_classes, dtype=object)
+    loss = cls == loss_class
+    params = rate_parameters(chain)
+    sens = probability_sensitivity(chain, t, params, method)
+    p = sens.probabilities[:, loss].sum(axis=1)
+    dp = sens.derivatives[:, :, loss].sum(axis=2)
+    per_mode = []
+    for k, par in enumerate(params):
+        present = chain.space.counts[:, chain.mode_keys.index(par.mode)] > 0
+        if chain.truncated is not None:
+            present[chain.truncated] = False
+        q, dq = unit_unavailability(chain.spec, par.mode, t)
+        p_fv = sens.probabilities[:, loss & present].sum(axis=1)
+        p1 = _forced_failed(chain, par, t, loss)
+        p0 = _loss_at(perturbed_chain(chain, par, NEVER), t, loss)
+        per_mode.append((par, dp[k], q, dq, p_fv, p1, p0))
+    return tuple(
+        _row(par, float(ti), loss_class, float(p[i]), float(dpk[i]), float(q[i]), float(dq[i]),
+             float(p_fv[i]), None if p1 is None else float(p1[i]), float(p0[i]))
+        for i, ti in enumerate(t) for par, dpk, q, dq, p_fv, p1, p0 in per_mode)
