@@ -74,12 +74,9 @@ def random_spec(seed: int) -> dict:
 
 
 def readme_spec() -> str:
-    """The spec example of the README, as text (PyYAML would read its ``on:`` as True)."""
-    import re
-
-    text = (ROOT / "README.md").read_text()
-    block = text.split("## Spec format (version 1)", 1)[1]
-    return re.search(r"```yaml\n(.*?)\n```", block, flags=re.S).group(1)
+    """The spec example of the README as it was when the outputs were captured, as text
+    (PyYAML would read its ``on:`` as True); frozen, since the README moves on."""
+    return (ROOT / "tests" / "data" / "golden" / "readme-spec.yaml").read_text()
 
 
 def reduced_king_air() -> dict:
