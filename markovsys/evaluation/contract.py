@@ -3,9 +3,10 @@
 A model may declare, as optional attributes (see :mod:`markovsys.evaluation.plugins`):
 
 ``modes : mapping of str to str``
-    The failure modes it understands (``component.mode``), each with its
-    meaning; its ``reacts_to`` defaults to these keys. ``reacts_to`` alone
-    declares the keys without meanings.
+    The failure modes it understands (``component.mode``, and
+    ``component.inoperative`` for a component that ``requires`` another), each
+    with its meaning; its ``reacts_to`` defaults to these keys. ``reacts_to``
+    alone declares the keys without meanings.
 ``accepts_any_mode : bool``
     ``True`` when modes outside ``modes``/``reacts_to`` are deliberately
     ignored (the model does not care about them). Without it, a spec mode the
@@ -39,6 +40,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
+from ..labels import inoperative_key
 from ..spec.uses import metric_uses
 
 __all__ = ["ModelMetric", "ModelVariable", "Contract", "model_contract", "check_contract",
@@ -164,6 +166,13 @@ def _check_modes(model, contract: Contract, spec) -> None:
     if understood is None or contract.accepts_any_mode:
         return
     for i, comp in enumerate(spec.components):
+        if getattr(comp, "requires", ()) and inoperative_key(comp.name) not in understood:
+            raise spec.error(
+                f"components[{i}].requires",
+                f"the behavioural model {model.name!r} does not understand "
+                f"{inoperative_key(comp.name)!r}, so it would fly the states in which "
+                f"{comp.name} is inoperative as if it worked; it understands: "
+                f"{', '.join(understood) or 'no modes'}")
         for j, mode in enumerate(comp.modes):
             if mode.key not in understood:
                 raise spec.error(

@@ -21,7 +21,10 @@ with these attributes:
 ``evaluate(self, failed_modes, design, options)``
     ``failed_modes`` maps mode key to the number of failed units (only modes
     with at least one failed unit, filtered by ``reacts_to``; ``{}`` is the
-    nominal state); ``design`` is the spec's ``behavior.design`` mapping of
+    nominal state), and ``component.inoperative`` to the number of working
+    units of a component made inoperative because a component it ``requires``
+    is down (the effective view; a model that understands it declares it in
+    ``modes``); ``design`` is the spec's ``behavior.design`` mapping of
     design variables; ``options`` is the spec's ``behavior.options``. It
     returns a mapping of metric name to a finite float, or an
     :class:`Evaluation` (metrics plus optional time series for plots).

@@ -7,7 +7,10 @@ jobs that are not already in the cache, and maps the results back to states.
 Jobs
 ----
 A job is a unique pair (design, relevant failed modes). The relevant failed
-modes of a state are its failed modes filtered by the model's ``reacts_to``;
+modes of a state are its *effective view* -- its failed modes plus, for a
+component that ``requires`` one that is down, ``component.inoperative`` with the
+number of working units made inoperative (:attr:`markovsys.chain.State.effective`)
+-- filtered by the model's ``reacts_to``;
 states with the same relevant modes share one job (e.g. ``bus.failed+pump.failed*3``
 and ``pump.failed*3`` when the model reacts only to the pumps), and in the
 ``sequence`` order all sequences of the same set share one job, since the
@@ -47,7 +50,7 @@ import numpy as np
 
 from ..chain.generator import Chain
 from ..errors import BehaviorError, EvaluationError, ModelSpecError
-from ..labels import TRUNCATED, format_failed
+from ..labels import TRUNCATED, format_failed, inoperative_key
 from .cache import CachedResult, ResultCache, job_key
 from .contract import check_contract, full_design, reacting_modes
 from .executors import Executor, Task, make_executor
@@ -241,7 +244,7 @@ def plan_jobs(chain: Chain, model: BehaviorModel, options: Mapping[str, Any] | N
     for i in (range(chain.n_states) if states is None else states):
         if i == chain.truncated:
             continue
-        rel = relevant_modes(chain.state(i).failed, reacts_to)
+        rel = relevant_modes(chain.state(i).effective, reacts_to)
         key = job_key(model.name, model.version, options, design, rel, code)
         if key in by_key:
             by_key[key][1].append(i)
@@ -337,6 +340,8 @@ def _design_key(exc: Exception, spec, design: Mapping[str, Any]) -> str:
 
 def _call_check_options(check, options, spec) -> None:
     modes = {m.key: c.count for c in spec.components for m in c.modes}
+    modes.update({inoperative_key(c.name): c.count for c in spec.components
+                  if getattr(c, "requires", ())})
     try:
         takes_modes = len(inspect.signature(check).parameters) >= 2
     except (TypeError, ValueError):
@@ -352,7 +357,8 @@ def check_inputs(model: BehaviorModel, spec, options: Mapping[str, Any] | None =
     """Let a model reject bad options or designs before any job runs.
 
     A model may define ``check_options(self, options[, modes])`` (``modes`` maps
-    each mode key of the spec to its unit count) and ``check_design(self, design)``,
+    each mode key of the spec, and ``component.inoperative`` of each component
+    with ``requires``, to its unit count) and ``check_design(self, design)``,
     each raising on input it cannot evaluate (an unknown name, a value out of
     range). An exception with a ``key`` attribute names the offending option
     (relative to ``options``, e.g. ``states.a.failed``). They are called once per
