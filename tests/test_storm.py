@@ -6,6 +6,7 @@ from hypothesis import HealthCheck, given, settings
 
 import markovsys as ms
 from specgen import spec_mappings
+from test_requires import requires_mappings
 
 stormpy = pytest.importorskip("stormpy")
 from storm_peer import storm_transient  # noqa: E402
@@ -25,6 +26,24 @@ components:
 cascades:
   - {on: bus.failed, then: ['pump.failed*all'], probability: 0.7}
 state_space: {max_events: 2, order: sequence}
+""",
+    # functional dependencies with dormant factors (structured form: the checker builds
+    # the dependent rates itself from the required counters), two levels deep
+    "requires-dormant": """
+components:
+  - {name: gen, modes: [{name: failed, rate: 2.0e-2, repair_rate: 0.5}]}
+  - {name: bus, requires: [gen], modes: [{name: failed, rate: 1.0e-2, repair_rate: 0.2, dormant_factor: 0.3}]}
+  - {name: pump, count: 3, requires: [bus], modes: [{name: failed, rate: 5.0e-2, repair_rate: 0.1, dormant_factor: 0.5}, {name: leak, rate: 1.0e-3, dormant_factor: 0}]}
+state_space: {max_events: 3}
+""",
+    "requires-cascades": """
+components:
+  - {name: bus, modes: [{name: failed, rate: 1.0e-3, repair_rate: 0.1}]}
+  - {name: pump, count: 2, requires: [bus], modes: [{name: failed, rate: 1.0e-2, repair_rate: 0.2, dormant_factor: 0.25}]}
+  - {name: room, modes: [{name: fire, rate: 1.0e-4}]}
+cascades:
+  - {on: room.fire, then: ['pump.failed*all', bus.failed]}
+state_space: {max_events: 2}
 """,
 }
 
@@ -54,12 +73,28 @@ class TestAgainstStorm:
 
     @settings(max_examples=25, deadline=None,
               suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+    @given(requires_mappings(max_components=3))
+    def test_generated_specs_with_requires(self, mapping):
+        # a dormant factor 0 may leave a state that only a zero rate reaches (with a
+        # cascade): ours with probability 0, absent from Storm's reachable states
+        for c in mapping["components"]:
+            for m in c["modes"]:
+                if m.get("dormant_factor") == 0.0:
+                    m["dormant_factor"] = 0.125
+        check_generated(mapping)
+
+    @settings(max_examples=25, deadline=None,
+              suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
     @given(spec_mappings(max_components=3))
     def test_generated_specs(self, mapping):
-        chain = ms.build_chain(ms.spec_from_mapping(mapping))
-        if chain.n_states > 150:
-            return  # each state is one Storm query: keep the test quick
-        times = [0.3, 4.0]
-        ours = ms.solve(chain, times).probabilities
-        theirs = storm_transient(chain, times)
-        assert np.abs(ours - theirs).max() <= 1e-9
+        check_generated(mapping)
+
+
+def check_generated(mapping):
+    chain = ms.build_chain(ms.spec_from_mapping(mapping))
+    if chain.n_states > 150:
+        return  # each state is one Storm query: keep the test quick
+    times = [0.3, 4.0]
+    ours = ms.solve(chain, times).probabilities
+    theirs = storm_transient(chain, times)
+    assert np.abs(ours - theirs).max() <= 1e-9
