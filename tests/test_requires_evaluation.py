@@ -52,3 +52,31 @@ def test_a_model_that_does_not_understand_inoperative_is_refused(tmp_path):
     with pytest.raises(SpecError, match=r"does not understand 'pump.inoperative'") as info:
         ms.evaluate(ms.build_chain(ms.load_spec(path)), executor="serial")
     assert info.value.key_path == "components[1].requires" and info.value.line == 7
+
+
+@pytest.mark.parametrize("dormant", [1.0, 0.5, 0.0])
+def test_the_product_form_respects_rate_couplings(dormant):
+    """A dormant factor != 1 couples a dependent to its requirement: the product form must
+    keep them in one group (and agree with the dense solution); with 1 they may split."""
+    import numpy as np
+
+    from markovsys.solvers.numeric import independent_groups
+
+    spec = ms.loads_spec(textwrap.dedent(f"""\
+        markovsys: 1
+        name: s
+        components:
+          - {{name: bus, modes: [{{name: failed, rate: 0.3, repair_rate: 2.0}}]}}
+          - name: pump
+            count: 2
+            requires: [bus]
+            modes: [{{name: failed, rate: 0.5, dormant_factor: {dormant}}}]
+          - {{name: valve, modes: [{{name: stuck, rate: 0.2}}]}}
+        """))
+    groups = independent_groups(spec)
+    assert groups == ([(0,), (1,), (2,)] if dormant == 1.0 else [(0, 1), (2,)])
+    chain = ms.build_chain(spec)
+    t = [0.5, 2.0]
+    dense = ms.solve(chain, t, method="dense").probabilities
+    product = ms.solve(chain, t, method="product").probabilities
+    assert np.abs(dense - product).max() < 1e-14

@@ -305,10 +305,14 @@ def poisson_weights(rate_time: float, tolerance: float = UNIFORMIZATION_TOLERANC
 
 
 def independent_groups(spec) -> list[tuple[int, ...]]:
-    """Groups of components that no cascade links (indices into ``spec.components``).
+    """Groups of components that no cascade or rate coupling links (indices into
+    ``spec.components``).
 
     Two components are in one group when a cascade on a mode of one has a mode
-    of the other among its targets (transitively). Without truncation the
+    of the other among its targets, or when one ``requires`` the other with a
+    ``dormant_factor`` other than 1 on a mode (so its rates depend on the
+    other's state), transitively. ``requires`` with every dormant factor 1 changes
+    only what a model sees, never the chain, and links no group. Without truncation the
     groups evolve independently, so their transient distributions multiply.
 
     Examples
@@ -335,12 +339,17 @@ def independent_groups(spec) -> list[tuple[int, ...]]:
             i = parent[i]
         return i
 
+    def join(x, y):
+        a, b = root(names[x]), root(names[y])
+        if a != b:
+            parent[max(a, b)] = min(a, b)
+
     for k in spec.cascades:
-        a = root(names[k.on.split(".")[0]])
         for t in k.then:
-            b = root(names[t.mode.split(".")[0]])
-            if a != b:
-                parent[max(a, b)] = min(a, b)
+            join(k.on.split(".")[0], t.mode.split(".")[0])
+    # a dormant factor != 1 makes a dependent's failure rates depend on its requirements
+    for dependent, required in spec.rate_couplings():
+        join(dependent, required)
     groups: dict[int, list[int]] = {}
     for i in range(len(parent)):
         groups.setdefault(root(i), []).append(i)
