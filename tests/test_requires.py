@@ -459,15 +459,29 @@ class TestSolvers:
     COUPLED = BUS_PUMP.replace("repair_rate: 0.5", "repair_rate: 0.5}]}\n  - {name: valve, "
                                "modes: [{name: stuck, rate: 0.01")
 
-    @pytest.mark.xfail(strict=True, raises=ms.ChainError,
-                       reason="solvers.numeric.independent_groups must union "
-                              "Spec.rate_couplings() (lead's change): until then the product "
-                              "form cuts the pump from its bus, which build_chain refuses")
     def test_product_form_equals_dense(self):
         chain = chain_of(self.COUPLED)
         times = [2.0, 30.0]
         dense = ms.solve(chain, times, method="dense").probabilities
         product = ms.solve(chain, times, method="product").probabilities
+        assert np.abs(product - dense).max() <= 1e-13
+
+    @pytest.mark.xfail(strict=True, reason="solvers.numeric._marginal_key must hold each "
+                       "mode's dormant_factor and each component's requires (as local "
+                       "indices): two parts equal but for their dormant factors share one "
+                       "marginal today")
+    def test_parts_that_differ_only_in_dormant_factors_have_their_own_marginals(self):
+        chain = chain_of("""
+markovsys: 1
+name: twins
+components:
+  - {name: bus1, modes: [{name: failed, rate: 0.1, repair_rate: 0.5}]}
+  - {name: pump1, requires: [bus1], modes: [{name: failed, rate: 0.2, dormant_factor: 0.5}]}
+  - {name: bus2, modes: [{name: failed, rate: 0.1, repair_rate: 0.5}]}
+  - {name: pump2, requires: [bus2], modes: [{name: failed, rate: 0.2, dormant_factor: 0.1}]}
+""")
+        dense = ms.solve(chain, [5.0], method="dense").probabilities
+        product = ms.solve(chain, [5.0], method="product").probabilities
         assert np.abs(product - dense).max() <= 1e-13
 
     def test_product_form_with_dormant_factor_one(self):
