@@ -49,19 +49,64 @@ class TestCli:
         assert states["nominal"]["metrics"]["flow_m3_per_h"] == pytest.approx(nominal)
         assert states["nominal"]["class"] == "operational"
         assert states["pump.failed*2"]["class"] == "mission_loss"
-        assert states["bus.failed+pump.failed*3"]["class"] == "system_loss"
         assert states["truncated"]["class"] == "truncated"
-        # the bus acts through the cascade only: its states share the jobs of the pump states
-        assert states["bus.failed+pump.failed*3"]["job"] == states["pump.failed*3"]["job"]
-        assert doc["evaluation"]["jobs"] == len(doc["states"]) - 2
+        # the bus stops every pump that still works (requires), so every bus-down state
+        # delivers nothing; its labels keep the root causes
+        for label in ("bus.failed", "bus.failed+pump.failed", "bus.failed+valve.stuck",
+                      "bus.failed+pump.failed*2", "bus.failed+pump.failed+valve.stuck"):
+            assert states[label]["metrics"]["flow_m3_per_h"] == 0.0
+            assert states[label]["class"] == "system_loss"
+        assert "bus.failed+pump.failed*3" not in states  # four events: truncated
+        # the model sees bus.failed as pump.inoperative*3, not as pump.failed*3: no state
+        # shares a job with another, though both deliver nothing
+        assert states["bus.failed"]["job"] != states["pump.failed*3"]["job"]
+        assert doc["evaluation"]["jobs"] == len(doc["states"]) - 1
         assert doc["evaluation"]["failed"] == 0
         total = [sum(doc["classes"][c][k] for c in doc["classes"]) for k in range(4)]
         assert total == pytest.approx([1.0] * 4, abs=1e-12)
 
+    def test_each_class_follows_from_the_flow_the_model_computes(self, cli_run, model):
+        """The class of each state from the spec's thresholds and the flow of the pumps
+        that run, pump_count - pump.failed - pump.inoperative (the effective view)."""
+        import markovsys as ms
+
+        tmp, _, _ = cli_run
+        doc = json.loads((tmp / "out" / "results.json").read_text())
+        chain = ms.build_chain(ms.load_spec(SPEC))
+        for s in doc["states"]:
+            if s["label"] == "truncated":
+                continue
+            view = chain.effective(chain.index(s["label"]))
+            flow = model.evaluate(view, {}, {}).metrics["flow_m3_per_h"]
+            want = ("system_loss" if flow < 150 else "mission_loss" if flow < 300
+                    else "operational")
+            assert s["class"] == want, (s["label"], view, flow)
+
+    def test_bus_outages_follow_the_two_state_chain(self, cli_run):
+        """The bus needs nothing and nothing acts on it, so the probability that it is down
+        is that of its own repairable two-state chain, lambda/(lambda+mu) (1 -
+        exp(-(lambda+mu) t)), up to the mass truncation takes; and at t = 24 h the system
+        is lost by a bus outage or by all three pumps failing, which is at most
+        (1 - exp(-24/8000))^3: a pump fails at its rate, or at half of it while stopped."""
+        tmp, _, _ = cli_run
+        doc = json.loads((tmp / "out" / "results.json").read_text())
+        lam, mu = 1 / 50000, 0.125
+        for k, t in enumerate(doc["times"]):
+            down = sum(s["probability"][k] for s in doc["states"]
+                       if s["label"].startswith("bus.failed"))
+            closed = lam / (lam + mu) * (1 - math.exp(-(lam + mu) * t))
+            assert abs(down - closed) <= doc["truncated_probability"][k] + 1e-15
+        assert doc["times"][0] == 24
+        closed = lam / (lam + mu) * (1 - math.exp(-(lam + mu) * 24))
+        three_pumps = (1 - math.exp(-24 / 8000)) ** 3
+        loss = doc["classes"]["system_loss"][0]
+        assert closed - doc["truncated_probability"][0] <= loss
+        assert loss <= closed + three_pumps + 1e-15
+
     def test_rerun_uses_the_cache(self, cli_run):
         _, _, second = cli_run
         assert second.returncode == 0, second.stderr
-        assert "0 run now" in second.stdout and "8 from the cache" in second.stdout
+        assert "0 run now" in second.stdout and "12 from the cache" in second.stdout
 
 
 class TestPhysics:
@@ -83,6 +128,20 @@ class TestPhysics:
             assert pump_head == pytest.approx(system_head, rel=1e-12)
             assert m["head_m"] == pytest.approx(system_head, rel=1e-12)
             assert m["power_kW"] == pytest.approx(998 * G * q * system_head / 0.7 / 1e3)
+
+    def test_inoperative_pumps_deliver_nothing(self, model):
+        # a pump without power is as good as a broken one for the flow, whatever the mix
+        for failed, inoperative in ((0, 1), (1, 1), (0, 2), (1, 2), (0, 3)):
+            a = model.evaluate({"pump.failed": failed, "pump.inoperative": inoperative},
+                               {}, {}).metrics
+            b = model.evaluate({"pump.failed": failed + inoperative}, {}, {}).metrics
+            assert a == b
+        # the bus itself is not flown: only through pump.inoperative
+        assert model.evaluate({"bus.failed": 1}, {}, {}).metrics == \
+            model.evaluate({}, {}, {}).metrics
+
+    def test_the_contract_names_the_inoperative_pumps(self, model):
+        assert "pump.inoperative" in model.modes and model.accepts_any_mode
 
     def test_failures_reduce_flow(self, model):
         flows = [model.evaluate({"pump.failed": k} if k else {}, {}, {}).metrics["flow_m3_per_h"]

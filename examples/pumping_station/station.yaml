@@ -4,27 +4,28 @@ markovsys: 1
 name: pumping-station
 description: >
   Three centrifugal pumps in parallel lift water through a 2 km pipeline into a
-  reservoir. A bus failure stops every pump (a cascade); a stuck valve throttles
-  the flow. No repair during the period (as in Agte et al.): the question is
-  how the station degrades over a year of unattended operation.
+  reservoir. The pumps require the bus: while it is down they stand still, and
+  they run again as soon as it is restored. A stuck valve throttles the flow.
+  The bus is restored by the electrician on call; pumps and valve wait for the
+  yearly overhaul: the question is how the station degrades over a year of
+  unattended operation.
 time_unit: h
 components:
   - name: pump
     count: 3
     description: centrifugal pump with its motor
+    requires: [bus]               # no power, no pumping: inoperative while the bus is down
     modes:
-      - {name: failed, mtbf: 8000}
+      # a pump standing still wears at half the rate of a running one
+      - {name: failed, mtbf: 8000, dormant_factor: 0.5}
   - name: bus
     description: the 400 V bus that feeds every pump motor
     modes:
-      - {name: failed, mtbf: 50000}
+      - {name: failed, mtbf: 50000, repair_rate: 0.125}   # restored in 8 h on average
   - name: valve
     description: discharge control valve; when stuck it is jammed part-closed
     modes:
       - {name: stuck, mtbf: 30000}
-cascades:
-  - on: bus.failed
-    then: [pump.failed*all]
 state_space:
   max_events: 3                 # four failure events go to 'truncated'
   order: aggregated

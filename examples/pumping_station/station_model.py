@@ -3,9 +3,13 @@
 The station lifts water from a well into a reservoir: ``pump_count`` identical
 centrifugal pumps in parallel, all fed by one electrical bus, discharge through
 a control valve into one pipeline. The model is the integrated physics of the
-whole station; markovsys only tells it which modes have failed, and the
-cascade ``bus.failed -> pump.failed*all`` is in the spec, not here
+whole station; markovsys tells it which modes have failed and, because the
+spec says the pumps ``requires: [bus]``, how many working pumps are
+inoperative (``pump.inoperative``: no power). The dependency is in the spec, not
+here: the model never looks at the bus itself
 (behavioural-Markov modelling after Agte, Borer & de Weck, AIAA 2010-2997).
+
+Pumps that run: ``pump_count - pump.failed - pump.inoperative``.
 
 Physics (SI units inside, names carry the unit):
 
@@ -79,12 +83,15 @@ class PumpingStation:
     """The pumping-station behavioural model (protocol of :mod:`markovsys.evaluation.plugins`)."""
 
     name = "pumping-station"
-    version = "1"
+    version = "2"
     # the contract markovsys checks a spec against before any evaluation
-    modes = {"pump.failed": "a pump and its motor stopped",
+    modes = {"pump.failed": "a pump and its motor broken down",
+             "pump.inoperative": "a working pump standing still without power (its bus is "
+                                 "down)",
              "valve.stuck": "the discharge valve jammed part-closed"}
-    # the bus acts only through the cascade to the pumps, so bus.failed+pump.failed*3 and
-    # pump.failed*3 share one evaluation: other modes are ignored on purpose
+    # bus.failed is in the spec but not here on purpose: the bus acts on the station only
+    # by stopping the pumps, which the model sees as pump.inoperative (the spec's
+    # requires); so other modes are ignored, deliberately
     accepts_any_mode = True
     metrics = {
         "flow_m3_per_h": ModelMetric("m3/h", 0.0, None, "flow delivered at the operating point"),
@@ -109,7 +116,8 @@ class PumpingStation:
                            f"known: {sorted(DESIGN_BASELINE)}")
         d = {**DESIGN_BASELINE, **design}
         o = {**OPTIONS_DEFAULT, **options}
-        n = int(d["pump_count"]) - int(failed_modes.get("pump.failed", 0))
+        n = (int(d["pump_count"]) - int(failed_modes.get("pump.failed", 0))
+             - int(failed_modes.get("pump.inoperative", 0)))
         zeta = o["valve_loss_stuck"] if failed_modes.get("valve.stuck") else o["valve_loss_open"]
         h0 = float(d["pump_shutoff_head_m"])
         qmax = float(d["pump_max_flow_m3_per_h"]) / 3600.0
