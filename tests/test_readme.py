@@ -34,7 +34,11 @@ def test_the_spec_example_in_the_readme_is_a_valid_spec():
     spec = ms.loads_spec(yaml_text, source="README.md")
     chain = ms.build_chain(spec)
     assert chain.n_states > 1
-    assert "bus.failed+pump.failed*3" in chain.labels
+    # the bus powers the pumps (requires): a failed bus makes the working pumps
+    # inoperative without failing them, so labels keep the root causes
+    assert "bus.failed+pump.failed*2" in chain.labels
+    state = chain.state(chain.index("bus.failed+pump.failed*2"))
+    assert state.effective == {"bus.failed": 1, "pump.failed": 2, "pump.inoperative": 1}
 
 
 def flow_blocks():
