@@ -72,6 +72,7 @@ def test_parallel_reduces_to_the_fault_tree(mu):
             assert r.fussell_vesely == pytest.approx(1.0, rel=1e-10)
             assert r.raw == pytest.approx(1 / qi, rel=1e-9)
             assert r.rrw is None  # infinite: without the mode there is no loss
+            assert r.rrw_at_least == pytest.approx(p / 1e-12, rel=1e-9)
             assert r.criticality == pytest.approx(1.0, rel=1e-9)
 
 

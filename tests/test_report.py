@@ -2,6 +2,7 @@
 only format what the run computed (issue: one place for each thing)."""
 
 import dataclasses
+import json
 import math
 
 import numpy as np
@@ -162,3 +163,85 @@ class TestReportsOnlyFormat:
         assert run_report._p(0.25) == study_report._p(0.25) == "0.250000"
         assert run_report._g(float("inf")) == "-"
         assert study_report._g(float("inf")) == "inf"
+
+
+REPAIRABLE = """
+markovsys: 1
+name: repairable
+components:
+  - {name: unit, modes: [{name: failed, rate: 2.0e-9, repair_rate: 1.0}]}
+mission: {times: [10, 1000]}
+behavior:
+  model: table
+  options: {default: {flow: 0.0}, states: {nominal: {flow: 1.0}}}
+classes:
+  - {name: loss, when: {metric: flow, below: 0.5}}
+  - {name: ok}
+"""
+
+
+class TestReliabilityInTheReport:
+    """Issue 13, items 1 and 2: MTTF, steady state and importance in every form."""
+
+    def test_results_json_carries_the_new_keys(self, result, tmp_path):
+        doc = json.loads((tmp_path / "out" / "results.json").read_text())
+        # loss needs both pumps (parallel): MTTF = 1/l_a + 1/l_b - 1/(l_a + l_b)
+        assert doc["mean_time_to"] == {"loss": pytest.approx(1000 + 500 - 1 / 3.0e-3,
+                                                             rel=1e-12)}
+        assert doc["steady_state"] is None  # no repair
+        rows = doc["importance"]
+        assert len(rows) == 2 * 2  # two modes at two times
+        assert set(rows[0]) == {"mode", "time", "birnbaum", "fussell_vesely", "raw", "rrw",
+                                "criticality"}
+        by = {(r["mode"], r["time"]): r for r in rows}
+        t = 1000.0
+        qa, qb = -math.expm1(-1e-3 * t), -math.expm1(-2e-3 * t)
+        assert by[("pump_a.failed", t)]["birnbaum"] == pytest.approx(qb, rel=1e-10)
+        assert by[("pump_a.failed", t)]["fussell_vesely"] == pytest.approx(1.0, rel=1e-10)
+        assert by[("pump_b.failed", t)]["raw"] == pytest.approx(1 / qb, rel=1e-10)
+        assert by[("pump_b.failed", t)]["rrw"] is None  # infinite
+
+    def test_every_form_shows_the_measures_and_their_definitions(self, result):
+        md = markdown(result)
+        for text in (md, run_report.summary_text(result), html_report(result)):
+            assert "Mean time to each class (MTTF)" in text
+            assert "Importance of the failure modes for" in text
+            assert "Birnbaum" in text and "Fussell" in text and "RRW" in text
+            assert "1166.67 h" in text
+        assert "Reliability and unavailability over time" in html_report(result)
+
+    def test_curves_carry_unreliability_and_unavailability(self, result):
+        c = result.curves
+        # no repair: 1 - R(t) = P(loss) = q_a q_b; the unavailability is P(not ok)
+        qa, qb = -np.expm1(-1e-3 * c.times), -np.expm1(-2e-3 * c.times)
+        assert c.unreliability["loss"] == pytest.approx(qa * qb, rel=1e-9, abs=1e-15)
+        assert c.reliability("loss") == pytest.approx(1 - qa * qb, rel=1e-12)
+        assert c.unavailability == pytest.approx(qa * qb, rel=1e-9, abs=1e-15)
+        assert run_report.plot_reliability(result)[:4] == b"\x89PNG"
+        assert run_report.plot_reliability(dataclasses.replace(result, curves=None)) is None
+
+    def test_tiny_unavailability_shows_its_distance_from_one(self, tmp_path):
+        path = tmp_path / "rep.yaml"
+        path.write_text(REPAIRABLE)
+        res = run(path, out=tmp_path / "rep", executor="serial", progress=False)
+        doc = json.loads((tmp_path / "rep" / "results.json").read_text())
+        ss = doc["steady_state"]
+        assert set(ss) == {"class_probabilities", "availability", "unavailability",
+                           "failure_frequency"}
+        lam, mu = 2.0e-9, 1.0
+        assert ss["unavailability"] == pytest.approx(lam / (lam + mu), rel=1e-9)
+        assert ss["failure_frequency"]["loss"] == pytest.approx(lam * mu / (lam + mu), rel=1e-9)
+        text = run_report.summary_text(res)
+        assert "1 − 2.00e-09 (8.7 nines)" in text
+        assert "failure frequency to loss" in text
+        # the loss probability at 10 h is ~2e-9: above the accuracy, so the measures are numbers
+        table = text.split("Importance", 1)[1].split("(P = ", 1)[0]
+        assert "< noise" not in table
+
+    def test_noise_is_shown_as_noise(self, tmp_path):
+        path = tmp_path / "tiny.yaml"
+        path.write_text(REPAIRABLE.replace("rate: 2.0e-9", "rate: 1.0e-15"))
+        res = run(path, executor="serial", progress=False)
+        assert all(r.birnbaum is None and r.raw is None for r in res.importance)
+        rows = run_report.importance_table(res)[2]
+        assert all(row[3] == "< noise" and row[5] == "< noise" for row in rows)

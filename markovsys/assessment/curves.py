@@ -2,7 +2,11 @@
 
 :func:`class_curves` solves the chain on a logarithmic time grid and sums the
 state probabilities per class (the report's plot of the class probabilities
-over time); :func:`closed_form_of` gives the closed-form state and class
+over time); given the spec's classes it also gives, on the same grid, the
+first-passage probability ``1 - R_C(t)`` of each class worse than the last
+(:func:`markovsys.assessment.reliability.first_passage_probability`) and the
+unavailability ``U(t)``, the probability of not being in the last (up) class;
+:func:`closed_form_of` gives the closed-form state and class
 probabilities of a small chain (:mod:`markovsys.solvers.symbolic`), or the
 reason there is none. The run workflow computes both and the report only
 formats them [Agte2010]_.
@@ -20,6 +24,10 @@ Examples
 array([1.e-02, 1.e-01, 1.e+00, 1.e+01, 1.e+02])
 >>> round(float(curves.class_probabilities["loss"][-1]), 6)  # 1 - exp(-0.1)
 0.095163
+>>> curves = class_curves(chain, ("ok", "loss"), ("loss", "ok"), (100.0,), points=5,
+...                       ordered=("loss", "ok"))
+>>> round(float(curves.unreliability["loss"][-1]), 6), round(float(curves.unavailability[-1]), 6)
+(0.095163, 0.095163)
 >>> cf = closed_form_of(chain, ("ok", "loss"))
 >>> cf.expressions["P[loss](t)"]
 1 - exp(-lambda_a_failed*t)
@@ -39,6 +47,7 @@ import numpy as np
 from ..chain.generator import Chain
 from ..solvers.numeric import DENSE_MAX_STATES, solve
 from .metrics import class_probabilities
+from .reliability import failure_sets, first_passage_probability
 
 if TYPE_CHECKING:  # sympy loads only when a closed form is asked for
     from ..solvers.symbolic import SymbolicSolution
@@ -61,10 +70,22 @@ class ClassCurves:
         The grid, increasing, in the spec's time unit.
     class_probabilities : mapping of str to ndarray
         Probability of each class at each time of ``times``, in report order.
+    unreliability : mapping of str to ndarray
+        For each class ``C`` worse than the last, ``1 - R_C(t)``: the probability
+        of having entered ``C`` or a worse class by each time (unknown and
+        truncated states count as failed); empty without the spec's classes.
+    unavailability : ndarray or None
+        ``U(t)``: the probability of not being in the last (up) class.
     """
 
     times: np.ndarray
     class_probabilities: Mapping[str, np.ndarray]
+    unreliability: Mapping[str, np.ndarray] = field(default_factory=dict)
+    unavailability: np.ndarray | None = None
+
+    def reliability(self, name: str) -> np.ndarray:
+        """``R_C(t) = 1 - unreliability[C]``."""
+        return 1.0 - np.asarray(self.unreliability[name])
 
 
 @dataclass(frozen=True, eq=False)
@@ -109,7 +130,8 @@ def curve_times(times: Sequence[float], n_states: int, points: int = 60) -> np.n
 
 
 def class_curves(chain: Chain, state_classes: Sequence[str], class_names: Sequence[str],
-                 times: Sequence[float], points: int = 60) -> ClassCurves:
+                 times: Sequence[float], points: int = 60,
+                 ordered: Sequence[str] | None = None) -> ClassCurves:
     """The class probabilities over time, on the grid of :func:`curve_times`.
 
     Parameters
@@ -123,6 +145,9 @@ def class_curves(chain: Chain, state_classes: Sequence[str], class_names: Sequen
         The mission times: the grid ends at the largest and holds each.
     points : int
         Points of the logarithmic grid.
+    ordered : sequence of str, optional
+        The spec's classes, worst first: adds the unreliability of each class
+        worse than the last and the unavailability.
 
     Returns
     -------
@@ -131,7 +156,14 @@ def class_curves(chain: Chain, state_classes: Sequence[str], class_names: Sequen
     grid = curve_times(times, chain.n_states, points)
     sol = solve(chain, grid)
     cp = class_probabilities(sol.probabilities, state_classes, class_names)
-    return ClassCurves(grid, {name: np.asarray(cp[name], dtype=float) for name in class_names})
+    curves = {name: np.asarray(cp[name], dtype=float) for name in class_names}
+    if not ordered:
+        return ClassCurves(grid, curves)
+    up = np.asarray(state_classes, dtype=object) == list(ordered)[-1]
+    unavailability = sol.probabilities[:, ~up].sum(axis=1)
+    unreliability = {name: first_passage_probability(chain, w, grid)
+                     for name, w in failure_sets(state_classes, ordered).items()}
+    return ClassCurves(grid, curves, unreliability, unavailability)
 
 
 def closed_form_of(chain: Chain, state_classes: Sequence[str],

@@ -55,7 +55,9 @@ The solvers are accurate to about :data:`~markovsys.assessment.reliability.ACCUR
 ``|λ dP/dλ| < 1e-12``; FV, RAW, RRW and criticality when ``P < 1e-12``; FV,
 RAW and RRW when their numerator or denominator (``P(L and m)``, ``P(1_m)``,
 ``P(0_m)``) is. Birnbaum and criticality are ``None`` at ``t = 0`` too
-(``dq/dλ = 0``). An infinite RRW (the loss needs the mode) is ``None`` as well.
+(``dq/dλ = 0``). An RRW whose ``P(0_m)`` is below the accuracy (infinite when
+the loss needs the mode) is ``None``, with its lower bound ``P / 1e-12`` in
+``rrw_at_least``.
 
 Examples
 --------
@@ -123,6 +125,10 @@ class ImportanceMeasures:
         ``q_m``.
     birnbaum, fussell_vesely, raw, rrw, criticality : float or None
         See the module notes; ``None`` below the accuracy.
+    rrw_at_least : float or None
+        Where ``P`` is above the accuracy but ``P(0_m)`` is not (``rrw`` is
+        ``None``), the lower bound ``P / 1e-12`` of the RRW (infinite when the
+        loss needs the mode); ``None`` otherwise.
     """
 
     mode: str
@@ -135,6 +141,7 @@ class ImportanceMeasures:
     raw: float | None
     rrw: float | None
     criticality: float | None
+    rrw_at_least: float | None = None
 
 
 def loss_class_of(spec) -> str | None:
@@ -215,9 +222,11 @@ def _row(par, time, loss_class, p, dp, q, dq, p_fv, p1, p0) -> ImportanceMeasure
     lam = par.value_per_time_unit
     birnbaum = dp / dq if dq > 0 and abs(dp * lam) >= ACCURACY else None
     crit = birnbaum * q / p if birnbaum is not None and big else None
+    rrw = _ratio(p, p0)
     return ImportanceMeasures(
         par.mode, time, loss_class, p, q, birnbaum, _ratio(p_fv, p),
-        None if p1 is None else _ratio(p1, p), _ratio(p, p0), crit)
+        None if p1 is None else _ratio(p1, p), rrw, crit,
+        p / ACCURACY if rrw is None and big else None)
 
 
 def importance_measures(chain: Chain, state_classes: Sequence[str], loss_class: str,

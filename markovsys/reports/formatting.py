@@ -6,7 +6,10 @@ pieces, so each form is defined once:
 
 Numbers
     :func:`json_number` (``nan`` becomes ``null``), :func:`probability_text`,
-    :func:`number_text`, :func:`time_text`.
+    :func:`number_text`, :func:`time_text`; for reliability measures
+    :func:`nines`, :func:`near_one_text` (a probability close to 1 as
+    ``1 − 2.0e-09 (8.7 nines)``), :func:`measure_text` (``< noise`` for a
+    measure below the solvers' accuracy) and :func:`duration_text`.
 Tables and pages
     :func:`text_table`, :func:`markdown_table`, :func:`html_table` and a titled
     section of each (:func:`text_section`, :func:`markdown_section`,
@@ -41,7 +44,8 @@ from typing import Any, Iterable, Iterator, Sequence
 from .._version import __version__
 from ..errors import MarkovsysError
 
-__all__ = ["json_number", "probability_text", "number_text", "time_text", "text_table",
+__all__ = ["json_number", "probability_text", "number_text", "time_text", "nines",
+           "near_one_text", "measure_text", "duration_text", "NOISE_TEXT", "text_table",
            "markdown_table", "html_table", "text_section", "markdown_section", "html_section",
            "markdown_page", "html_page", "page_css", "html_image", "method_note", "figure",
            "png_bytes", "document_head", "write_json", "write_text", "write_csv", "writing"]
@@ -121,6 +125,70 @@ def time_text(t, unit: str) -> str:
     '20000 h'
     """
     return f"{t:g} {unit}"
+
+
+#: How a measure computed from numbers below the solvers' accuracy is shown.
+NOISE_TEXT = "< noise"
+
+
+def nines(complement) -> float:
+    """The "nines" of a probability whose distance from 1 is ``complement``: ``-log10``.
+
+    Examples
+    --------
+    >>> round(nines(2e-9), 2), nines(0.0)
+    (8.7, inf)
+    """
+    c = float(complement)
+    return math.inf if c <= 0 else -math.log10(c)
+
+
+def near_one_text(value, complement) -> str:
+    """A probability with its distance from 1 visible.
+
+    ``complement`` is ``1 - value`` computed directly (not by subtraction, which
+    loses it). Up to 1 - 1e-3 the value is shown with six decimals; closer to 1,
+    as ``1 − c`` with the complement in three significant digits and its nines.
+
+    Examples
+    --------
+    >>> near_one_text(0.75, 0.25)
+    '0.750000'
+    >>> near_one_text(1 - 2e-9, 2e-9)
+    '1 − 2.00e-09 (8.7 nines)'
+    >>> near_one_text(1.0, 0.0)
+    '1 (no failure mass)'
+    """
+    c = float(complement)
+    if c <= 0:
+        return "1 (no failure mass)"
+    if c >= 1e-3:
+        return f"{float(value):.6f}"
+    return f"1 − {c:.2e} ({nines(c):.1f} nines)"
+
+
+def measure_text(v, digits: int = 4) -> str:
+    """A measure with ``digits`` significant digits; :data:`NOISE_TEXT` for ``None``.
+
+    Examples
+    --------
+    >>> measure_text(0.123456), measure_text(None), measure_text(3.0e-9)
+    ('0.1235', '< noise', '3e-09')
+    """
+    if v is None:
+        return NOISE_TEXT
+    return f"{float(v):.{digits}g}"
+
+
+def duration_text(v, unit: str) -> str:
+    """A mean time with its unit; ``∞`` for ``None`` (not reached with probability 1).
+
+    Examples
+    --------
+    >>> duration_text(62500.0, "h"), duration_text(None, "h")
+    ('62500 h', '∞')
+    """
+    return "∞" if v is None else f"{float(v):.6g} {unit}"
 
 
 # ------------------------------------------------------------------ tables

@@ -4,7 +4,12 @@ What a run of [Agte2010]_ computed, in four forms: a JSON document with every
 number (for scripts), a CSV with one row per state, a Markdown summary, and a
 self-contained HTML page (no external files: plots are PNGs embedded as
 base64) with the class probabilities over time on logarithmic axes, the
+first-passage probabilities ``1 - R(t)`` and the unavailability over time, the
 behavioural time series of the most probable states, and the state table.
+Every form carries the reliability measures (mean time to each class, steady
+state) and the importance measures of the failure modes, with their
+definitions (:mod:`markovsys.assessment.reliability`,
+:mod:`markovsys.assessment.importance`).
 
 The report only formats: the run workflow (:func:`markovsys.workflows.run.run`) computes
 the class curves and the closed form it shows
@@ -26,13 +31,15 @@ import os
 import numpy as np
 
 from ..labels import TRUNCATED, UNKNOWN, failed_terms
-from .formatting import (document_head, figure, html_image, html_page, html_section,
-                         json_number, markdown_page, markdown_section, method_note, number_text,
-                         page_css, png_bytes, probability_text, text_section, time_text,
-                         write_csv, write_json, write_text, writing)
+from .formatting import (document_head, duration_text, figure, html_image, html_page,
+                         html_section, json_number, markdown_page, markdown_section,
+                         measure_text, method_note, near_one_text, number_text, page_css,
+                         png_bytes, probability_text, text_section, time_text, write_csv,
+                         write_json, write_text, writing)
 
 __all__ = ["to_dict", "write_report", "summary_text", "markdown", "html_report",
-           "plot_class_probabilities", "closed_form"]
+           "plot_class_probabilities", "plot_reliability", "closed_form",
+           "reliability_tables", "importance_table"]
 
 #: States listed in the printed summary (the most probable ones beyond this).
 SUMMARY_MAX_STATES = 40
@@ -123,9 +130,25 @@ def to_dict(result) -> dict:
                            "availability": iv.availability,
                            "unknown_probability": iv.unknown_probability}
                           for iv in result.intervals]},
+        "mean_time_to": {k: json_number(v) for k, v in result.mean_time_to.items()},
+        "steady_state": _steady_dict(result.steady_state),
+        "importance": [{"mode": r.mode, "time": r.time, "birnbaum": json_number(r.birnbaum),
+                        "fussell_vesely": json_number(r.fussell_vesely),
+                        "raw": json_number(r.raw), "rrw": json_number(r.rrw),
+                        "criticality": json_number(r.criticality)} for r in result.importance],
         "states": states,
         "jobs": jobs,
     }
+
+
+def _steady_dict(ss) -> dict | None:
+    """The JSON form of a :class:`~markovsys.assessment.reliability.SteadyState`."""
+    if ss is None:
+        return None
+    return {"class_probabilities": {k: json_number(v) for k, v in ss.class_probabilities.items()},
+            "availability": json_number(ss.availability),
+            "unavailability": json_number(ss.unavailability),
+            "failure_frequency": {k: json_number(v) for k, v in ss.failure_frequency.items()}}
 
 
 # ------------------------------------------------------------------ formatting
@@ -179,6 +202,10 @@ def _tables(result, limit):
         out.append((f"Expected availability EA (eq. 1) = {result.expected_availability:.9f}",
                     ["interval", "start", "duration", "metric", "W", "A(W)", "unknown p"], rows,
                     ""))
+    out += reliability_tables(result)
+    imp = importance_table(result)
+    if imp is not None:
+        out.append(imp)
     metrics = list(ev.metric_names)
     shown = _shown_states(result, limit)
     rows = []
@@ -199,6 +226,67 @@ def _tables(result, limit):
         out.append(("Failed evaluations", ["state", "failure", "message"],
                     [list(f) for f in fails], ""))
     return out
+
+
+_MTT_NOTE = ("mean time from nominal to first entering the class or a worse one; unknown, "
+             "truncated and unclassified states count as failed (so it is a lower bound when "
+             "they are reachable); ∞: reached with probability < 1")
+
+_STEADY_NOTE = ("long run of the repairable chain (pi Q = 0); availability A = pi(up class), "
+                "unavailability U = 1 − A summed over the other states; failure frequency: "
+                "long-run rate of entering the class or a worse one from a better state, its "
+                "inverse the mean time between such failures")
+
+_IMPORTANCE_NOTE = (
+    "P = P(loss class at t); q = unavailability of one unit alone at t. Birnbaum = "
+    "(dP/dλ)/(dq/dλ), exact derivatives; FV (Fussell–Vesely) = P(loss and the mode has "
+    "occurred)/P; RAW = P(mode failed from t = 0, never repaired)/P; RRW = P/P(mode never "
+    "occurs); criticality = Birnbaum q/P. For independent one-unit components they are the "
+    "fault-tree measures. '< noise': computed from a probability or change below 1e-12, the "
+    "solvers' absolute accuracy; RRW '> x': P(mode never occurs) is below it (infinite when "
+    "the loss needs the mode)")
+
+
+def reliability_tables(result) -> list[tuple]:
+    """(title, headers, rows, note) of the mean times to each class and of the steady state."""
+    unit = result.spec.time_unit
+    out = []
+    if result.mean_time_to:
+        rows = [[name, duration_text(v, unit)] for name, v in result.mean_time_to.items()]
+        out.append(("Mean time to each class (MTTF)", ["class or worse", "mean time"], rows,
+                    _MTT_NOTE))
+    ss = result.steady_state
+    if ss is not None:
+        rows = [[f"pi({name})", _p(v)] for name, v in ss.class_probabilities.items()]
+        if ss.availability is not None:
+            rows.append([f"availability A ({ss.up_class})",
+                         near_one_text(ss.availability, ss.unavailability)])
+            rows.append(["unavailability U", f"{ss.unavailability:.3e}"])
+        for name, nu in ss.failure_frequency.items():
+            rows.append([f"failure frequency to {name}", f"{nu:.4g} per {unit}"])
+            rows.append([f"mean time between failures to {name}",
+                         duration_text(1.0 / nu if nu > 0 else None, unit)])
+        out.append(("Steady state", ["measure", "value"], rows, _STEADY_NOTE))
+    return out
+
+
+def _rrw_text(r) -> str:
+    if r.rrw is None and r.rrw_at_least is not None:
+        return f"> {r.rrw_at_least:.2g}"
+    return measure_text(r.rrw)
+
+
+def importance_table(result) -> tuple | None:
+    """(title, headers, rows, note) of the importance measures, or ``None`` without them."""
+    if not result.importance:
+        return None
+    loss = result.importance[0].loss_class
+    rows = [[_tlabel(result, r.time), r.mode, _p(r.loss_probability),
+             measure_text(r.birnbaum), measure_text(r.fussell_vesely), measure_text(r.raw),
+             _rrw_text(r), measure_text(r.criticality)] for r in result.importance]
+    return (f"Importance of the failure modes for {loss!r}",
+            ["time", "mode", "P", "Birnbaum", "FV", "RAW", "RRW", "criticality"], rows,
+            _IMPORTANCE_NOTE)
 
 
 def _header_lines(result) -> list[str]:
@@ -277,6 +365,41 @@ def plot_class_probabilities(result) -> bytes | None:
     return png_bytes(fig, dpi=_DPI)
 
 
+def plot_reliability(result) -> bytes | None:
+    """PNG of the first-passage probabilities ``1 - R(t)`` and the unavailability, log-log.
+
+    Plots ``result.curves.unreliability`` and ``result.curves.unavailability``
+    (:func:`markovsys.assessment.curves.class_curves` with the spec's classes).
+
+    Returns
+    -------
+    bytes or None
+        ``None`` when the run gave no such curves.
+    """
+    curves = result.curves
+    if curves is None or (not curves.unreliability and curves.unavailability is None):
+        return None
+    fig = figure(figsize=(7.5, 4.5))
+    ax = fig.subplots()
+    for name, v in curves.unreliability.items():
+        v = np.asarray(v, dtype=float)
+        ax.plot(curves.times, np.where(v > 0, v, np.nan), label=f"1 − R(t): {name} or worse")
+    if curves.unavailability is not None:
+        u = np.asarray(curves.unavailability, dtype=float)
+        ax.plot(curves.times, np.where(u > 0, u, np.nan), color="k", linestyle="--",
+                label="unavailability U(t)")
+    for t in result.times:
+        ax.axvline(t, color="0.8", linewidth=0.8, zorder=0)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(f"time [{result.spec.time_unit}]")
+    ax.set_ylabel("probability [-]")
+    ax.set_title(f"{result.spec.name}: unreliability and unavailability")
+    ax.grid(True, which="major", alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+    return png_bytes(fig, dpi=_DPI)
+
+
 def _plot_series(result, max_jobs: int = 8) -> list[tuple[str, bytes]]:
     """One PNG per series name: that series of the most probable jobs against time."""
     ev = result.evaluation
@@ -316,6 +439,10 @@ def html_report(result) -> str:
     if png is not None:
         body.append("<h2>Class probabilities over time</h2>"
                     + html_image(png, "class probabilities over time (log scale)"))
+    png = plot_reliability(result)
+    if png is not None:
+        body.append("<h2>Reliability and unavailability over time</h2>"
+                    + html_image(png, "1 - R(t) of each class and unavailability (log scale)"))
     for title, headers, rows, note in _tables(result, REPORT_MAX_STATES):
         classes = None
         if title == "States":

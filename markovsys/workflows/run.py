@@ -5,7 +5,9 @@ the mission times, evaluate every state with the behavioural model (cached,
 in parallel, fault-isolated; :func:`markovsys.evaluate`), assess the system --
 classes, class probabilities, expected performance EG (eq. 2) for every
 metric, expected availability EA (eq. 1) over ``mission.intervals``
-(:func:`markovsys.assess`) -- and, when ``out`` is given, write the report
+(:func:`markovsys.assess`), the reliability measures (mean time to each class,
+steady state) and the importance measures of the failure modes for the loss
+class at the mission times -- and, when ``out`` is given, write the report
 (:mod:`markovsys.reports.run_report`). A library call writes no file unless
 asked: no report without ``out``, no cache without ``cache``.
 
@@ -187,8 +189,9 @@ def run(spec_or_path: Spec | str | os.PathLike, *, out: str | os.PathLike | None
     progress : bool, optional
         Progress bar on standard error (default: when it is a terminal).
     details : bool, optional
-        Also compute what the report draws: class probabilities on a time grid
-        and, for small chains, the closed form (default: when ``out`` is given).
+        Also compute what the report draws: class probabilities, first-passage
+        probabilities and unavailability on a time grid and, for small chains,
+        the closed form (default: when ``out`` is given).
 
     Returns
     -------
@@ -217,10 +220,12 @@ def run(spec_or_path: Spec | str | os.PathLike, *, out: str | os.PathLike | None
         if log is not None:
             log.close()
     check_metrics(spec, set(ev.metric_names), ev.model)
-    a = assess(chain, solution, ev)
+    a = assess(chain, solution, ev, reliability=True, importance=True)
     result = RunResult(spec, chain, solution, ev, a)
     if out is not None if details is None else details:
-        result = replace(result, curves=class_curves(chain, a.state_classes, a.class_names, times),
+        ordered = [c.name for c in spec.classes]
+        result = replace(result, curves=class_curves(chain, a.state_classes, a.class_names, times,
+                                                     ordered=ordered),
                          closed_form=closed_form_of(chain, a.state_classes))
     files = {}
     if out is not None:
