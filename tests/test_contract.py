@@ -174,3 +174,16 @@ def test_king_air_run_and_study_share_the_baseline_keys():
     base = study_designs(spec, spec.study)[0]
     study_keys = {j.key for j in plan_jobs(chain, model, design=full_design(model, base.design))}
     assert len(run_keys) == 8 and run_keys == study_keys
+
+
+def test_series_options_are_checked_before_anything_flies(tmp_path, capsys):
+    text = (ROOT / "specs" / "king-air-200.yaml").read_text()
+    path = tmp_path / "ka.yaml"
+    path.write_text(text.replace("options: {series: true}", "options: {series: true, bogus: 1}"))
+    assert "bogus" in path.read_text()
+    assert main(["validate", str(path)]) == 2
+    assert "study.plots.series.options" in capsys.readouterr().err
+    assert main(["study", str(path), "--no-cache", "--out", str(tmp_path / "o"), "-q"]) == 2
+    err = capsys.readouterr().err
+    assert "study.plots.series.options" in err and "bogus" in err
+    assert not (tmp_path / "o" / "study.json").exists()

@@ -361,3 +361,36 @@ class TestProgress:
 
     def test_format_duration(self):
         assert format_duration(0) == "0:00" and format_duration(3600) == "1:00:00"
+
+
+class TestStatesSubset:
+    SPEC = ("markovsys: 1\nname: s\ncomponents: [{name: a, modes: [{name: f, rate: 0.1}]},"
+            " {name: b, modes: [{name: f, rate: 0.2}]}]\nstate_space: {max_events: 1}\n"
+            "behavior: {model: table, options: {default: {g: 1}}}\n")
+
+    def test_a_subset_keeps_the_chain_length_and_cannot_be_assessed(self):
+        chain = ms.build_chain(ms.loads_spec(self.SPEC))
+        ev = evaluate(chain, executor="serial", states=["b.f", "b.f"])
+        assert [s.label for s in ev.states] == ["b.f"] and not ev.complete
+        assert len(ev.performance("g")) == chain.n_states
+        with pytest.raises(ms.MetricsError, match="1 of 4 states"):
+            ms.assess(chain, ms.solve(chain, [1.0]), ev)
+
+    def test_truncated_is_never_evaluated(self):
+        chain = ms.build_chain(ms.loads_spec(self.SPEC))
+        with pytest.raises(ms.EvaluationError, match="never evaluated"):
+            evaluate(chain, executor="serial", states=["truncated"])
+
+
+def test_workers_find_the_package_folder_not_its_inside():
+    """Regression: after the re-layout the worker's PYTHONPATH pointed into markovsys/
+    (its modules errors, labels, spec ... shadowed a model's own) instead of its parent."""
+    import os
+
+    from markovsys.evaluation.executors import _worker_env
+
+    path = _worker_env().get("PYTHONPATH", "")
+    first = path.split(os.pathsep)[0] if path else None
+    if first is not None:
+        assert os.path.isfile(os.path.join(first, "markovsys", "__init__.py"))
+        assert not os.path.isfile(os.path.join(first, "labels.py"))

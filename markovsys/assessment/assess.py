@@ -44,6 +44,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..chain.generator import Chain
+from ..errors import MetricsError
 from ..evaluation.runner import EvaluationResult
 from ..labels import TRUNCATED, UNKNOWN
 from ..solvers.numeric import IntervalAverages, Solution, interval_averages
@@ -148,6 +149,10 @@ def classify_states(spec, evaluation: EvaluationResult) -> tuple[tuple[str, ...]
     classes, notes : tuple of str
         By state index.
     """
+    if not evaluation.complete:
+        raise MetricsError(f"the evaluation holds {len(evaluation.states)} of "
+                           f"{evaluation.n_states} states (evaluate(..., states=...)); the "
+                           "system can be assessed only with every state evaluated")
     classes, notes = [], []
     for s in evaluation.states:
         if s.status == TRUNCATED:

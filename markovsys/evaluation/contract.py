@@ -128,8 +128,8 @@ class Contract:
 def model_contract(model, options: Mapping[str, Any] | None = None) -> Contract:
     """The contract a model declares (its optional attributes, see the module notes)."""
     modes = getattr(model, "modes", None)
-    if modes is None and getattr(model, "reacts_to", None) is not None:
-        modes = {k: "" for k in model.reacts_to}
+    if getattr(model, "reacts_to", None) is not None:
+        modes = {**{k: "" for k in model.reacts_to}, **(modes or {})}
     metrics_for = getattr(model, "metrics_for", None)
     metrics = metrics_for(dict(options or {})) if callable(metrics_for) else getattr(
         model, "metrics", None)
@@ -221,13 +221,16 @@ def _check_variables(model, contract: Contract, spec) -> None:
                                  f"{declared[v.name].range_text()}")
 
 
-def check_contract(model, spec) -> Contract:
+def check_contract(model, spec, options: Mapping[str, Any] | None = None) -> Contract:
     """Hold ``spec`` to what its model declares, before any evaluation.
 
     Parameters
     ----------
     model : BehaviorModel
     spec : Spec
+    options : mapping, optional
+        The options the model will run with (default ``behavior.options``): a model's
+        metrics may depend on them (``metrics_for``).
 
     Returns
     -------
@@ -240,7 +243,9 @@ def check_contract(model, spec) -> Contract:
         or a design value outside its declared range.
     """
     b = spec.behavior
-    contract = model_contract(model, b.options if b is not None else {})
+    if options is None:
+        options = b.options if b is not None else {}
+    contract = model_contract(model, options)
     _check_modes(model, contract, spec)
     _check_metrics(model, contract, spec)
     _check_variables(model, contract, spec)

@@ -229,12 +229,15 @@ atexit.register(_close_all)
 
 
 def _worker_env() -> dict:
-    """This environment, with markovsys's folder on PYTHONPATH unless it is installed
-    in site-packages (a source checkout or editable install is found either way)."""
+    """This environment, with the folder that holds the ``markovsys`` package on
+    PYTHONPATH unless it is site-packages (a source checkout or editable install is
+    found either way)."""
     import site
 
+    import markovsys
+
     env = dict(os.environ)
-    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    here = os.path.dirname(os.path.dirname(os.path.abspath(markovsys.__file__)))
     sites = {os.path.abspath(p) for p in site.getsitepackages() + [site.getusersitepackages()]}
     if here not in sites:
         env["PYTHONPATH"] = here + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH")

@@ -144,7 +144,9 @@ class EvaluationResult:
         Description of the executor (empty if nothing had to run).
     cache_path : str or None
     design : mapping
-        The design variables evaluated.
+        The design variables evaluated (with the model's declared defaults).
+    n_states : int or None
+        States of the chain (``None``: as many as ``states`` holds).
     """
 
     model: str
@@ -158,6 +160,12 @@ class EvaluationResult:
     executor: str = ""
     cache_path: str | None = None
     design: Mapping[str, Any] = field(default_factory=dict)
+    n_states: int | None = None
+
+    @property
+    def complete(self) -> bool:
+        """Whether every state of the chain is here (not a ``states=`` subset)."""
+        return self.n_states is None or len(self.states) == self.n_states
 
     @property
     def n_jobs(self) -> int:
@@ -187,7 +195,7 @@ class EvaluationResult:
         >>> r.performance("g")
         array([ 2., nan])
         """
-        n = max((s.index for s in self.states), default=-1) + 1
+        n = len(self.states) if self.n_states is None else self.n_states
         g = np.full(n, np.nan)
         for s in self.states:
             if s.ok:
@@ -301,18 +309,22 @@ def spec_model(spec) -> tuple[BehaviorModel, ModelRef]:
         variable the model does not declare, or the model rejects the options or
         the design.
     """
+    model, ref = _load_spec_model(spec)
+    check_inputs(model, spec)
+    return model, ref
+
+
+def _load_spec_model(spec) -> tuple[BehaviorModel, ModelRef]:
+    """The model of ``behavior.model``, loaded but not yet checked."""
     if spec.behavior is None:
         raise spec.error("behavior", "evaluating states needs a 'behavior' section naming "
                                      "the model")
     try:
-        model, ref = model_ref(spec.behavior.model, spec)
+        return model_ref(spec.behavior.model, spec)
     except BehaviorError as exc:
         line, column = spec.locate("behavior.model")
         raise ModelSpecError(str(exc), file=spec.source, line=line, column=column,
                              key_path="behavior.model") from None
-    check_contract(model, spec)
-    check_inputs(model, spec)
-    return model, ref
 
 
 def _named_key(exc: Exception, names, prefix: str, default: str) -> str:
@@ -343,7 +355,10 @@ def _call_check_options(check, options, spec) -> None:
     modes.update({inoperative_key(c.name): c.count for c in spec.components
                   if getattr(c, "requires", ())})
     try:
-        takes_modes = len(inspect.signature(check).parameters) >= 2
+        positional = [p for p in inspect.signature(check).parameters.values()
+                      if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
+        takes_modes = len(positional) >= 2 or any(
+            p.kind == p.VAR_POSITIONAL for p in inspect.signature(check).parameters.values())
     except (TypeError, ValueError):
         takes_modes = False
     if takes_modes:
@@ -353,8 +368,12 @@ def _call_check_options(check, options, spec) -> None:
 
 
 def check_inputs(model: BehaviorModel, spec, options: Mapping[str, Any] | None = None,
-                 designs: Sequence[Mapping[str, Any]] | None = None) -> None:
-    """Let a model reject bad options or designs before any job runs.
+                 designs: Sequence[Mapping[str, Any]] | None = None,
+                 options_key: str = "behavior.options") -> None:
+    """Hold the spec to the model, and let the model reject bad options or designs, before
+    any job runs: the model's ``check_options``, then its contract
+    (:func:`~markovsys.evaluation.contract.check_contract`: modes, metrics, design
+    variables), then its ``check_design`` on every design with its defaults filled in.
 
     A model may define ``check_options(self, options[, modes])`` (``modes`` maps
     each mode key of the spec, and ``component.inoperative`` of each component
@@ -375,6 +394,9 @@ def check_inputs(model: BehaviorModel, spec, options: Mapping[str, Any] | None =
         Default: ``behavior.options``.
     designs : sequence of mapping, optional
         Default: ``[behavior.design]``.
+    options_key : str
+        Where ``options`` come from, for the error (``study.plots.series.options`` for
+        the series runs of a study).
 
     Raises
     ------
@@ -389,15 +411,16 @@ def check_inputs(model: BehaviorModel, spec, options: Mapping[str, Any] | None =
             _call_check_options(check, options, spec)
         except Exception as exc:  # any error of the model's own check is an options error
             if getattr(exc, "key", None):  # the model says which option, relative to options
-                raise spec.error(f"behavior.options.{exc.key}", str(exc)) from None
-            raise spec.error(_named_key(exc, options, "behavior.options", "behavior.options"),
+                raise spec.error(f"{options_key}.{exc.key}", str(exc)) from None
+            raise spec.error(_named_key(exc, options, options_key, options_key),
                              f"model {model.name!r} rejects the options: {exc}") from None
+    check_contract(model, spec, options)
     check = getattr(model, "check_design", None)
     if check is None:
         return
     for design in designs:
         try:
-            check(dict(design))
+            check(full_design(model, design))
         except Exception as exc:  # any error of the model's own check is a design error
             raise spec.error(_design_key(exc, spec, design),
                              f"model {model.name!r} rejects the design: {exc}") from None
@@ -577,11 +600,7 @@ def _checked_inputs(chain, model, options, designs):
     """The model (the spec's, or ``model`` held to the spec's contract), its options and
     the designs with the model's defaults filled in, all checked by the model."""
     spec = chain.spec
-    if model is None:
-        m, ref = spec_model(spec)
-    else:
-        m, ref = model_ref(model, spec)
-        check_contract(m, spec)
+    m, ref = _load_spec_model(spec) if model is None else model_ref(model, spec)
     spec_options, spec_design = _options(chain)
     options = spec_options if options is None else dict(options)
     wanted = [full_design(m, spec_design if d is None else d) for d in designs]
@@ -590,10 +609,19 @@ def _checked_inputs(chain, model, options, designs):
 
 
 def _state_indices(chain: Chain, labels: Sequence[str]) -> list[int]:
-    try:
-        return [chain.index(label) for label in labels]
-    except KeyError as exc:
-        raise EvaluationError(str(exc.args[0])) from None
+    """The indices of ``labels``, each once, in order; ``truncated`` is never evaluated."""
+    out = []
+    for label in labels:
+        try:
+            i = chain.index(label)
+        except KeyError as exc:
+            raise EvaluationError(str(exc.args[0])) from None
+        if i == chain.truncated:
+            raise EvaluationError("the 'truncated' state is never evaluated (it stands for "
+                                  "every state beyond state_space.max_events)")
+        if i not in out:
+            out.append(i)
+    return out
 
 
 def _cached_or_run(unique: Mapping[str, Job], cache, timeout_s, retry_failed, run):
@@ -640,4 +668,4 @@ def _result(chain, m, jobs, results, elapsed, described, cache_path, design,
     n_evaluated = sum(1 for j in jobs if not results[j.key][1])
     return EvaluationResult(m.name, m.version, tuple(states), tuple(jobs),
                             len(jobs) - n_evaluated, n_evaluated, n_failed, elapsed, described,
-                            cache_path, dict(design))
+                            cache_path, dict(design), chain.n_states)

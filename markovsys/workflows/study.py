@@ -108,7 +108,7 @@ from ..assessment.sensitivity import (AvailabilitySensitivity, ModeImportance, R
                                      rate_sensitivities)
 from ..chain.generator import Chain, build_chain
 from ..errors import EvaluationError, SpecError
-from ..evaluation.runner import EvaluationResult, evaluate, spec_model
+from ..evaluation.runner import EvaluationResult, check_inputs, evaluate, spec_model
 from ..solvers.numeric import Solution, interval_averages, solve
 from ..solvers.sensitivity import rate_parameters
 from ..spec.load import Spec, load_spec
@@ -465,6 +465,15 @@ def _series_states(spec: Spec, chain: Chain, config: StudyConfig) -> None:
             raise spec.error(f"study.plots.series.states[{i}]", str(exc.args[0])) from None
 
 
+def check_series_options(model, spec, config: StudyConfig) -> None:
+    """Let the model check the options of the series runs (``behavior.options`` with
+    ``study.plots.series.options`` merged in) before anything is evaluated."""
+    if config.series is None or not config.series.options:
+        return
+    check_inputs(model, spec, {**spec.behavior.options, **config.series.options},
+                 options_key="study.plots.series.options")
+
+
 def _evaluate_series(chain, config, designs, run_options) -> tuple[tuple[SeriesRun, ...],
                                                                    tuple[EvaluationResult, ...]]:
     """The time series of ``plots.series``: the chosen states of the chosen designs, with
@@ -605,6 +614,7 @@ def study(spec_or_path: Spec | str | os.PathLike, *, out: str | os.PathLike | No
         raise SpecError("markovsys study needs a 'behavior' section naming the behavioural model",
                         file=spec.source)
     model, _ = spec_model(spec)
+    check_series_options(model, spec, config)
     chain = build_chain(spec)
     designs = study_designs(spec, config)
     _series_states(spec, chain, config)
