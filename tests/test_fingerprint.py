@@ -170,3 +170,43 @@ def test_installed_simulator_versions_are_in_the_key(monkeypatch):
                         lambda d: "99.0" if d == "jsbsim" else real(d))
     assert fingerprint.installed_versions(KingAirClimbingTurn())["jsbsim"] == "99.0"
     assert model_fingerprint(KingAirClimbingTurn()) != before
+
+
+class TestWhatTheKeyCovers:
+    """Regressions from review: edits the first fingerprint did not see."""
+
+    def run(self, folder, ref):
+        (folder / "s.yaml").write_text(SPEC.replace("'flowmodel:Flow'", f"'{ref}'"))
+        return ms.run(folder / "s.yaml", executor="serial", cache=folder / "c.sqlite")
+
+    def test_an_instance_made_in_another_module(self, tmp_path, new_process):
+        import sys
+
+        (tmp_path / "pumps.py").write_text(MODEL.replace("FACTOR * ", "self.scale * ").replace(
+            "    reacts_to = None\n", "    reacts_to = None\n\n    def __init__(self, scale=1.0):\n"
+            "        self.scale = scale\n"))
+        (tmp_path / "mymodel.py").write_text("from pumps import Flow\nmodel = Flow(10.0)\n")
+        first = self.run(tmp_path, "mymodel:model")
+        assert first.evaluation.performance("flow")[0] == 100.0
+        new_process()
+        sys.modules.pop("pumps", None), sys.modules.pop("mymodel", None)
+        (tmp_path / "mymodel.py").write_text("from pumps import Flow\nmodel = Flow(20.0)\n")
+        second = self.run(tmp_path, "mymodel:model")
+        assert second.evaluation.n_evaluated == 3
+        assert second.evaluation.performance("flow")[0] == 200.0
+        sys.modules.pop("pumps", None), sys.modules.pop("mymodel", None)
+
+    def test_a_sibling_helper_of_a_top_level_model(self, tmp_path, new_process):
+        import sys
+
+        (tmp_path / "helper.py").write_text("FACTOR = 1.0\n")
+        (tmp_path / "flowmodel.py").write_text(MODEL.replace("FACTOR = 1.0",
+                                                             "from helper import FACTOR"))
+        assert self.run(tmp_path, "flowmodel:Flow").evaluation.performance("flow")[0] == 10.0
+        new_process()
+        sys.modules.pop("helper", None)
+        (tmp_path / "helper.py").write_text("FACTOR = 3.0\n")
+        again = self.run(tmp_path, "flowmodel:Flow")
+        assert again.evaluation.n_evaluated == 3
+        assert again.evaluation.performance("flow")[0] == 30.0
+        sys.modules.pop("helper", None)

@@ -50,7 +50,8 @@ from .record import Record
 __all__ = ["CachedResult", "CacheEntries", "ResultCache", "job_key", "canonical_json",
            "SCHEMA_VERSION"]
 
-#: Bumped when the key recipe or the table layout changes (old files are not reused).
+#: Bumped when the table layout changes (a file of another layout is refused). A new key
+#: recipe needs no bump: old rows never match a new key (``markovsys cache clear`` removes them).
 SCHEMA_VERSION = 1
 
 

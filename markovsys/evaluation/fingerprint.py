@@ -5,10 +5,14 @@ same. A hand-written ``version`` string cannot promise that -- nobody bumps it
 for every edit -- so the key also holds a SHA-256 over what the model is made
 of:
 
-* the source of the module that defines the model's class, and, when that
-  module belongs to a package, every ``.py`` file of that package (its
-  folder, recursively): the model's physics usually lives in sibling modules
-  (the King Air's ``aero.py``, ``weights.py``, ...);
+* the source of the module that defines the model's class, and of the module
+  ``behavior.model`` names when that is another one (``model = Pump(flow=10)``);
+  for a module of a package, every ``.py`` file of that package (its folder,
+  recursively): the model's physics usually lives in sibling modules (the King
+  Air's ``aero.py``, ``weights.py``, ...); for a top-level module (a user's
+  ``station_model.py`` beside the spec), every ``.py`` file beside it, which it
+  may import (not for a top-level module of site-packages or the standard
+  library, which stands for itself);
 * every data file the model declares in an optional ``data_files`` attribute
   (paths absolute or relative to the module's folder; a folder stands for
   every file in it);
@@ -71,8 +75,55 @@ def _files_under(folder: Path, suffix: str | None = None) -> list[Path]:
     return out
 
 
-def model_files(model) -> tuple[Path, Path, list[Path]]:
+def _system_folders() -> set[Path]:
+    import site
+    import sysconfig
+
+    out = {Path(p).resolve() for p in site.getsitepackages() + [site.getusersitepackages()]}
+    for key in ("stdlib", "platstdlib", "purelib", "platlib"):
+        path = sysconfig.get_paths().get(key)
+        if path:
+            out.add(Path(path).resolve())
+    return out
+
+
+def _module_sources(module_file: Path) -> tuple[Path, set[Path]]:
+    """The folder and the sources that stand for one module: its package's ``.py`` files,
+    or, for a top-level module, every ``.py`` file beside it (a user's model next to the
+    spec imports its siblings); a top-level module of site-packages or the standard
+    library stands for itself alone."""
+    package = _package_root(module_file)
+    if package is not None:
+        return package, set(_files_under(package, ".py")) | {module_file}
+    folder = module_file.parent
+    if folder in _system_folders():
+        return folder, {module_file}
+    return folder, {p for p in folder.glob("*.py") if p.is_file()} | {module_file}
+
+
+def _reference_module(reference: str | None) -> Path | None:
+    """The source file of the module a ``behavior.model`` reference names (``module:attr``,
+    or an entry point's ``module:attr``), if it is imported."""
+    if not reference:
+        return None
+    if ":" not in reference:
+        eps = {ep.name: ep.value for ep in metadata.entry_points(group="markovsys.behaviors")}
+        reference = eps.get(reference, "")
+    name = reference.partition(":")[0].strip()
+    path = getattr(sys.modules.get(name), "__file__", None) if name else None
+    return Path(path).resolve() if path else None
+
+
+def model_files(model, reference: str | None = None) -> tuple[Path, Path, list[Path]]:
     """The files a model's fingerprint covers.
+
+    Parameters
+    ----------
+    model : BehaviorModel
+    reference : str, optional
+        ``behavior.model`` as written (``module:attr`` or an entry point name): its
+        module is covered too, when it is not the class's (``model = Pump(flow=10)``
+        in a module of its own).
 
     Returns
     -------
@@ -92,11 +143,10 @@ def model_files(model) -> tuple[Path, Path, list[Path]]:
     if module is None:
         raise BehaviorError(f"behavioural model {getattr(model, 'name', model)!r}: its module "
                             "has no source file, so its results cannot be keyed by its code")
-    package = _package_root(module)
-    base = package if package is not None else module.parent
-    files = {module}
-    if package is not None:
-        files.update(_files_under(package, ".py"))
+    base, files = _module_sources(module)
+    other = _reference_module(reference)
+    if other is not None and other != module:
+        files |= _module_sources(other)[1]
     for entry in getattr(model, "data_files", ()) or ():
         path = Path(entry)
         path = (path if path.is_absolute() else module.parent / path).resolve()
@@ -117,8 +167,9 @@ def _relative(path: Path, base: Path) -> str:
         return "/".join(("<data>", path.name))
 
 
-def model_fingerprint(model) -> str:
-    """SHA-256 (64 hex digits) of the model's ``version``, module, package and data files.
+def model_fingerprint(model, reference: str | None = None) -> str:
+    """SHA-256 (64 hex digits) of the model's ``version``, module, package and data files
+    (and the module ``reference`` names, see :func:`model_files`).
 
     Computed once per model object, when it is first asked for (just after the
     model is loaded): a process that keeps a model loaded keeps running the code
@@ -131,12 +182,12 @@ def model_fingerprint(model) -> str:
         If a declared data file is missing or the model has no source file.
     """
     try:
-        return _MEMO[model]
+        return _MEMO[model][reference]
     except (KeyError, TypeError):
         pass
-    fp = _fingerprint(model)
+    fp = _fingerprint(model, reference)
     try:
-        _MEMO[model] = fp
+        _MEMO.setdefault(model, {})[reference] = fp
     except TypeError:  # not weak-referenceable: computed each time
         pass
     return fp
@@ -154,8 +205,8 @@ def installed_versions(model) -> dict[str, str]:
     return out
 
 
-def _fingerprint(model) -> str:
-    base, _, files = model_files(model)
+def _fingerprint(model, reference: str | None) -> str:
+    base, _, files = model_files(model, reference)
     h = hashlib.sha256()
     h.update(str(getattr(model, "version", "")).encode("utf-8") + b"\0")
     for dist, version in sorted(installed_versions(model).items()):

@@ -582,7 +582,7 @@ def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
     m, ref, options, wanted = _checked_inputs(chain, model, options,
                                               [design] if designs is None else designs)
     indices = None if states is None else _state_indices(chain, states)
-    code = model_fingerprint(m)
+    code = model_fingerprint(m, ref.name)
     plans = [plan_jobs(chain, m, options, d, indices, code) for d in wanted]
     start = time.monotonic()
     results, described, cache_path = _cached_or_run(
