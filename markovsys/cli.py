@@ -20,7 +20,10 @@ from typing import Callable
 
 from ._version import __version__
 from .errors import MarkovsysError
+from .evaluation.executors import EXECUTORS
+from .evaluation.runner import DEFAULT_TIMEOUT_S
 from .labels import failed_terms
+from .solvers.numeric import DENSE_MAX_STATES, SOLVE_METHODS
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
@@ -76,8 +79,6 @@ def _validate(args):
     return EXIT_OK
 
 
-
-
 # ---------------------------------------------------------------- states
 def _states(args):
     chain = _chain(args)
@@ -104,8 +105,6 @@ def _states(args):
 def _states_add(p):
     _spec_arg(p)
     p.add_argument("--format", choices=["table", "json", "csv"], default="table")
-
-
 
 
 # ---------------------------------------------------------------- solve
@@ -162,10 +161,9 @@ def _solve_add(p):
     p.add_argument("--format", choices=["table", "text", "json", "csv", "latex", "markdown"],
                    default="table",
                    help="table/text, json, csv; with --symbolic: text, latex or markdown")
-    p.add_argument("--method", default="auto",
-                   choices=["auto", "dense", "product", "uniformization", "sparse"],
-                   help="solver (default auto: dense expm up to 1,200 states, product form "
-                        "for independent groups, else uniformization)")
+    p.add_argument("--method", default="auto", choices=SOLVE_METHODS,
+                   help=f"solver (default auto: dense expm up to {DENSE_MAX_STATES:,} states, "
+                        "product form for independent groups, else uniformization)")
     p.add_argument("--symbolic", action="store_true",
                    help="print closed-form p_k(t) (small chains only; no numerical solve)")
     p.add_argument("--max-states", type=int, metavar="N",
@@ -173,8 +171,6 @@ def _solve_add(p):
     p.add_argument("--max-repair-states", type=int, metavar="N",
                    help="with --symbolic: largest chain with repair solved in closed form "
                         "(default 16; the partial fractions grow quickly)")
-
-
 
 
 # ---------------------------------------------------------------- export
@@ -199,12 +195,10 @@ def _export_add(p):
     p.add_argument("-o", "--output", help="file to write (default: standard output)")
 
 
-
-
 # ---------------------------------------------------------------- run and study
 def _evaluation_arguments(p) -> None:
     """The options of every command that evaluates behavioural models (run, study)."""
-    p.add_argument("--executor", choices=["serial", "processes", "dask"], default="processes",
+    p.add_argument("--executor", choices=EXECUTORS, default="processes",
                    help="how behavioural runs are executed (default: processes, one per core; "
                         "dask starts a local cluster unless --scheduler is given)")
     p.add_argument("--workers", "--jobs", "-j", dest="workers", type=int, metavar="N",
@@ -215,7 +209,8 @@ def _evaluation_arguments(p) -> None:
                    help="SQLite result cache (default: <spec>.cache.sqlite beside the spec)")
     p.add_argument("--no-cache", action="store_true", help="keep no results between runs")
     p.add_argument("--timeout", type=float, metavar="S",
-                   help="per-job timeout in seconds (default: behavior.timeout_s, else 3600)")
+                   help=f"per-job timeout in seconds (default: behavior.timeout_s, else "
+                        f"{DEFAULT_TIMEOUT_S:g})")
     p.add_argument("--retry-failed", action="store_true",
                    help="evaluate again the jobs whose cached result is a failure")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,

@@ -14,7 +14,7 @@ import pytest
 
 import markovsys as ms
 from markovsys.evaluation.cache import ResultCache
-from markovsys.evaluation import Job, evaluate, evaluate_designs, plan_jobs
+from markovsys.evaluation import Job, evaluate, plan_jobs
 from markovsys.evaluation.executors import (DaskExecutor, ProcessExecutor, SerialExecutor, Task,
                                  make_executor)
 from markovsys.errors import BehaviorError, EvaluationError
@@ -130,7 +130,7 @@ class TestEvaluateDesigns:
     def test_designs(self, tmp_path, processes):
         log = tmp_path / "log"
         chain = chain_of(names="ab", max_events=None, options={"log": str(log)})
-        res = evaluate_designs(chain, [{"g0": 50.0}, None, {"g0": 50}], executor=processes,
+        res = evaluate(chain, designs=[{"g0": 50.0}, None, {"g0": 50}], executor=processes,
                                cache=tmp_path / "c.sqlite")
         assert [r.states[0].metrics["g"] for r in res] == [50.0, 100.0, 50.0]
         assert len(log.read_text().splitlines()) == 8  # 2 distinct designs x 4 states
@@ -141,7 +141,7 @@ class TestEvaluateDesigns:
         assert single.n_cached == 4 and single.states[3].metrics["g"] == 30.0
 
     def test_no_designs(self):
-        assert evaluate_designs(chain_of(names="a"), [], executor="serial") == ()
+        assert evaluate(chain_of(names="a"), designs=[], executor="serial") == ()
 
 
 class TestFaultIsolation:

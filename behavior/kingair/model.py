@@ -43,6 +43,7 @@ from behavior.kingair import aircraft_xml as _xml
 from behavior.kingair.errors import KingAirError, OptionsError
 from behavior.kingair.scenario import (
     DEFAULT_SETTINGS,
+    FAILURE_MODE_MEANINGS,
     FAILURE_MODES,
     ScenarioResult,
     ScenarioSettings,
@@ -63,16 +64,12 @@ __all__ = [
 METRIC_NAMES = ("ps_ft_min", "bank_deg", "ps_raw_ft_min", "bank_raw_deg", "lost")
 """Keys of the mapping :func:`evaluate` returns."""
 
-MODE_MEANINGS = {
-    "left_engine.failed": "the left PT6A-41 shut down, its propeller feathered",
-    "rudder.stuck": "the rudder stuck at neutral",
-    "ailerons.stuck": "the ailerons stuck at neutral",
-}
+MODE_MEANINGS = FAILURE_MODE_MEANINGS
 """The failure modes the model flies, with their meaning (the contract's ``modes``)."""
 
 
 def _metrics():
-    from markovsys.evaluation.contract import ModelMetric
+    from markovsys import ModelMetric
 
     return {
         "ps_ft_min": ModelMetric("ft/min", description="specific excess power over the last "
@@ -88,7 +85,7 @@ def _metrics():
 
 
 def _design_variables():
-    from markovsys.evaluation.contract import ModelVariable
+    from markovsys import ModelVariable
 
     from behavior.kingair.design import (MAY_BE_NONPOSITIVE, TABLE1, VALID_RANGES, Design,
                                          unit_of)
@@ -401,7 +398,7 @@ class KingAirClimbingTurn:
         if not math.isfinite(metrics["bank_raw_deg"]):
             metrics["bank_raw_deg"] = metrics["bank_deg"]
         if opts.get("series"):
-            from markovsys.evaluation.plugins import Evaluation
+            from markovsys import Evaluation
 
             return Evaluation(metrics, {
                 "time_s": r.time_s, "sideslip_deg": r.sideslip_deg,

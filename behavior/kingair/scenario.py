@@ -86,6 +86,7 @@ from behavior.kingair.errors import KingAirError
 
 __all__ = [
     "FAILURE_MODES",
+    "FAILURE_MODE_MEANINGS",
     "ScenarioError",
     "UnknownFailureModeError",
     "TrimError",
@@ -99,7 +100,14 @@ __all__ = [
     "LOST_PS_FT_MIN",
 ]
 
-FAILURE_MODES = ("left_engine.failed", "rudder.stuck", "ailerons.stuck")
+FAILURE_MODE_MEANINGS = {
+    "left_engine.failed": "the left PT6A-41 shut down, its propeller feathered",
+    "rudder.stuck": "the rudder stuck at neutral",
+    "ailerons.stuck": "the ailerons stuck at neutral",
+}
+"""Failure modes the scenario understands (component.mode), with their meaning."""
+
+FAILURE_MODES = tuple(FAILURE_MODE_MEANINGS)
 """Failure modes the scenario understands (component.mode)."""
 
 LOST_PS_FT_MIN = -1000.0

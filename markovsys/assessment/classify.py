@@ -37,7 +37,7 @@ import operator
 from typing import Any, Iterator, Mapping, Sequence
 
 from ..labels import TRUNCATED, UNKNOWN
-from ..spec.uses import metric_uses, rule_metrics
+from ..spec.uses import check_named_metrics, rule_metrics
 
 __all__ = ["UNKNOWN", "TRUNCATED", "UNCLASSIFIED", "EVALUATED", "classify", "rule_holds",
            "rule_metrics", "class_names", "check_metrics"]
@@ -140,9 +140,5 @@ def check_metrics(spec, returned: set[str], model_name: str) -> None:
     SpecError
         At the line of the first offending ``metric:`` key.
     """
-    if not returned:
-        return
-    for path, metric in metric_uses(spec, study=False):
-        if metric not in returned:
-            raise spec.error(path, f"metric {metric!r} is not returned by the behavioural model "
-                                   f"{model_name!r}; it returns: {', '.join(sorted(returned))}")
+    if returned:
+        check_named_metrics(spec, returned, model_name, study=False)

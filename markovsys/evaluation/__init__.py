@@ -6,8 +6,8 @@ Imports the chain and spec layers (never the solvers: behaviour does not depend 
 
 from .plugins import BehaviorModel, Evaluation, available_models, load_model
 from .runner import (DEFAULT_TIMEOUT_S, EvaluationResult, Job, StateResult, evaluate,
-                     evaluate_designs, model_ref, plan_jobs, spec_model)
+                     model_ref, plan_jobs, spec_model)
 
 __all__ = ["BehaviorModel", "Evaluation", "available_models", "load_model",
            "DEFAULT_TIMEOUT_S", "EvaluationResult", "Job", "StateResult", "evaluate",
-           "evaluate_designs", "model_ref", "plan_jobs", "spec_model"]
+           "model_ref", "plan_jobs", "spec_model"]

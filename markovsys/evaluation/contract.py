@@ -41,7 +41,7 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 from ..labels import inoperative_key
-from ..spec.uses import metric_uses
+from ..spec.uses import check_named_metrics
 
 __all__ = ["ModelMetric", "ModelVariable", "Contract", "model_contract", "check_contract",
            "full_design", "reacting_modes"]
@@ -183,14 +183,8 @@ def _check_modes(model, contract: Contract, spec) -> None:
 
 
 def _check_metrics(model, contract: Contract, spec) -> None:
-    if contract.metrics is None:
-        return
-    uses = metric_uses(spec)
-    known = sorted(contract.metrics)
-    for path, metric in uses:
-        if metric not in contract.metrics:
-            raise spec.error(path, f"metric {metric!r} is not returned by the behavioural model "
-                                   f"{model.name!r}; it returns: {', '.join(known)}")
+    if contract.metrics is not None:
+        check_named_metrics(spec, contract.metrics, model.name)
 
 
 def _check_variables(model, contract: Contract, spec) -> None:

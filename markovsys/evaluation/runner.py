@@ -60,7 +60,7 @@ from .progress import Progress
 from .record import Record
 
 __all__ = ["Job", "StateResult", "EvaluationResult", "plan_jobs", "evaluate",
-           "evaluate_designs", "model_ref", "spec_model", "check_inputs", "needs_retry",
+           "model_ref", "spec_model", "check_inputs", "needs_retry",
            "DEFAULT_TIMEOUT_S"]
 
 #: Per-job timeout when neither the caller nor ``behavior.timeout_s`` sets one, so that a
@@ -641,13 +641,6 @@ def _cached_or_run(unique: Mapping[str, Job], cache, timeout_s, retry_failed, ru
             db.close()
     results = {k: (r, k not in fresh) for k, r in {**known, **fresh}.items()}
     return results, described, None if db is None else getattr(db, "path", None)
-
-
-def evaluate_designs(chain: Chain, designs: Sequence[Mapping[str, Any] | None],
-                     model: str | BehaviorModel | None = None, **kwargs
-                     ) -> tuple[EvaluationResult, ...]:
-    """:func:`evaluate` with ``designs``: one result per design, in one pass."""
-    return evaluate(chain, model, designs=designs, **kwargs)
 
 
 def _result(chain, m, jobs, results, elapsed, described, cache_path, design,

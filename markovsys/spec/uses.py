@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from typing import Iterator, Sequence
 
-__all__ = ["rule_metrics", "metric_uses"]
+__all__ = ["rule_metrics", "metric_uses", "check_named_metrics"]
 
 
 def _leaves(rule, path) -> Iterator[tuple[str, str]]:
@@ -65,3 +65,27 @@ def metric_uses(spec, study: bool = True) -> list[tuple[str, str]]:
         if cfg.scatter_x is not None:
             uses.append(("study.plots.scatter_x", cfg.scatter_x))
     return uses
+
+
+def check_named_metrics(spec, known, model_name: str, study: bool = True) -> None:
+    """Raise unless every metric ``spec`` names (:func:`metric_uses`) is in ``known``.
+
+    Parameters
+    ----------
+    spec : Spec
+    known : collection of str
+        The metrics the model declares, or returned.
+    model_name : str
+    study : bool
+        Include ``study.metric`` and ``study.plots.scatter_x``.
+
+    Raises
+    ------
+    SpecError
+        At the file, line and key of the first metric not in ``known``.
+    """
+    for path, metric in metric_uses(spec, study=study):
+        if metric not in known:
+            raise spec.error(path, f"metric {metric!r} is not returned by the behavioural model "
+                                   f"{model_name!r}; it returns: "
+                                   f"{', '.join(sorted(known)) or 'nothing'}")

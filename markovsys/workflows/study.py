@@ -102,7 +102,6 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..assessment.assess import Assessment, assess, mission_averages
-from ..assessment.classify import check_metrics
 from ..assessment.sensitivity import (AvailabilitySensitivity, ModeImportance, RateSensitivity,
                                      availability_sensitivities, importance_ranking,
                                      rate_sensitivities)
@@ -114,6 +113,7 @@ from ..solvers.sensitivity import rate_parameters
 from ..spec.load import Spec, load_spec
 from ..spec.study import (BASELINE, DesignVariable, SeriesPlot, StudyConfig, design_name,
                           study_config)
+from ..spec.uses import check_named_metrics
 from .run import open_log
 
 __all__ = [
@@ -148,7 +148,9 @@ class DesignPoint:
     value : float or None
         The changed variable's value.
     design : mapping of str to float
-        The full design mapping handed to the behavioural model.
+        The design mapping of the study (``behavior.design`` with the study
+        variables' values); :func:`markovsys.evaluate` fills in the model's declared
+        defaults before the model sees it.
     """
 
     name: str
@@ -514,15 +516,7 @@ def _check_returned(spec, config, model_name, designs, evaluations) -> None:
                          if s.status == "failed")
         raise EvaluationError(f"every behavioural run of the study failed, for example state "
                               f"{bad.label} of design {name}: {bad.message}")
-    check_metrics(spec, returned, model_name)
-    if config.metric not in returned:
-        raise spec.error("study.metric", f"metric {config.metric!r} is not returned by the "
-                                         f"behavioural model {model_name!r}; it returns: "
-                                         f"{', '.join(sorted(returned))}")
-    if config.scatter_x is not None and config.scatter_x not in returned:
-        raise spec.error("study.plots.scatter_x", f"metric {config.scatter_x!r} is not returned "
-                                                  f"by the model; it returns: "
-                                                  f"{', '.join(sorted(returned))}")
+    check_named_metrics(spec, returned, model_name)
 
 
 def _period_solution(chain: Chain, config: StudyConfig) -> Solution:
