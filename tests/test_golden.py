@@ -25,13 +25,18 @@ FIXED = ("study.json.designs",)
 #: Cache keys: their recipe now holds the fingerprint of the model's code (issue 11), so
 #: every key differs by design; what they key is compared everywhere else.
 KEYS = ("key", "job")
+#: Keys a file may have gained since (new measures, issue 13), by the name of the mapping:
+#: everything that was there must still be there and agree.
+ADDED = {"results.json": ("mean_time_to", "steady_state", "importance")}
 
 
 def _diff(want, got, path="$"):
     """The first difference between two JSON values, or None."""
     if isinstance(want, dict) and isinstance(got, dict):
-        if set(want) != set(got):
-            return f"{path}: keys {sorted(set(want) ^ set(got))} differ"
+        added = [k for suffix, keys in ADDED.items() if path.endswith(suffix) for k in keys]
+        extra = {k for k in set(got) - set(want) if k in added}
+        if set(want) != set(got) - extra:
+            return f"{path}: keys {sorted(set(want) ^ (set(got) - extra))} differ"
         for k in want:
             if k == "cached" and any(f in path for f in FIXED) or k in KEYS:
                 continue
@@ -61,6 +66,13 @@ def _diff(want, got, path="$"):
             return None
         return f"{path}: {want!r} != {got!r}"
     return None if want == got else f"{path}: {want!r} != {got!r}"
+
+
+def test_diff_allows_only_the_listed_new_keys():
+    assert _diff({"a": 1}, {"a": 1, "mean_time_to": 2}, "x:run.files.results.json") is None
+    assert _diff({"a": 1}, {"a": 1, "other": 2}, "x:run.files.results.json") is not None
+    assert _diff({"a": 1, "b": 2}, {"a": 1, "mean_time_to": 2},
+                 "x:run.files.results.json") is not None
 
 
 def test_diff_finds_a_planted_change():
