@@ -86,8 +86,8 @@ class TestCli:
         """The bus needs nothing and nothing acts on it, so the probability that it is down
         is that of its own repairable two-state chain, lambda/(lambda+mu) (1 -
         exp(-(lambda+mu) t)), up to the mass truncation takes; and at t = 24 h the system
-        is lost by a bus outage or by all three pumps failing, which is at most
-        (1 - exp(-24/8000))^3: a pump fails at its rate, or at half of it while stopped."""
+        is lost by a bus outage or by all three pumps failing, at most (1 - exp(-24/8000))^3
+        (the pumps fail independently at their rate, running or stopped)."""
         tmp, _, _ = cli_run
         doc = json.loads((tmp / "out" / "results.json").read_text())
         lam, mu = 1 / 50000, 0.125

@@ -32,14 +32,23 @@ state_space: {max_events: 2, order: sequence}
     "requires-dormant": """
 components:
   - {name: gen, modes: [{name: failed, rate: 2.0e-2, repair_rate: 0.5}]}
-  - {name: bus, requires: [gen], modes: [{name: failed, rate: 1.0e-2, repair_rate: 0.2, dormant_factor: 0.3}]}
-  - {name: pump, count: 3, requires: [bus], modes: [{name: failed, rate: 5.0e-2, repair_rate: 0.1, dormant_factor: 0.5}, {name: leak, rate: 1.0e-3, dormant_factor: 0}]}
+  - name: bus
+    requires: [gen]
+    modes: [{name: failed, rate: 1.0e-2, repair_rate: 0.2, dormant_factor: 0.3}]
+  - name: pump
+    count: 3
+    requires: [bus]
+    modes: [{name: failed, rate: 5.0e-2, repair_rate: 0.1, dormant_factor: 0.5},
+            {name: leak, rate: 1.0e-3, dormant_factor: 0}]
 state_space: {max_events: 3}
 """,
     "requires-cascades": """
 components:
   - {name: bus, modes: [{name: failed, rate: 1.0e-3, repair_rate: 0.1}]}
-  - {name: pump, count: 2, requires: [bus], modes: [{name: failed, rate: 1.0e-2, repair_rate: 0.2, dormant_factor: 0.25}]}
+  - name: pump
+    count: 2
+    requires: [bus]
+    modes: [{name: failed, rate: 1.0e-2, repair_rate: 0.2, dormant_factor: 0.25}]
   - {name: room, modes: [{name: fire, rate: 1.0e-4}]}
 cascades:
   - {on: room.fire, then: ['pump.failed*all', bus.failed]}

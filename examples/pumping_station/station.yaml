@@ -16,8 +16,8 @@ components:
     description: centrifugal pump with its motor
     requires: [bus]               # no power, no pumping: inoperative while the bus is down
     modes:
-      # a pump standing still wears at half the rate of a running one
-      - {name: failed, mtbf: 8000, dormant_factor: 0.5}
+      # a stopped pump keeps its failure rate (no dormant_factor): see the README
+      - {name: failed, mtbf: 8000}
   - name: bus
     description: the 400 V bus that feeds every pump motor
     modes:

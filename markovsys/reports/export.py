@@ -20,9 +20,10 @@ Every state gets a label ``"st_<index>"`` in the explicit form; in both forms
 Functional dependencies (``requires``): in both forms each component with
 ``requires`` gets a label ``"inoperative_<component>"`` that holds in the
 states where it has inoperative units (a ``<component>.inoperative`` entry in
-the effective view: a component it needs is down and it has working units). The structured form expresses them through the
-required components' counters: a Boolean formula ``inoperative_<component>``
-(some mode of a component it needs, transitively, has a failed unit), the
+the effective view: a component it needs is down and it has working units).
+The structured form expresses them through the required components' counters:
+a Boolean formula ``inoperative_<component>`` (some mode of a component it
+needs, transitively, has a failed unit), the
 count ``inoperative_units_<component>`` of its working units then, and for a
 mode with ``dormant_factor != 1`` two commands, one per value of that formula,
 the inoperative one at ``working x rate x dormant_factor`` (none when the
