@@ -466,10 +466,6 @@ class TestSolvers:
         product = ms.solve(chain, times, method="product").probabilities
         assert np.abs(product - dense).max() <= 1e-13
 
-    @pytest.mark.xfail(strict=True, reason="solvers.numeric._marginal_key must hold each "
-                       "mode's dormant_factor and each component's requires (as local "
-                       "indices): two parts equal but for their dormant factors share one "
-                       "marginal today")
     def test_parts_that_differ_only_in_dormant_factors_have_their_own_marginals(self):
         chain = chain_of("""
 markovsys: 1

@@ -552,8 +552,12 @@ def _solve_uniformization(chain: Chain, t: np.ndarray,
 def _marginal_key(sub: Spec) -> tuple:
     """What the marginal of a part depends on: equal keys, equal marginals (names aside)."""
     local = {m.key: j for j, m in enumerate(sub.modes)}
-    return (tuple((c.count, tuple((m.rate_per_time_unit, m.repair_rate_per_time_unit)
-                                  for m in c.modes)) for c in sub.components),
+    comps = {c.name: i for i, c in enumerate(sub.components)}
+    return (tuple((c.count, tuple((m.rate_per_time_unit, m.repair_rate_per_time_unit,
+                                   m.dormant_factor) for m in c.modes),
+                   # a requirement outside the part has every dormant factor 1: no effect
+                   tuple(comps[r] for r in c.requires if r in comps))
+                  for c in sub.components),
             tuple((local[k.on], k.probability, tuple((local[x.mode], x.units) for x in k.then))
                   for k in sub.cascades))
 
