@@ -82,23 +82,33 @@ def _validate(args):
 # ---------------------------------------------------------------- states
 def _states(args):
     chain = _chain(args)
+    views = bool(chain.spec.dependents)  # requires: show what a model sees beside the label
     rows = []
     for i in range(chain.n_states):
         st = chain.state(i)
-        rows.append({"index": i, "label": st.label, "events": st.events,
-                     "failed": failed_terms(st.failed)})
+        row = {"index": i, "label": st.label, "events": st.events,
+               "failed": failed_terms(st.failed)}
+        if views:
+            row["inoperative"] = failed_terms({k: n for k, n in st.effective.items()
+                                               if k not in st.failed})
+        rows.append(row)
     if args.format == "json":
         print(json.dumps({"states": rows}, indent=2))
-    elif args.format == "csv":
+        return EXIT_OK
+    extra = ["inoperative"] if views else []
+    table = [[r["index"], r["label"], r["events"]] + ["+".join(r["inoperative"]) or "-"
+                                                      for _ in extra] for r in rows]
+    if args.format == "csv":
         w = csv.writer(sys.stdout, lineterminator="\n")
-        w.writerow(["index", "label", "events"])
-        for r in rows:
-            w.writerow([r["index"], r["label"], r["events"]])
-    else:
-        width = max(len(r["label"]) for r in rows)
-        print(f"{'index':>6}  {'label':<{width}}  events")
-        for r in rows:
-            print(f"{r['index']:>6}  {r['label']:<{width}}  {r['events'] if r['events'] >= 0 else '-'}")
+        w.writerow(["index", "label", "events"] + extra)
+        w.writerows(table)
+        return EXIT_OK
+    width = max(len(r["label"]) for r in rows)
+    print(f"{'index':>6}  {'label':<{width}}  events" + "".join(f"  {e}" for e in extra))
+    for index, label, events, *rest in table:
+        shown = events if events >= 0 else "-"
+        print(f"{index:>6}  {label:<{width}}  " + (f"{shown:<6}" if rest else f"{shown}")
+              + "".join(f"  {x}" for x in rest))
     return EXIT_OK
 
 

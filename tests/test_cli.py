@@ -131,3 +131,16 @@ def test_solve_symbolic_takes_the_size_limits(tmp_path, capsys):
     assert "--max-repair-states" in capsys.readouterr().err
     assert main(["solve", str(spec), "--symbolic", "--max-repair-states", "4"]) == 0
     assert "nominal" in capsys.readouterr().out
+
+
+def test_states_show_what_a_model_sees_with_requires(capsys):
+    import json
+
+    spec = ROOT / "examples" / "pumping_station" / "station.yaml"
+    assert main(["states", str(spec), "--format", "json"]) == 0
+    rows = {r["label"]: r for r in json.loads(capsys.readouterr().out)["states"]}
+    assert rows["bus.failed"]["inoperative"] == ["pump.inoperative*3"]
+    assert rows["bus.failed+pump.failed"]["inoperative"] == ["pump.inoperative*2"]
+    assert rows["pump.failed"]["inoperative"] == []
+    assert main(["states", str(spec)]) == 0
+    assert "pump.inoperative*3" in capsys.readouterr().out
