@@ -234,10 +234,9 @@ def _worker_env() -> dict:
     found either way)."""
     import site
 
-    import markovsys
-
     env = dict(os.environ)
-    here = os.path.dirname(os.path.dirname(os.path.abspath(markovsys.__file__)))
+    # this file is <root>/markovsys/evaluation/executors.py
+    here = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     sites = {os.path.abspath(p) for p in site.getsitepackages() + [site.getusersitepackages()]}
     if here not in sites:
         env["PYTHONPATH"] = here + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH")
