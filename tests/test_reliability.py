@@ -143,3 +143,16 @@ behavior: {model: table, options: {states: {}, default: {g: 0}}}
     assert a.mean_time_to == {}
     assert a.steady_state.availability is None
     assert math.isclose(sum(a.steady_state.class_probabilities.values()), 1.0)
+
+
+def test_or_worse_counts_a_jump_past_the_class():
+    # a's failure is a loss at once, b's only degrades: "degraded or worse" is the first failure
+    la, lb = 0.02, 0.005
+    classes = ("[{name: loss, when: {metric: g, below: 0.5}}, "
+               "{name: degraded, when: {metric: g, below: 1.5}}, {name: ok}]")
+    _, _, a = _setup(_spec(f"[{{name: a, modes: [{{name: failed, rate: {la}}}]}}, "
+                           f"{{name: b, modes: [{{name: failed, rate: {lb}}}]}}]",
+                           "{nominal: {g: 2}, b.failed: {g: 1}}", classes))
+    assert a.mean_time_to["degraded"] == pytest.approx(1 / (la + lb), rel=1e-12)
+    # loss: a fails (first or after b)
+    assert a.mean_time_to["loss"] == pytest.approx(1 / la, rel=1e-12)
