@@ -245,3 +245,14 @@ class TestReliabilityInTheReport:
         assert all(r.birnbaum is None and r.raw is None for r in res.importance)
         rows = run_report.importance_table(res)[2]
         assert all(row[3] == "< noise" and row[5] == "< noise" for row in rows)
+
+
+def test_a_repairable_chain_without_a_steady_state_says_so(tmp_path):
+    path = tmp_path / "trunc.yaml"
+    path.write_text(REPAIRABLE.replace("components:\n  - {name: unit,",
+                                       "state_space: {max_events: 1}\ncomponents:\n"
+                                       "  - {name: unit, count: 2,"))
+    res = run(path, executor="serial", progress=False)
+    assert res.steady_state is None
+    text = run_report.summary_text(res)
+    assert "the chain has no unique long run" in text

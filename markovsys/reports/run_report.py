@@ -244,7 +244,9 @@ _IMPORTANCE_NOTE = (
     "occurs); criticality = Birnbaum q/P. For independent one-unit components they are the "
     "fault-tree measures. '< noise': computed from a probability or change below 1e-12, the "
     "solvers' absolute accuracy; RRW '> x': P(mode never occurs) is below it (infinite when "
-    "the loss needs the mode)")
+    "the loss needs the mode). With cascades, requirements or truncation the components are "
+    "not independent: Birnbaum and criticality may then leave [0, 1] or be negative (a "
+    "rate that moves probability into another class, or into 'truncated')")
 
 
 def reliability_tables(result) -> list[tuple]:
@@ -267,6 +269,10 @@ def reliability_tables(result) -> list[tuple]:
             rows.append([f"mean time between failures to {name}",
                          duration_text(1.0 / nu if nu > 0 else None, unit)])
         out.append(("Steady state", ["measure", "value"], rows, _STEADY_NOTE))
+    elif any(m.repair_rate_per_time_unit for m in result.spec.modes):
+        out.append(("Steady state", ["measure", "value"], [["steady state", "none"]],
+                    "the chain has no unique long run: several closed classes of states, or "
+                    "the long run ends in 'truncated' (raise state_space.max_events)"))
     return out
 
 
