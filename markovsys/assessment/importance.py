@@ -95,7 +95,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..chain.generator import Chain
-from ..solvers._kernel import check_times
+from ..solvers.numeric import check_times
 from ..solvers.numeric import solve
 from ..solvers.sensitivity import (REPAIR_SUFFIX, RateParameter, perturbed_chain,
                                    probability_sensitivity, rate_parameters)

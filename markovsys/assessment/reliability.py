@@ -72,7 +72,7 @@ from scipy.sparse.csgraph import breadth_first_order
 from ..chain.generator import Chain
 from ..errors import SolverError
 from ..labels import TRUNCATED, UNKNOWN
-from ..solvers._kernel import DENSE_MAX_STATES, check_times
+from ..solvers.numeric import DENSE_MAX_STATES, check_times
 from ..solvers.numeric import expm_generator, steady_state
 from .classify import UNCLASSIFIED
 from .metrics import class_probabilities

@@ -43,8 +43,7 @@ import numpy as np
 
 from ..chain.generator import Chain
 from ..errors import SolverError
-from ..solvers._kernel import check_times
-from ..solvers.numeric import interval_averages, solve
+from ..solvers.numeric import check_times, interval_averages, period_probabilities
 from ..solvers.sensitivity import (RateParameter, interval_average_sensitivity, perturbed_chain,
                                    probability_sensitivity, resolve_parameters)
 from .metrics import expected_availability, expected_performance
@@ -204,11 +203,7 @@ def rate_sensitivities(chain: Chain, performance, times: Sequence[float], *,
 
 def _probabilities(chain: Chain, t: np.ndarray, averaged: bool) -> np.ndarray:
     """``p(t)``, or (``averaged``) the average of ``p`` over ``[0, T]`` for each ``T`` in ``t``."""
-    if averaged:
-        return np.vstack([interval_averages(chain, [T]).probabilities[0] if T > 0
-                          else chain.initial for T in t])
-    return solve(chain, t).probabilities
-
+    return period_probabilities(chain, t, averaged).probabilities
 
 def _exact_derivatives(chain: Chain, t: np.ndarray, params, averaged: bool, method: str
                        ) -> tuple[np.ndarray, np.ndarray]:

@@ -83,7 +83,8 @@ from ..spec.load import Mission, Spec
 from ._kernel import (DENSE_MAX_STATES, INTERVAL_METHODS, SOLVE_METHODS, check_method,
                       check_times, doublings, pick_method, stochastic)
 
-__all__ = ["Solution", "IntervalAverages", "solve", "interval_averages", "steady_state",
+__all__ = ["Solution", "IntervalAverages", "solve", "interval_averages", "period_probabilities",
+           "steady_state", "check_times",
            "expm_generator", "expm_and_integral", "poisson_weights", "independent_groups",
            "product_obstacle", "product_parts", "DENSE_MAX_STATES", "SOLVE_METHODS",
            "INTERVAL_METHODS", "UNIFORMIZATION_TOLERANCE", "STEADY_STATE_TOLERANCE"]
@@ -720,6 +721,31 @@ def interval_averages(chain: Chain, durations: Sequence[float], method: str = "a
     out = _clean(worker(chain, d, p), "interval average")
     starts = np.concatenate([[0.0], np.cumsum(d)[:-1]])
     return IntervalAverages(tuple(map(float, d)), tuple(map(float, starts)), chain.labels, out)
+
+
+def period_probabilities(chain: Chain, periods: Sequence[float],
+                         averaged: bool = False) -> Solution:
+    """``p(T)`` at each period ``T`` or, with ``averaged``, the mean of ``p`` over ``[0, T]``
+    (the initial distribution for ``T = 0``).
+
+    The two readings of "the probability over a period" in a design study
+    ([Agte2010]_ uses ``p(T)``).
+
+    Examples
+    --------
+    >>> import markovsys as ms
+    >>> chain = ms.build_chain(ms.loads_spec(
+    ...     "markovsys: 1\\nname: a\\ncomponents: [{name: a, modes: [{name: f, rate: 1}]}]\\n"))
+    >>> p = period_probabilities(chain, [1.0], averaged=True).probabilities[0]
+    >>> round(float(p[0]), 12)  # (1 - exp(-1)) / 1
+    0.632120558829
+    """
+    t = check_times(periods)
+    if not averaged:
+        return solve(chain, t)
+    p = np.vstack([interval_averages(chain, [T]).probabilities[0] if T > 0 else chain.initial
+                   for T in t])
+    return Solution(chain, tuple(float(x) for x in t), p, "average")
 
 
 def steady_state(chain: Chain) -> dict[str, float]:

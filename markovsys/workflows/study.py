@@ -108,7 +108,7 @@ from ..assessment.sensitivity import (AvailabilitySensitivity, ModeImportance, R
 from ..chain.generator import Chain, build_chain
 from ..errors import EvaluationError, SpecError
 from ..evaluation.runner import EvaluationResult, check_inputs, evaluate, spec_model
-from ..solvers.numeric import Solution, interval_averages, solve
+from ..solvers.numeric import Solution, period_probabilities
 from ..solvers.sensitivity import rate_parameters
 from ..spec.load import Spec, load_spec
 from ..spec.study import (BASELINE, DesignVariable, SeriesPlot, StudyConfig, design_name,
@@ -519,14 +519,6 @@ def _check_returned(spec, config, model_name, designs, evaluations) -> None:
     check_named_metrics(spec, returned, model_name)
 
 
-def _period_solution(chain: Chain, config: StudyConfig) -> Solution:
-    """``p(T)`` at the periods (``end``) or the mean of p over each ``[0, T]`` (``average``)."""
-    if config.probabilities == "end":
-        return solve(chain, config.periods)
-    p = np.vstack([interval_averages(chain, [t]).probabilities[0] for t in config.periods])
-    return Solution(chain, tuple(config.periods), p, "average")
-
-
 def _warnings(designs, evaluations) -> tuple[str, ...]:
     out = []
     for d in designs:
@@ -628,7 +620,7 @@ def study(spec_or_path: Spec | str | os.PathLike, *, out: str | os.PathLike | No
     runs = _run_counts(chain, designs, evs + series_evs, time.monotonic() - eval_start)
     _check_returned(spec, config, model.name, designs, evaluations)
 
-    solution = _period_solution(chain, config)
+    solution = period_probabilities(chain, config.periods, config.probabilities == "average")
     averages = mission_averages(chain)
     assessments = {name: assess(chain, solution, ev, averages=averages)
                    for name, ev in evaluations.items()}
