@@ -13,6 +13,8 @@ References
 
 from ._version import __version__
 from .assessment.assess import Assessment, IntervalResult, assess
+from .assessment.importance import importance_measures
+from .assessment.reliability import mean_time_to, steady_state_measures
 from .assessment.metrics import (availability, class_probabilities, expected_availability,
                                  expected_performance, performance_vector, reliability,
                                  unknown_probability)
@@ -53,7 +55,8 @@ __all__ = [
     "solve", "Solution", "interval_averages", "IntervalAverages", "steady_state",
     "SymbolicError", "SymbolicSolution", "format_symbolic", "solve_symbolic",
     "evaluate", "EvaluationResult", "Evaluation", "ModelMetric", "ModelVariable",
-    "assess", "Assessment", "IntervalResult",
+    "assess", "Assessment", "IntervalResult", "mean_time_to", "steady_state_measures",
+    "importance_measures",
     "availability", "class_probabilities", "expected_availability", "expected_performance",
     "performance_vector", "reliability", "unknown_probability",
     "report", "study_report", "run", "RunResult", "study", "StudyResult",
