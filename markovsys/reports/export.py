@@ -1,4 +1,4 @@
-"""Export a chain to other tools: PRISM (for PRISM and Storm), GraphML and Graphviz dot.
+"""Export a chain to other tools: PRISM (for PRISM and Storm), Storm's DRN, GraphML and dot.
 
 The PRISM export lets anyone check markovsys' numbers with an independent model
 checker. Two forms are written:
@@ -30,6 +30,23 @@ the inoperative one at ``working x rate x dormant_factor`` (none when the
 factor is 0). In the explicit form the rates come from the generator, factors
 included.
 
+Results (``model.pm`` and ``model.props`` of a run, :func:`to_prism_results`
+and :func:`prism_properties`): the PRISM model above plus a label per class
+(the states of that class, in the encoding of :func:`state_expressions`), a
+reward structure per metric (state rewards: the metric's value in each state;
+PRISM rewards must be finite, so a state where the metric is unknown -- failed
+evaluation, missing or non-finite metric, ``truncated`` -- gets reward 0 and is
+listed in the label ``"unknown_<metric>"``), and one property
+``P=? [ F[t,t] "<class>" ]`` per class and mission time. Label and reward names
+must be PRISM identifiers (``[A-Za-z_][A-Za-z0-9_]*``, not a keyword): other
+characters become ``_``, and a name that would clash with a keyword or a label
+the export already has (``nominal``, ``st_<i>``, ...) gets the prefix
+``class_`` (``metric_`` for rewards); two names that still clash are an error.
+
+DRN (:func:`to_drn`): Storm's explicit format, our generator as it is (state
+``i`` is our state ``i``), read by ``stormpy.build_model_from_drn`` in linear
+time; carries the labels ``init``, ``nominal`` and ``truncated``.
+
 References
 ----------
 .. [Kwiatkowska2011] M. Kwiatkowska, G. Norman, D. Parker, "PRISM 4.0:
@@ -41,7 +58,9 @@ References
 from __future__ import annotations
 
 import io
+import math
 import re
+from collections.abc import Mapping, Sequence
 
 import networkx as nx
 import numpy as np
@@ -49,9 +68,23 @@ import numpy as np
 from ..chain.generator import Chain
 from ..errors import MarkovsysError
 
-__all__ = ["to_prism", "to_graphml", "to_dot", "prism_variable", "EXPORT_FORMATS"]
+__all__ = ["to_prism", "to_graphml", "to_dot", "to_drn", "prism_variable", "prism_name",
+           "prism_form", "state_expressions", "to_prism_results", "prism_properties",
+           "EXPORT_FORMATS"]
 
-EXPORT_FORMATS = ("prism", "graphml", "dot")
+EXPORT_FORMATS = ("prism", "drn", "graphml", "dot")
+
+#: Reserved words of the PRISM language (PRISM 4.8 manual), not usable as label names.
+PRISM_KEYWORDS = frozenset(
+    "A bool clock const ctmc C double dtmc E endinit endinvariant endmodule endobservables "
+    "endrewards endsystem false formula filter func F global G init invariant I int label "
+    "max mdp min module X nondeterministic observable observables of Pmax Pmin P pomdp popta "
+    "probabilistic prob pta rate rewards Rmax Rmin R S stochastic system true U W".split())
+
+#: Labels PRISM and Storm define themselves.
+_BUILTIN_LABELS = frozenset({"init", "deadlock"})
+
+_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
 
 def prism_variable(mode_key: str) -> str:
@@ -67,6 +100,16 @@ def prism_variable(mode_key: str) -> str:
 
 def _num(x: float) -> str:
     return repr(float(x))
+
+
+def prism_form(chain: Chain, form: str = "auto") -> str:
+    """The PRISM form :func:`to_prism` writes for ``form`` (``auto`` resolved)."""
+    if form != "auto":
+        return form
+    spec = chain.spec
+    if not spec.cascades and spec.state_space.order == "aggregated":
+        return "structured"
+    return "explicit"
 
 
 def to_prism(chain: Chain, form: str = "auto") -> str:
@@ -94,10 +137,8 @@ def to_prism(chain: Chain, form: str = "auto") -> str:
     >>> print(to_prism(ms.build_chain(spec)).splitlines()[2])
     ctmc
     """
-    spec = chain.spec
-    can_structure = not spec.cascades and spec.state_space.order == "aggregated"
-    if form == "auto":
-        form = "structured" if can_structure else "explicit"
+    can_structure = prism_form(chain) == "structured"
+    form = prism_form(chain, form)
     if form == "structured" and not can_structure:
         raise MarkovsysError("the structured PRISM form needs a spec without cascades in the "
                              "aggregated order; use form='explicit'")
@@ -205,6 +246,235 @@ def _explicit(chain: Chain) -> str:
     return out.getvalue()
 
 
+# ------------------------------------------------------------------ results in PRISM
+def prism_name(name: str, taken: Sequence[str] = (), prefix: str = "class_") -> str:
+    """``name`` as a PRISM identifier.
+
+    Characters other than ``[A-Za-z0-9_]`` become ``_``; ``prefix`` is put in
+    front of a name that starts with a digit, is a PRISM keyword or built-in
+    label, or is in ``taken``.
+
+    Examples
+    --------
+    >>> prism_name("system_loss"), prism_name("mission-loss"), prism_name("nominal", ["nominal"])
+    ('system_loss', 'mission_loss', 'class_nominal')
+    >>> prism_name("2nd"), prism_name("P")
+    ('class_2nd', 'class_P')
+    """
+    out = re.sub(r"[^A-Za-z0-9_]", "_", str(name)) or "_"
+    if (not _IDENTIFIER.match(out) or out in PRISM_KEYWORDS or out in _BUILTIN_LABELS
+            or out in taken):
+        out = prefix + out
+    return out
+
+
+def state_expressions(chain: Chain, form: str = "auto") -> list[str]:
+    """A PRISM expression that holds in exactly each of our states, in ``form``.
+
+    ``s=<i>`` in the explicit form; in the structured form ``trunc`` for the
+    truncated state and ``!trunc & c_<mode>=<n> & ...`` (every counter) for the others.
+    """
+    form = prism_form(chain, form)
+    if form == "explicit":
+        return [f"s={i}" for i in range(chain.n_states)]
+    variables = [prism_variable(k) for k in chain.mode_keys]
+    exprs = []
+    for i in range(chain.n_states):
+        if i == chain.truncated:
+            exprs.append("trunc")
+        else:
+            exprs.append("!trunc & " + " & ".join(
+                f"{v}={int(n)}" for v, n in zip(variables, chain.space.counts[i])))
+    return exprs
+
+
+def _disjunction(exprs: Sequence[str]) -> str:
+    if not exprs:
+        return "false"
+    if len(exprs) == 1:
+        return exprs[0]
+    return " | ".join(f"({e})" for e in exprs)
+
+
+def class_label_names(class_names: Sequence[str], taken: Sequence[str] = ()) -> dict[str, str]:
+    """The PRISM label of each class (:func:`prism_name`; ``truncated`` keeps its name).
+
+    Parameters
+    ----------
+    class_names : sequence of str
+    taken : sequence of str
+        Labels the export already has (a class gets ``class_<name>`` instead).
+
+    Returns
+    -------
+    dict
+        Class name to label, in the order of ``class_names``.
+
+    Raises
+    ------
+    MarkovsysError
+        If two classes get the same label.
+    """
+    taken = set(taken) - {"truncated"}
+    out: dict[str, str] = {}
+    for name in class_names:
+        label = prism_name(name, taken)
+        clash = next((k for k, v in out.items() if v == label), None)
+        if clash is not None:
+            raise MarkovsysError(f"classes {clash!r} and {name!r} both become the PRISM label "
+                                 f"{label!r}; rename one (PRISM names are [A-Za-z_][A-Za-z0-9_]*)")
+        out[name] = label
+    return out
+
+
+def to_prism_results(chain: Chain, state_classes: Sequence[str], class_names: Sequence[str],
+                     metrics: Mapping[str, np.ndarray] | None = None,
+                     form: str = "auto") -> tuple[str, dict[str, str]]:
+    """``model.pm``: :func:`to_prism` plus a label per class and a reward structure per metric.
+
+    Parameters
+    ----------
+    chain : Chain
+    state_classes : sequence of str
+        The class of each state.
+    class_names : sequence of str
+        Every class, in report order (a label is written even for an empty class).
+    metrics : mapping of str to ndarray, optional
+        The value of each metric per state (``nan`` where unknown).
+    form : {"auto", "structured", "explicit"}
+
+    Returns
+    -------
+    text : str
+        PRISM source text.
+    labels : dict
+        The PRISM label of each class (for :func:`prism_properties`).
+
+    Raises
+    ------
+    MarkovsysError
+        If two classes or two metrics get the same PRISM name.
+    """
+    form = prism_form(chain, form)
+    text = to_prism(chain, form)
+    taken = set(re.findall(r'^label "([^"]+)"', text, flags=re.M))
+    exprs = state_expressions(chain, form)
+    labels = class_label_names(class_names, taken)
+    lines = ["// classes: the states of each class (markovsys classification)"]
+    for name, label in labels.items():
+        where = [exprs[i] for i, c in enumerate(state_classes) if c == name]
+        plural = "" if len(where) == 1 else "s"
+        if label in taken:  # 'truncated': the export's own label is that class
+            lines.append(f"// class {name!r}: {len(where)} state{plural}, the label "
+                         f'"{label}" above')
+            continue
+        lines.append(f"// class {name!r}: {len(where)} state{plural}")
+        lines.append(f'label "{label}" = {_disjunction(where)};')
+        taken.add(label)
+    lines += _reward_lines(metrics or {}, exprs, taken)
+    return text + "\n".join(lines) + "\n", labels
+
+
+def _reward_lines(metrics: Mapping[str, np.ndarray], exprs: Sequence[str],
+                  taken: set[str]) -> list[str]:
+    """The reward structure of each metric and its ``unknown_<metric>`` label."""
+    lines = []
+    names: dict[str, str] = {}
+    for metric, values in metrics.items():
+        name = prism_name(metric, (), prefix="metric_")
+        if name in names.values():
+            raise MarkovsysError(f"two metrics become the PRISM reward name {name!r} "
+                                 f"({metric!r} is one)")
+        names[metric] = name
+        g = np.asarray(values, dtype=float)
+        known = np.isfinite(g)
+        unknown = prism_name(f"unknown_{name}", taken, prefix="metric_")
+        taken.add(unknown)
+        missing = _disjunction([exprs[i] for i in np.flatnonzero(~known)])
+        lines += ["", f"// metric {metric!r}: state rewards = its value in each state; the "
+                  f"{int((~known).sum())} states where it is unknown get 0 and the label "
+                  f'"{unknown}"',
+                  f'label "{unknown}" = {missing};',
+                  f'rewards "{name}"']
+        lines += [f"  {exprs[i]} : {_num(g[i])};" for i in np.flatnonzero(known) if g[i] != 0]
+        lines.append("endrewards")
+    return lines
+
+
+def prism_properties(class_labels: Mapping[str, str], times: Sequence[float],
+                     time_unit: str = "") -> str:
+    """``model.props``: ``P=? [ F[t,t] "<class>" ]`` for every class and mission time.
+
+    Parameters
+    ----------
+    class_labels : mapping of str to str
+        Class name to its PRISM label (:func:`class_label_names`), in report order.
+    times : sequence of float
+        Mission times, in the spec's time unit.
+    time_unit : str
+        For the comments.
+
+    Returns
+    -------
+    str
+        One property per line, class by class, times in order, each after a comment.
+
+    Examples
+    --------
+    >>> print(prism_properties({"loss": "loss"}, [8.0], "h"), end="")
+    // P(class 'loss') at t = 8.0 h
+    P=? [ F[8.0,8.0] "loss" ]
+    """
+    lines = []
+    for name, label in class_labels.items():
+        for t in times:
+            t = _num(t)
+            lines.append(f"// P(class {name!r}) at t = {t} {time_unit}".rstrip())
+            lines.append(f'P=? [ F[{t},{t}] "{label}" ]')
+    return "\n".join(lines) + "\n"
+
+
+def to_drn(chain: Chain) -> str:
+    """The chain in Storm's explicit DRN format (CTMC, rates; state ``i`` is our state ``i``).
+
+    Each state carries its exit rate (``!rate``), its labels (``init`` and
+    ``nominal`` on state 0, ``truncated``) and its transitions' rates.
+    Absorbing states get a self-loop at the largest exit rate (a DRN state
+    needs a transition; a self-loop does not change a CTMC's behaviour, and at
+    that rate not Storm's uniformization rate either).
+
+    Examples
+    --------
+    >>> import markovsys as ms
+    >>> spec = ms.loads_spec('''
+    ... markovsys: 1
+    ... name: one
+    ... components: [{name: a, modes: [{name: failed, rate: 0.5}]}]
+    ... ''')
+    >>> print(to_drn(ms.build_chain(spec)).splitlines()[1])
+    @type: CTMC
+    """
+    q = chain.generator.tocsr()
+    n = chain.n_states
+    diag = -q.diagonal()
+    loop = float(diag.max()) if n and diag.max() > 0 else 1.0
+    out = io.StringIO()
+    out.write(f"// {chain.spec.name}: generated by markovsys; rates per {chain.spec.time_unit}\n"
+              f"@type: CTMC\n@parameters\n\n@reward_models\n\n@nr_states\n{n}\n"
+              f"@nr_choices\n{n}\n@model\n")
+    for i in range(n):
+        lo, hi = q.indptr[i], q.indptr[i + 1]
+        terms = [(int(j), float(r)) for j, r in zip(q.indices[lo:hi], q.data[lo:hi])
+                 if j != i and r > 0]
+        if not terms:
+            terms = [(i, loop)]
+        exit_rate = math.fsum(r for _, r in terms)
+        labels = " init nominal" if i == 0 else (" truncated" if i == chain.truncated else "")
+        out.write(f"state {i} !{exit_rate!r}{labels}\n\taction 0\n")
+        out.write("".join(f"\t\t{j} : {r!r}\n" for j, r in terms))
+    return out.getvalue()
+
+
 def to_graphml(chain: Chain) -> str:
     """The transition graph as GraphML.
 
@@ -252,6 +522,8 @@ def export(chain: Chain, to: str) -> str:
     """Dispatch on ``to`` (one of :data:`EXPORT_FORMATS`)."""
     if to == "prism":
         return to_prism(chain)
+    if to == "drn":
+        return to_drn(chain)
     if to == "graphml":
         return to_graphml(chain)
     if to == "dot":
@@ -259,4 +531,4 @@ def export(chain: Chain, to: str) -> str:
     raise MarkovsysError(f"unknown export format {to!r}; expected one of {EXPORT_FORMATS}")
 
 
-__all__.append("export")
+__all__ += ["export", "class_label_names", "PRISM_KEYWORDS"]

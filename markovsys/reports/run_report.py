@@ -1,4 +1,5 @@
-"""The report of a run: ``results.json``, ``states.csv``, ``report.md``, ``report.html``.
+"""The report of a run: ``results.json``, ``states.csv``, ``report.md``, ``report.html``,
+``model.pm`` and ``model.props``.
 
 What a run of [Agte2010]_ computed, in four forms: a JSON document with every
 number (for scripts), a CSV with one row per state, a Markdown summary, and a
@@ -39,7 +40,7 @@ from .formatting import (document_head, duration_text, figure, html_image, html_
 
 __all__ = ["to_dict", "write_report", "summary_text", "markdown", "html_report",
            "plot_class_probabilities", "plot_reliability", "closed_form",
-           "reliability_tables", "importance_table"]
+           "reliability_tables", "importance_table", "prism_files"]
 
 #: States listed in the printed summary (the most probable ones beyond this).
 SUMMARY_MAX_STATES = 40
@@ -480,14 +481,36 @@ def _write_csv(result, path) -> None:
               + [f"p({_tlabel(result, t)})" for t in result.times] + metrics + ["message"], rows)
 
 
+def prism_files(result) -> tuple[str, str]:
+    """``model.pm`` and ``model.props``: the chain in PRISM with the run's results.
+
+    The PRISM model of :func:`markovsys.reports.export.to_prism_results` (a
+    label per class, a reward structure per metric) and one property
+    ``P=? [ F[t,t] "<class>" ]`` per class and mission time, for PRISM or Storm.
+
+    Returns
+    -------
+    tuple of str
+        The text of ``model.pm`` and of ``model.props``.
+    """
+    from .export import prism_properties, to_prism_results
+
+    ev = result.evaluation
+    metrics = {m: ev.performance(m) for m in ev.metric_names}
+    pm, labels = to_prism_results(result.chain, result.state_classes, result.class_names,
+                                  metrics)
+    props = prism_properties(labels, result.times, result.spec.time_unit)
+    return pm, props
+
+
 def write_report(result, out_dir) -> dict[str, str]:
-    """Write the four report files into ``out_dir`` (created if needed).
+    """Write the report files into ``out_dir`` (created if needed).
 
     Returns
     -------
     dict
         ``{"results.json": path, "states.csv": path, "report.md": path,
-        "report.html": path}``.
+        "report.html": path, "model.pm": path, "model.props": path}``.
 
     Raises
     ------
@@ -496,9 +519,13 @@ def write_report(result, out_dir) -> dict[str, str]:
     """
     with writing("the report", out_dir) as folder:
         files = {name: os.path.join(folder, name)
-                 for name in ("results.json", "states.csv", "report.md", "report.html")}
+                 for name in ("results.json", "states.csv", "report.md", "report.html",
+                              "model.pm", "model.props")}
         write_json(files["results.json"], to_dict(result))
         _write_csv(result, files["states.csv"])
         write_text(files["report.md"], markdown(result))
         write_text(files["report.html"], html_report(result))
+        pm, props = prism_files(result)
+        write_text(files["model.pm"], pm)
+        write_text(files["model.props"], props)
     return files
