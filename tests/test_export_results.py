@@ -7,7 +7,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import markovsys as ms
 from markovsys.errors import MarkovsysError
 from markovsys.evaluation.executors import SerialExecutor
 from markovsys.reports.export import (class_label_names, export, prism_name, prism_properties,
