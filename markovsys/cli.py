@@ -23,6 +23,7 @@ from .errors import MarkovsysError
 from .evaluation.executors import EXECUTORS
 from .evaluation.runner import DEFAULT_TIMEOUT_S
 from .labels import failed_terms
+from .reports.export import EXPORT_FORMATS
 from .solvers.numeric import DENSE_MAX_STATES, SOLVE_METHODS
 
 __all__ = ["main", "build_parser", "COMMANDS"]
@@ -201,7 +202,7 @@ def _export(args):
 
 def _export_add(p):
     _spec_arg(p)
-    p.add_argument("--to", choices=["prism", "graphml", "dot"], required=True)
+    p.add_argument("--to", choices=EXPORT_FORMATS, required=True)
     p.add_argument("-o", "--output", help="file to write (default: standard output)")
 
 
@@ -405,7 +406,7 @@ COMMANDS: dict[str, tuple[str, Callable, Callable]] = {
     "validate": ("check a spec and report its size", _spec_arg, _validate),
     "states": ("list the generated states", _states_add, _states),
     "solve": ("state probabilities at the mission times", _solve_add, _solve),
-    "export": ("write the chain as PRISM, GraphML or dot", _export_add, _export),
+    "export": ("write the chain as PRISM, Storm DRN, GraphML or dot", _export_add, _export),
     "run": ("evaluate every state with the behavioural model, classify, report", _run_add,
             _run),
     "study": ("design study: every design x every state, design and failure-rate "

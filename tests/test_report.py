@@ -129,7 +129,8 @@ class TestCurves:
         page = html_report(bare)
         assert "Class probabilities over time" not in page and "Closed form" not in page
         files = write_report(bare, tmp_path / "bare")
-        assert sorted(files) == ["report.html", "report.md", "results.json", "states.csv"]
+        assert sorted(files) == ["model.pm", "model.props", "report.html", "report.md",
+                                 "results.json", "states.csv"]
 
     def test_the_plot_is_a_png(self, result):
         assert plot_class_probabilities(result)[:4] == b"\x89PNG"

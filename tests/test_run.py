@@ -61,7 +61,8 @@ def serial():
 class TestRun:
     def test_writes_the_report(self, tmp_path, serial):
         res = run(write(tmp_path), out=tmp_path / "out", executor=serial)
-        assert set(res.files) == {"results.json", "states.csv", "report.md", "report.html"}
+        assert set(res.files) == {"results.json", "states.csv", "report.md", "report.html",
+                                  "model.pm", "model.props"}
         doc = json.loads((tmp_path / "out" / "results.json").read_text())
         assert [s["class"] for s in doc["states"]] == ["ok", "ok", "loss", "truncated"]
         assert doc["evaluation"]["jobs"] == 3 and doc["model"]["name"] == "table"
