@@ -6,7 +6,9 @@ with a ``yaml.SafeLoader`` (YAML 1.2 booleans, so ``on`` stays a key), checked
 against the JSON Schema shipped in ``markovsys/spec/schema/spec-v1.json`` and then against the rules a schema cannot
 express (unique names, references in cascades and in ``requires`` and their
 cycles, exactly one of ``rate`` and ``mtbf``, ``dormant_factor`` only where
-``requires`` is, the ``study`` section's references and ranges, see
+``requires`` is, at most one of ``error_factor`` and ``distribution`` (the
+failure rate's uncertainty) and of ``repair_error_factor`` and
+``repair_distribution`` (the repair rate's, only with ``repair_rate``), the ``study`` section's references and ranges, see
 :mod:`markovsys.spec.study`). Every error names the file, the line and column
 and the key path.
 
@@ -38,6 +40,7 @@ from ..labels import INOPERATIVE
 from .study import StudyConfig, study_from_mapping
 
 __all__ = [
+    "RateDistribution",
     "Mode",
     "Component",
     "Cascade",
@@ -55,6 +58,34 @@ __all__ = [
 ]
 
 _FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class RateDistribution:
+    """The uncertainty of one rate, sampled by :func:`markovsys.workflows.uncertainty.uncertainty`.
+
+    Attributes
+    ----------
+    kind : {"lognormal", "gamma", "uniform"}
+    parameters : tuple of (str, float)
+        ``lognormal``: ``median`` (the mode's rate) and ``error_factor`` (EF, the
+        95th over the 50th percentile, so ``sigma = ln(EF) / 1.645``);
+        ``gamma``: ``shape`` and ``scale`` (mean ``shape * scale``);
+        ``uniform``: ``low`` and ``high``. Rates per ``Spec.time_unit``.
+
+    Examples
+    --------
+    >>> d = RateDistribution("lognormal", (("median", 1e-5), ("error_factor", 3.0)))
+    >>> d.parameter("error_factor")
+    3.0
+    """
+
+    kind: str
+    parameters: tuple[tuple[str, float], ...]
+
+    def parameter(self, name: str) -> float:
+        """The value of the parameter ``name``."""
+        return dict(self.parameters)[name]
 
 
 @dataclass(frozen=True)
@@ -76,6 +107,12 @@ class Mode:
         Multiplies the failure rate of a unit while it is inoperative (a
         component it ``requires`` is down); in [0, 1], default 1 (an inoperative
         unit fails as often as a working one). Dimensionless.
+    rate_distribution : RateDistribution or None
+        The uncertainty of the failure rate (``error_factor`` or ``distribution``
+        in the spec); ``None``: the rate is known.
+    repair_rate_distribution : RateDistribution or None
+        The uncertainty of the repair rate (``repair_error_factor`` or
+        ``repair_distribution``).
     """
 
     component: str
@@ -83,6 +120,8 @@ class Mode:
     rate_per_time_unit: float
     repair_rate_per_time_unit: float | None = None
     dormant_factor: float = 1.0
+    rate_distribution: RateDistribution | None = None
+    repair_rate_distribution: RateDistribution | None = None
 
     @property
     def key(self) -> str:
@@ -557,7 +596,8 @@ def _describe_schema_error(err) -> str:
     # a schema may say in words what a value must be ("x-expected"): that beats
     # the generic wording for a wrong type, an empty value or a value not allowed
     hint = err.schema.get("x-expected") if isinstance(err.schema, dict) else None
-    if hint and v in ("type", "minItems", "minLength", "enum"):
+    if hint and v in ("type", "minItems", "minLength", "enum", "minProperties",
+                      "maxProperties"):
         return f"expected {hint}, got {err.instance!r}"
     if v == "additionalProperties":
         allowed = sorted(err.schema.get("properties", {}))
@@ -763,7 +803,7 @@ def _mode(component, m, mpath, time_unit, fail) -> Mode:
     if has_rate == has_mtbf:
         fail(mpath, "give exactly one of 'rate' (per time unit) and 'mtbf' "
                     f"(in {time_unit}); got {'both' if has_rate else 'neither'}")
-    for key in ("rate", "mtbf", "repair_rate"):
+    for key in ("rate", "mtbf", "repair_rate", "error_factor", "repair_error_factor"):
         val = m.get(key)
         try:
             ok = val is None or (math.isfinite(float(val)) and float(val) < 1e100)
@@ -780,7 +820,37 @@ def _mode(component, m, mpath, time_unit, fail) -> Mode:
     if not 0.0 <= float(dormant) <= 1.0:  # the schema lets NaN through
         fail(f"{mpath}.dormant_factor", f"must be a number in [0, 1], got {dormant!r}")
     return Mode(component, m["name"], rate, float(rr) if rr is not None else None,
-                float(dormant))
+                float(dormant), _rate_distribution(m, "", rate, mpath, fail),
+                _rate_distribution(m, "repair_", rr, mpath, fail))
+
+
+def _rate_distribution(m, prefix, nominal, mpath, fail) -> RateDistribution | None:
+    """The uncertainty of the failure (``prefix=""``) or repair (``"repair_"``) rate."""
+    ef_key, dist_key = f"{prefix}error_factor", f"{prefix}distribution"
+    if ef_key in m and dist_key in m:
+        fail(f"{mpath}.{dist_key}", f"give at most one of {ef_key!r} (lognormal) and "
+                                    f"{dist_key!r}; got both")
+    if ef_key not in m and dist_key not in m:
+        return None
+    if nominal is None:
+        key = ef_key if ef_key in m else dist_key
+        fail(f"{mpath}.{key}", "the mode has no 'repair_rate', so there is no repair rate to "
+                               "be uncertain about")
+    if ef_key in m:
+        ef = float(m[ef_key])
+        if not ef >= 1.0:  # the schema lets NaN through
+            fail(f"{mpath}.{ef_key}", f"must be a number >= 1, got {m[ef_key]!r}")
+        return RateDistribution("lognormal", (("median", float(nominal)), ("error_factor", ef)))
+    (kind, params), = m[dist_key].items()
+    dpath = f"{mpath}.{dist_key}.{kind}"
+    values = {k: float(v) for k, v in params.items()}
+    for k, v in values.items():
+        if not (math.isfinite(v) and v < 1e100):
+            fail(f"{dpath}.{k}", f"must be a finite number below 1e100, got {params[k]!r}")
+    if kind == "uniform" and not values["low"] < values["high"]:
+        fail(f"{dpath}.high", f"must be > low ({params['low']!r}), got {params['high']!r}")
+    order = ("shape", "scale") if kind == "gamma" else ("low", "high")
+    return RateDistribution(kind, tuple((k, values[k]) for k in order))
 
 
 def _cascades(raw, components, fail) -> tuple[Cascade, ...]:
