@@ -235,3 +235,30 @@ class TestOutput:
         a = uncertainty(spec, samples=50, seed=9, executor="serial")
         b = uncertainty(spec, samples=50, seed=9, executor="serial")
         np.testing.assert_array_equal(a.values["P(loss)"], b.values["P(loss)"])
+
+
+class TestBatchedSolves:
+    SPEC = """
+markovsys: 1
+name: stiff
+components:
+  - {name: a, count: 2, modes: [{name: failed, rate: 1.0e-3, error_factor: 3, repair_rate: 50,
+                                 repair_error_factor: 2}]}
+  - {name: b, modes: [{name: failed, rate: 1.0e-4, distribution: {uniform: {low: 0, high: 2.0e-4}}}]}
+behavior: {model: table, options: {states: {nominal: {flow: 10}, a.failed: {flow: 6}},
+                                   default: {flow: 0}}}
+classes: [{name: loss, when: {metric: flow, below: 5}}, {name: degraded, when: {metric: flow, below: 9}}, {name: ok}]
+mission: {times: [0, 8, 43800], intervals: [{duration: 8, metric: flow, at_least: 5},
+                                             {duration: 1000, metric: flow, at_least: 9}]}
+"""
+
+    def test_batched_equals_one_solve_per_sample(self, monkeypatch):
+        import markovsys.workflows.uncertainty as mu
+
+        spec = ms.loads_spec(self.SPEC)
+        batched = uncertainty(spec, samples=64, seed=3, executor="serial")
+        monkeypatch.setattr(mu, "BATCH_MAX_STATES", 0)
+        single = uncertainty(spec, samples=64, seed=3, executor="serial")
+        for name, v in batched.values.items():
+            np.testing.assert_allclose(v, single.values[name], rtol=1e-11, atol=1e-14,
+                                       err_msg=name)

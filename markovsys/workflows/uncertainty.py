@@ -22,7 +22,10 @@ value ``lambda_m0``),
 
 assembled on one fixed sparsity pattern: a sample costs one vector sum, one
 :func:`markovsys.solve` and one :func:`markovsys.interval_averages`, never a new
-enumeration. Every measure is linear in ``p``: ``P(class) = p . 1_class``,
+enumeration. Chains of up to :data:`BATCH_MAX_STATES` states are solved a
+batch of samples at a time: the dense solver's scaling and squaring with
+stochastic projection, on stacked generators (a Taylor polynomial for the
+scaled step, where the solver uses Padé). Every measure is linear in ``p``: ``P(class) = p . 1_class``,
 ``EG = p . G`` (known states), ``EA = sum_m T_m avg_m . 1[G >= W_m] / sum T_m``.
 
 Beside the sampled mean and percentiles, the first-order (delta-method)
@@ -55,6 +58,10 @@ References
    three methods for selecting values of input variables in the analysis of
    output from a computer code", Technometrics 21 (1979) 239-245.
 .. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.
+.. [AlMohyHigham2009] A. H. Al-Mohy, N. J. Higham, "A new scaling and squaring
+   algorithm for the matrix exponential", SIAM J. Matrix Anal. Appl. 31 (2009).
+.. [VanLoan1978] C. F. Van Loan, "Computing integrals involving the matrix
+   exponential", IEEE Trans. Autom. Control 23 (1978).
 .. [NUREG1975] WASH-1400 (NUREG-75/014), Reactor Safety Study, App. II (the
    lognormal error factor).
 """
@@ -303,10 +310,18 @@ class _LinearGenerator:
     rest: np.ndarray
     parts: np.ndarray  # (n_rates, nnz)
     n: int
+    rows: np.ndarray
 
     def at(self, factors: np.ndarray) -> sp.csr_matrix:
+        """``Q`` for one vector of factors, CSR."""
         data = self.rest + factors @ self.parts
         return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
+
+    def dense(self, factors: np.ndarray) -> np.ndarray:
+        """``Q`` for each row of ``factors``, shape ``(len(factors), n, n)``."""
+        out = np.zeros((len(factors), self.n, self.n))
+        out[:, self.rows, self.indices] = self.rest + factors @ self.parts
+        return out
 
 
 def _linear_generator(chain: Chain, rates: Sequence[UncertainRate]) -> _LinearGenerator:
@@ -335,7 +350,7 @@ def _linear_generator(chain: Chain, rates: Sequence[UncertainRate]) -> _LinearGe
         parts[j] = on_pattern(rr, cc, v) - on_pattern(rr, rr, v)
     full = on_pattern(q.row, q.col, q.data)
     return _LinearGenerator(indptr, (pattern % n).astype(np.int32), full - parts.sum(axis=0),
-                            parts, n)
+                            parts, n, rows)
 
 
 def _sampled_spec(spec: Spec, rates: Sequence[UncertainRate], values: np.ndarray) -> Spec:
@@ -400,10 +415,113 @@ def _first_order(chain, rates, times, w, ea_w) -> tuple[np.ndarray, float | None
     return out, float(dea ** 2 @ var)
 
 
+# ------------------------------------------------------------------ batched dense solves
+#: Chains up to this many states are solved a batch of samples at a time (dense).
+BATCH_MAX_STATES = 128
+
+
+def _project(e: np.ndarray, row_sum: float = 1.0) -> np.ndarray:
+    """Each matrix of the batch onto the non-negative ones with rows summing to ``row_sum``
+    (the projection of :func:`markovsys.solvers.numeric.expm_generator`, batched)."""
+    e = np.maximum(e, 0.0)
+    e *= row_sum / e.sum(axis=-1, keepdims=True)
+    return e
+
+
+def _squarings(qs: np.ndarray, t: float, extra: float = 0.0) -> int:
+    """The squarings that bring the batch's largest ``(||Q||_inf + extra) t`` to ``<= 1/2``."""
+    norm_t = (float(np.abs(qs).sum(axis=-1).max()) + extra) * t
+    return max(0, math.ceil(math.log2(norm_t)) + 1) if norm_t > 0.5 else 0
+
+
+#: Degree of the Taylor polynomial of :func:`_expm_small`: for ``||A|| <= 1/2`` the
+#: remainder is below ``0.5^19 / 19! < 2e-23``, far below the rounding of the sum.
+TAYLOR_DEGREE = 18
+
+
+def _expm_small(a: np.ndarray) -> np.ndarray:
+    """``exp(A)`` of each matrix of a batch with ``||A||_inf <= 1/2`` (Taylor, Horner form).
+
+    scipy's ``expm`` treats a batch one matrix at a time, and each small product
+    goes through the threaded BLAS; batched ``matmul`` of the whole stack is
+    an order of magnitude faster for the small chains solved here."""
+    eye = np.eye(a.shape[-1])
+    r = eye + a / TAYLOR_DEGREE
+    for k in range(TAYLOR_DEGREE - 1, 0, -1):
+        r = eye + (a @ r) / k
+    return r
+
+
+def _batch_point(qs: np.ndarray, p0: np.ndarray, times) -> np.ndarray:
+    """``p0 exp(Q t)`` of each generator of the batch at each time: ``(B, T, n)``.
+
+    Scaling and squaring as in the dense solver (every square projected onto
+    the stochastic matrices), on the whole batch at once (one squaring count, the
+    batch's largest), with a Taylor polynomial for the scaled step
+    (:func:`_expm_small`) in place of Padé [AlMohyHigham2009]_."""
+    out = np.empty((qs.shape[0], len(times), qs.shape[1]))
+    for j, t in enumerate(times):
+        if t == 0:
+            out[:, j] = p0
+            continue
+        s = _squarings(qs, t)
+        e = _project(_expm_small(qs * (t / 2.0 ** s)))
+        for _ in range(s):
+            e = _project(e @ e)
+        out[:, j] = p0 @ e
+    return out
+
+
+def _batch_averages(qs: np.ndarray, p0: np.ndarray, durations) -> np.ndarray:
+    """The averages of ``p`` over consecutive intervals, ``(B, M, n)`` (Van Loan's
+    augmented exponential [VanLoan1978]_ and doubling, as
+    :func:`markovsys.solvers.numeric.expm_and_integral` does; the identity block
+    counts in the scaling, the scaled step is :func:`_expm_small`)."""
+    b, n = qs.shape[0], qs.shape[1]
+    out = np.empty((b, len(durations), n))
+    p = np.broadcast_to(p0, (b, n))
+    for m, T in enumerate(durations):
+        s = _squarings(qs, T, extra=1.0)
+        h = T / 2.0 ** s
+        aug = np.zeros((b, 2 * n, 2 * n))
+        aug[:, :n, :n] = qs
+        aug[:, :n, n:] = np.eye(n)
+        big = _expm_small(aug * h)
+        e, f = _project(big[:, :n, :n]), _project(big[:, :n, n:], h)
+        for _ in range(s):
+            h *= 2.0
+            f = _project(f + e @ f, h)
+            e = _project(e @ e)
+        out[:, m] = np.einsum("bi,bij->bj", p, f) / T
+        p = np.einsum("bi,bij->bj", p, e)
+    return out
+
+
+def _run_batched(chain, lin, nominal, times, w, ea_w, rate_samples):
+    """:func:`_run_samples` for a small chain: batches of samples, dense."""
+    durations = [iv.duration for iv in chain.spec.mission.intervals]
+    point = np.empty((len(rate_samples), len(times), w.shape[1]))
+    ea = np.full(len(rate_samples), np.nan)
+    size = max(1, 2 ** 21 // chain.n_states ** 2)
+    for lo in range(0, len(rate_samples), size):
+        qs = lin.dense(rate_samples[lo:lo + size] / nominal)
+        point[lo:lo + size] = _batch_point(qs, chain.initial, times) @ w
+        if ea_w is not None:
+            avg = _batch_averages(qs, chain.initial, durations)
+            ea[lo:lo + size] = np.einsum("bmn,mn->b", avg, ea_w)
+    return point, ea
+
+
 def _run_samples(chain, rates, times, w, ea_w, rate_samples) -> tuple[np.ndarray, np.ndarray]:
-    """Solve every sample: the point measures ``(S, T, K)`` and EA ``(S,)``."""
+    """Solve every sample: the point measures ``(S, T, K)`` and EA ``(S,)``.
+
+    Chains up to :data:`BATCH_MAX_STATES` states are solved in dense batches;
+    larger ones one sample at a time with :func:`markovsys.solve` (whichever
+    method it picks) on the chain with the sampled spec and generator."""
     lin = _linear_generator(chain, rates)
     nominal = np.array([r.nominal for r in rates])
+    if chain.n_states <= BATCH_MAX_STATES:
+        return _run_batched(chain, lin, nominal, times, w, ea_w, rate_samples)
     durations = [iv.duration for iv in chain.spec.mission.intervals]
     point = np.empty((len(rate_samples), len(times), w.shape[1]))
     ea = np.full(len(rate_samples), np.nan)
@@ -519,22 +637,28 @@ def _plot(result: UncertaintyResult, path: str) -> None:
     names = [n for n in result.values if n.startswith("P(")]
     names += [f"EG({metric})"] if f"EG({metric})" in result.values else []
     names += ["EA"] if "EA" in result.values else []
-    fig, axes = plt.subplots(len(names), 1, figsize=(7, 2.4 * len(names)), squeeze=False)
+    fig, axes = plt.subplots(len(names), 1, figsize=(8, 2.4 * len(names)), squeeze=False)
     y = (np.arange(result.samples) + 0.5) / result.samples
     for ax, name in zip(axes[:, 0], names):
         v = result.values[name]
         cols = [(None, v)] if v.ndim == 1 else [(t, v[:, j]) for j, t in enumerate(result.times)]
+        # a probability near 1 is drawn as its distance from 1 (the CDF of 1 - x)
+        near_one = not name.startswith("EG(") and all(np.min(x) > 0.5 for _, x in cols)
         for t, x in cols:
             label = "EA" if t is None else f"t = {t:g} {spec.time_unit}"
-            line, = ax.plot(np.sort(x), y, label=label)
-            ax.axvline(result.quantity(name, t).nominal, ls="--", lw=0.8, color=line.get_color())
-        pos = np.concatenate([x for _, x in cols])
+            nominal = result.quantity(name, t).nominal
+            xs, ys = (np.sort(1 - x), y) if near_one else (np.sort(x), y)
+            line, = ax.plot(xs, ys, label=label)
+            ax.axvline(1 - nominal if near_one else nominal, ls="--", lw=0.8,
+                       color=line.get_color())
+        pos = np.concatenate([1 - x if near_one else x for _, x in cols])
         if np.all(pos > 0) and pos.max() / pos.min() > 100:
             ax.set_xscale("log")
-        ax.set_title(f"{name}: empirical CDF ({result.samples} LHS samples; dashed: nominal)",
+        shown = f"1 - {name}" if near_one else name
+        ax.set_title(f"{shown}: empirical CDF ({result.samples} LHS samples; dashed: nominal)",
                      fontsize=9)
         ax.set_ylabel("CDF")
-        ax.legend(fontsize=7, loc="lower right")
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
