@@ -262,3 +262,12 @@ mission: {times: [0, 8, 43800], intervals: [{duration: 8, metric: flow, at_least
         for name, v in batched.values.items():
             np.testing.assert_allclose(v, single.values[name], rtol=1e-11, atol=1e-14,
                                        err_msg=name)
+
+
+def test_summary_text_names_every_class():
+    from markovsys.workflows.uncertainty import summary_text
+
+    u = uncertainty(one_unit("{name: failed, rate: 1.0e-3, error_factor: 3}", 100),
+                    samples=20, executor="serial")
+    text = summary_text(u)
+    assert "P(loss) at 100 h" in text and "P(ok) at 100 h" in text and "20 Latin" in text

@@ -90,7 +90,7 @@ from ..solvers.sensitivity import (REPAIR_SUFFIX, interval_average_sensitivity,
 from ..spec.load import RateDistribution, Spec, load_spec
 
 __all__ = ["UncertainRate", "QuantitySummary", "UncertaintyResult", "uncertain_rates",
-           "sample_rates", "uncertainty", "Z95"]
+           "sample_rates", "uncertainty", "write_uncertainty", "summary_text", "Z95"]
 
 #: The standard normal 95th percentile, ``EF = exp(1.645 sigma)`` (rounded, as is usual).
 Z95 = 1.645
@@ -542,8 +542,9 @@ def _summary(name, t, nominal, x, first_order) -> QuantitySummary:
 
 # ------------------------------------------------------------------ the workflow
 def uncertainty(spec_or_path: Spec | str | os.PathLike, *, samples: int = 1000, seed: int = 0,
-                executor="processes", workers: int | None = None, cache=None,
-                timeout_s: float | None = None, progress: bool | None = None,
+                executor="processes", workers: int | None = None,
+                scheduler: str | None = None, cache=None, timeout_s: float | None = None,
+                retry_failed: bool = False, progress: bool | None = None,
                 out: str | os.PathLike | None = None) -> UncertaintyResult:
     """Sample the uncertain rates and report P(class), EG and EA at every mission time.
 
@@ -555,7 +556,7 @@ def uncertainty(spec_or_path: Spec | str | os.PathLike, *, samples: int = 1000, 
         Latin hypercube points (default 1000).
     seed : int
         Seed of the sampler; equal seeds give equal results.
-    executor, workers, cache, timeout_s, progress
+    executor, workers, scheduler, cache, timeout_s, retry_failed, progress
         As for :func:`markovsys.run`: the behavioural runs (once, from the cache).
     out : path, optional
         Folder for ``uncertainty.json`` and ``uncertainty.png``; nothing is written
@@ -579,8 +580,8 @@ def uncertainty(spec_or_path: Spec | str | os.PathLike, *, samples: int = 1000, 
     spec_model(spec)
     chain = build_chain(spec)
     times = tuple(float(t) for t in spec.mission.times)
-    ev = evaluate(chain, executor=executor, workers=workers, cache=cache, timeout_s=timeout_s,
-                  progress=progress)
+    ev = evaluate(chain, executor=executor, workers=workers, scheduler=scheduler, cache=cache,
+                  timeout_s=timeout_s, retry_failed=retry_failed, progress=progress)
     check_metrics(spec, set(ev.metric_names), ev.model)
     a = assess(chain, solve(chain, times), ev)
     names, w = _weights(chain, ev, a.state_classes)
@@ -662,3 +663,20 @@ def _plot(result: UncertaintyResult, path: str) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def summary_text(result: UncertaintyResult) -> str:
+    """A few lines for the terminal: every class probability and EA, with the spread."""
+    lines = [f"{result.spec.name}: {result.samples} Latin hypercube samples of "
+             f"{len(result.rates)} uncertain rates (seed {result.seed}), "
+             f"{result.elapsed_s:.1f} s"]
+    for q in result.quantities:
+        if q.name.startswith("EG("):
+            continue
+        when = "" if q.time is None else f" at {q.time:g} {result.spec.time_unit}"
+        lines.append(f"  {q.name}{when}: mean {q.mean:.4g}, p05 {q.p05:.4g}, p50 {q.p50:.4g}, "
+                     f"p95 {q.p95:.4g} (nominal {q.nominal:.4g}; sd {math.sqrt(q.variance):.3g} "
+                     f"sampled, {math.sqrt(q.first_order_variance):.3g} first order)")
+    for name, path in result.files.items():
+        lines.append(f"  wrote {path}")
+    return "\n".join(lines)
