@@ -282,6 +282,33 @@ def _run(args) -> int:
     return EXIT_FAILURE if args.strict and result.evaluation.n_failed else EXIT_OK
 
 
+def _uncertainty_add(p) -> None:
+    _spec_arg(p)
+    p.add_argument("--samples", type=int, default=1000, metavar="N",
+                   help="Latin hypercube samples of the uncertain rates (default: 1000)")
+    p.add_argument("--seed", type=int, default=0, metavar="S",
+                   help="seed of the sampler (default: 0; equal seeds, equal results)")
+    p.add_argument("--out", metavar="DIR",
+                   help="folder for uncertainty.json and uncertainty.png "
+                        "(default: results/<spec name>/uncertainty)")
+    _evaluation_arguments(p)
+
+
+def _uncertainty(args) -> int:
+    from .workflows.run import default_out_dir
+    from .workflows.uncertainty import summary_text, uncertainty
+
+    if args.samples < 2:
+        raise MarkovsysError(f"--samples must be >= 2, got {args.samples}")
+    spec = _load(args.spec)
+    options = _evaluation_options(
+        args, spec, lambda s: os.path.join(default_out_dir(s), "uncertainty"))
+    result = uncertainty(spec, samples=args.samples, seed=args.seed, **options)
+    if not args.quiet:
+        print(summary_text(result))
+    return EXIT_OK
+
+
 def _study_add(p) -> None:
     p.add_argument("spec", help="path of the YAML system spec (with 'behavior' and 'study')")
     p.add_argument("--out", metavar="DIR",
@@ -411,6 +438,8 @@ COMMANDS: dict[str, tuple[str, Callable, Callable]] = {
             _run),
     "study": ("design study: every design x every state, design and failure-rate "
               "sensitivities, report", _study_add, _study),
+    "uncertainty": ("sample the uncertain rates: P(class), EG and EA with percentiles",
+                    _uncertainty_add, _uncertainty),
     "cache": ("show or clear the result cache of a spec", _cache_add, _cache),
     "models": ("list the installed behavioural models with their contracts", _models_add,
                _models),
