@@ -28,6 +28,7 @@ import scipy.sparse as sp
 
 from ..spec.load import Spec
 from ..labels import TRUNCATED, aggregated_label, inoperative_key, sequence_label
+from ..suggest import did_you_mean
 from .statespace import StateSpace, enumerate_states, requirements
 
 if TYPE_CHECKING:  # networkx is imported when a graph is asked for
@@ -148,10 +149,7 @@ class Chain:
         try:
             return self._index[label]
         except KeyError:
-            import difflib
-
-            near = difflib.get_close_matches(label, self.labels, n=3)
-            hint = f"; did you mean {', '.join(near)}?" if near else ""
+            hint = did_you_mean(label, self.labels)
             raise KeyError(f"no state labelled {label!r}{hint}") from None
 
     @property

@@ -78,6 +78,7 @@ from scipy.sparse.csgraph import connected_components
 from ..chain.generator import Chain, build_chain
 from ..chain.statespace import state_codes
 from ..errors import SolverError
+from ..suggest import did_you_mean
 from ..labels import failed_terms
 from ..spec.load import Mission, Spec
 from ._kernel import (DENSE_MAX_STATES, INTERVAL_METHODS, SOLVE_METHODS, check_method,
@@ -188,10 +189,8 @@ class IntervalAverages:
         try:
             i = self.labels.index(label)
         except ValueError:
-            import difflib
 
-            near = difflib.get_close_matches(label, self.labels, n=3)
-            hint = f"; did you mean {', '.join(near)}?" if near else ""
+            hint = did_you_mean(label, self.labels)
             raise KeyError(f"no state labelled {label!r}{hint}") from None
         return self.probabilities[:, i].copy()
 
