@@ -147,6 +147,8 @@ __all__ = [
     "SECTION_CLMAX",
     "cl_max_clean",
     "ALPHA_DEG",
+    "SWEEP_RUN_ALPHA_DEG",
+    "alpha_sweep",
     "MAX_DEFLECTION_DEG",
     "AeroAnalysis",
     "aero_data",
@@ -518,17 +520,19 @@ def _run_avl(design: Design, geom: Geometry, ref_ft: tuple[float, float, float],
             for c in CONTROL_NAMES:
                 solver.set_constraint(c, c, float(vals.get(c, 0.0)))
 
-        # 1. alpha sweep, controls neutral
+        # 1. alpha sweep, controls neutral: five runs give the whole sweep exactly
         set_all_controls()
-        cl, cdi, cm = [], [], []
-        for a in ALPHA_DEG:
-            solver.set_constraint("alpha", "alpha", a)
-            solver.execute_run()
-            f = solver.get_total_forces()
-            cl.append(_finite("CL", f["CL"]))
-            cdi.append(_finite("CDi", f["CDi"]))
-            cm.append(_finite("Cm", f["Cm"]))
-        out["cl_lin"], out["cdi"], out["cm"] = np.array(cl), np.array(cdi), np.array(cm)
+
+        def sweep(alphas_deg) -> np.ndarray:
+            rows = []
+            for a in alphas_deg:
+                solver.set_constraint("alpha", "alpha", float(a))
+                solver.execute_run()
+                f = solver.get_total_forces()
+                rows.append([_finite(k, f[k]) for k in ("CL", "CDi", "Cm")])
+            return np.array(rows)
+
+        out["cl_lin"], out["cdi"], out["cm"] = alpha_sweep(sweep)
 
         # 2. trim: alpha -> CL, elevator -> Cm = 0
         solver.set_constraint("alpha", "CL", float(cl_trim))
@@ -572,6 +576,61 @@ def _run_avl(design: Design, geom: Geometry, ref_ft: tuple[float, float, float],
                                   for k, v in part.get_control_stab_derivs().items()}
             del part
     return out
+
+
+#: The angles of attack AVL is run at; :func:`alpha_sweep` gives every ALPHA_DEG from them.
+SWEEP_RUN_ALPHA_DEG: tuple[float, ...] = (-10.0, -2.0, 6.0, 14.0, 20.0)
+#: Largest misfit of the fifth run (relative to the largest value) that
+#: :func:`alpha_sweep` accepts before running AVL at every angle instead.
+SWEEP_FIT_RTOL = 1e-9
+
+
+def _trig_basis(alpha_deg, degree: int) -> np.ndarray:
+    """Columns cos^(n-k) sin^k of alpha, k = 0..n: a homogeneous trigonometric basis."""
+    a = np.radians(np.asarray(alpha_deg, dtype=float))
+    c, s = np.cos(a), np.sin(a)
+    return np.stack([c ** (degree - k) * s ** k for k in range(degree + 1)], axis=1)
+
+
+def alpha_sweep(run, alpha_deg=ALPHA_DEG):
+    """CL, CDi and Cm at every ``alpha_deg`` from AVL runs at :data:`SWEEP_RUN_ALPHA_DEG`.
+
+    AVL's vortex strengths are linear in the freestream direction, ``Gamma =
+    Gamma_u cos(alpha) + Gamma_w sin(alpha)`` at zero sideslip, rates and
+    deflections, and its forces are quadratic in the total velocity and the
+    strengths ([AVL]_ theory notes, Kutta-Joukowski). So the body-axis moment Cm
+    is a quadratic form in ``(cos, sin)`` and the stability-axis CL and the
+    Trefftz-plane CDi, one more rotation through alpha, cubic forms. The
+    sweep is fitted exactly through those forms: four runs fix a cubic,
+    three a quadratic, and the fifth run checks them. If any misfit exceeds
+    :data:`SWEEP_FIT_RTOL` (a geometry or AVL version where the forms do not
+    hold), AVL is run at every angle instead. This is no approximation: on the
+    baseline the sweep agrees with direct runs to 1e-15 (tests/kingair/test_avl_sweep.py).
+
+    Parameters
+    ----------
+    run : callable
+        ``run(alphas_deg) -> ndarray (n, 3)``: AVL's CL, CDi, Cm at each angle.
+    alpha_deg : sequence of float, optional
+        The angles wanted.
+
+    Returns
+    -------
+    cl, cdi, cm : ndarray
+        At each of ``alpha_deg``.
+    """
+    runs = run(SWEEP_RUN_ALPHA_DEG)
+    out, worst = [], 0.0
+    for j, degree in enumerate((3, 3, 2)):
+        basis = _trig_basis(SWEEP_RUN_ALPHA_DEG, degree)
+        coef, *_ = np.linalg.lstsq(basis, runs[:, j], rcond=None)
+        scale = max(float(np.max(np.abs(runs[:, j]))), 1e-12)
+        worst = max(worst, float(np.max(np.abs(basis @ coef - runs[:, j]))) / scale)
+        out.append(_trig_basis(alpha_deg, degree) @ coef)
+    if worst > SWEEP_FIT_RTOL:
+        direct = run(alpha_deg)
+        return direct[:, 0], direct[:, 1], direct[:, 2]
+    return out[0], out[1], out[2]
 
 
 @dataclass(frozen=True)
