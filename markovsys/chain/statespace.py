@@ -195,19 +195,26 @@ class _Model:
             base = np.where(inoperative, base * self.dormant[mode], base)
         return base
 
-    def outcomes(self, counts, mode):
+    def outcomes(self, counts, mode, trace: bool = False):
         """Distribution of what one spontaneous failure in ``mode`` adds.
 
         Returns a list of (probability, added) where ``added`` is the tuple of
-        mode indices that fail, in order (the spontaneous one first).
+        mode indices that fail, in order (the spontaneous one first). With
+        ``trace``, (probability, added, steps): ``steps`` are the cascades
+        drawn, in order, each ``(cascade index, happened, ((mode, units), ...))``
+        (the units each ``then`` item failed; empty for a lost draw), so that
+        :mod:`markovsys.chain.explain` shows how a transition arises from the
+        very code that generates it.
         """
         counts = list(counts)
         counts[mode] += 1
         results = []
-        self._expand(counts, [mode], deque([mode]), frozenset(), 1.0, results)
+        self._expand(counts, [mode], deque([mode]), frozenset(), 1.0, results,
+                     () if trace else None)
         return results
 
-    def _expand(self, counts, added, queue, fired, prob, results):
+    def _expand(self, counts, added, queue, fired, prob, results, steps=None):
+        # steps: None (no trace) or the cascades drawn so far on this branch
         while queue:
             trig = queue.popleft()
             pending = [c for c in self.cascades_on.get(trig, ()) if c[0] not in fired]
@@ -219,8 +226,9 @@ class _Model:
             queue.appendleft(trig)
             if p < 1.0:
                 self._expand(list(counts), list(added), deque(queue), fired, prob * (1.0 - p),
-                             results)
+                             results, None if steps is None else steps + ((ci, False, ()),))
             if p > 0.0:
+                hits = []
                 for tm, units in targets:
                     w = self.working(counts, self.comp_of[tm])
                     n = w if units is None else min(units, w)
@@ -228,10 +236,13 @@ class _Model:
                         counts[tm] += n
                         added.extend([tm] * n)
                         queue.append(tm)
+                        hits.append((tm, n))
                 prob *= p
+                if steps is not None:
+                    steps = steps + ((ci, True, tuple(hits)),)
             else:
                 return
-        results.append((prob, tuple(added)))
+        results.append((prob, tuple(added)) if steps is None else (prob, tuple(added), steps))
 
     def restricted(self, mode: int) -> tuple["_Model", list[int]]:
         """A copy of the cascade facts reduced to the components a failure in ``mode`` can touch.
