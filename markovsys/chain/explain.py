@@ -292,9 +292,17 @@ def _shortest_edges(chain: Chain, dist: np.ndarray, target: int):
     du, dv = dist[s.rows], dist[s.cols]
     on = (du >= 0) & (dv >= 0) & (dv <= dist[target]) & (dv == du + (s.kinds == 0))
     e = np.stack([s.cols[on], s.rows[on], s.kinds[on].astype(np.int64), s.mode_of[on]])
-    if e.shape[1]:
-        e = np.unique(e, axis=1)  # sorted by target, source, kind, mode
-    return e
+    if not e.shape[1]:
+        return e
+    radix = [chain.n_states, chain.n_states, 2, max(len(chain.mode_keys), 1)]
+    if float(np.prod(radix, dtype=float)) < 2.0 ** 62:  # one int64 key: one sort
+        key = ((e[0] * radix[1] + e[1]) * 2 + e[2]) * radix[3] + e[3]
+        order = np.argsort(key, kind="stable")
+    else:
+        order = np.lexsort(e[::-1])
+    e = e[:, order]
+    keep = np.r_[True, (np.diff(e, axis=1) != 0).any(axis=0)]
+    return e[:, keep]  # distinct, sorted by target, source, kind, mode
 
 
 def _count_paths(chain: Chain, dist: np.ndarray, edges: np.ndarray) -> np.ndarray:
