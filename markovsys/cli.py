@@ -83,6 +83,8 @@ def _validate(args):
 # ---------------------------------------------------------------- states
 def _states(args):
     chain = _chain(args)
+    if args.tree:
+        return _states_tree(chain, args.format)
     views = bool(chain.spec.dependents)  # requires: show what a model sees beside the label
     rows = []
     for i in range(chain.n_states):
@@ -113,9 +115,54 @@ def _states(args):
     return EXIT_OK
 
 
+def _states_tree(chain, fmt):
+    from .chain.explain import state_tree
+
+    tree = state_tree(chain)
+    if fmt == "json":
+        print(json.dumps({"tree": [{"index": n.index, "label": n.label, "level": n.level,
+                                    "depth": n.depth, "parent": n.parent, "via": n.via}
+                                   for n in tree.nodes], "more": tree.n_more}, indent=2))
+        return EXIT_OK
+    if fmt == "csv":
+        raise MarkovsysError("--tree prints a table or json, not csv")
+    for n in tree.nodes:
+        level = n.level if n.level >= 0 else "-"
+        via = f", by {n.via}" if n.via else ""
+        print(f"{'  ' * n.depth}{n.label}  (level {level}{via})")
+    if tree.n_more:
+        print(f"... and {tree.n_more:,} more states")
+    return EXIT_OK
+
+
 def _states_add(p):
     _spec_arg(p)
     p.add_argument("--format", choices=["table", "json", "csv"], default="table")
+    p.add_argument("--tree", action="store_true",
+                   help="the states as a tree of shortest paths from nominal, indented by "
+                        "depth, the first 200 (json: the same nodes)")
+
+
+# ---------------------------------------------------------------- explain
+def _explain(args):
+    from .workflows.explain import explain, explanation_text
+
+    x = explain(args.spec, args.state, cache=args.cache)
+    if args.format == "json":
+        print(json.dumps(x.to_dict(), indent=2))
+    else:
+        print(explanation_text(x))
+    return EXIT_OK
+
+
+def _explain_add(p):
+    _spec_arg(p)
+    p.add_argument("state", help="a state label, e.g. 'bus.failed+pump.failed*2' (modes in any "
+                                 "order)")
+    p.add_argument("--format", choices=["text", "json"], default="text")
+    p.add_argument("--cache", metavar="PATH",
+                   help="result cache to read the class from (default: <spec>.cache.sqlite "
+                        "beside the spec)")
 
 
 # ---------------------------------------------------------------- solve
@@ -438,6 +485,8 @@ def _models_add(p) -> None:
 COMMANDS: dict[str, tuple[str, Callable, Callable]] = {
     "validate": ("check a spec and report its size", _spec_arg, _validate),
     "states": ("list the generated states", _states_add, _states),
+    "explain": ("how one state arises: shortest event paths, level, transitions, class",
+                _explain_add, _explain),
     "solve": ("state probabilities at the mission times", _solve_add, _solve),
     "export": ("write the chain as PRISM, Storm DRN, GraphML or dot", _export_add, _export),
     "run": ("evaluate every state with the behavioural model, classify, report", _run_add,

@@ -39,7 +39,7 @@ from typing import Any, Iterator, Mapping, Sequence
 from ..labels import TRUNCATED, UNKNOWN
 from ..spec.uses import check_named_metrics, rule_metrics
 
-__all__ = ["UNKNOWN", "TRUNCATED", "UNCLASSIFIED", "EVALUATED", "classify", "rule_holds",
+__all__ = ["UNKNOWN", "TRUNCATED", "UNCLASSIFIED", "EVALUATED", "classify", "matching_class", "rule_holds",
            "rule_metrics", "class_names", "check_metrics"]
 
 UNCLASSIFIED = "unclassified"
@@ -108,20 +108,44 @@ def classify(metrics: Mapping[str, float] | None, classes: Sequence) -> tuple[st
         The class name and, for ``unknown``, why (``None`` otherwise, or when
         the evaluation itself failed: its message is kept with the evaluation).
     """
+    name, why, _ = matching_class(metrics, classes)
+    return name, why
+
+
+def matching_class(metrics: Mapping[str, float] | None,
+                   classes: Sequence) -> tuple[str, str | None, Any]:
+    """:func:`classify`, and the class whose rule matched.
+
+    Returns
+    -------
+    (str, str or None, ClassSpec or None)
+        The class name, why it is ``unknown`` (or ``None``), and the entry of
+        ``classes`` that decided: the first whose rule holds, or the default
+        (no ``when``); ``None`` for ``unknown``, ``unclassified`` and
+        ``evaluated`` (no rule decided).
+
+    Examples
+    --------
+    >>> from markovsys.spec.load import ClassSpec
+    >>> classes = (ClassSpec("loss", {"metric": "flow", "below": 10}), ClassSpec("ok"))
+    >>> name, why, rule = matching_class({"flow": 3.0}, classes)
+    >>> name, rule.when
+    ('loss', {'metric': 'flow', 'below': 10})
+    """
     if metrics is None:
-        return UNKNOWN, None
+        return UNKNOWN, None, None
     if not classes:
-        return EVALUATED, None
+        return EVALUATED, None, None
     for c in classes:
         if c.when is None:
-            return c.name, None
+            return c.name, None, c
         try:
             if _holds(c.when, metrics):
-                return c.name, None
+                return c.name, None, c
         except _MissingMetric as exc:
             return UNKNOWN, (f"the model returned no metric {exc.metric!r}, which the rule of "
-                             f"class {c.name!r} tests")
-    return UNCLASSIFIED, None
+                             f"class {c.name!r} tests"), None
+    return UNCLASSIFIED, None, None
 
 
 def check_metrics(spec, returned: set[str], model_name: str) -> None:

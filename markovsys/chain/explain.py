@@ -43,10 +43,13 @@ from .generator import Chain
 from .statespace import _Model
 
 __all__ = ["CascadeDraw", "Branch", "Step", "Transition", "StateExplanation", "explain_state",
-           "find_state", "MAX_PATHS"]
+           "find_state", "TreeNode", "StateTree", "state_tree", "MAX_PATHS", "TREE_STATES"]
 
 #: At most this many shortest paths are listed (all are counted).
 MAX_PATHS = 5
+
+#: ``markovsys states --tree`` shows this many states.
+TREE_STATES = 200
 
 _EXACT = 2.0 ** 53  # path counts are summed in float64, exact below this
 
@@ -255,9 +258,10 @@ def _label(chain: Chain, i: int) -> str:
     return aggregated_label(chain.space.counts[i], chain.mode_keys)
 
 
-def _distances(chain: Chain, target: int) -> np.ndarray:
+def _distances(chain: Chain, target: int | None = None) -> np.ndarray:
     """Fewest failure events from ``nominal`` to every state up to the level of ``target``
-    (-1 beyond, or where nothing leads): breadth-first, each level closed under repairs."""
+    (all with ``None``; -1 beyond, or where nothing leads): breadth-first, each level
+    closed under repairs."""
     s, n = chain.space, chain.n_states
 
     def matrix(sel):
@@ -275,7 +279,7 @@ def _distances(chain: Chain, target: int) -> np.ndarray:
             wave = nxt[dist[nxt] < 0]
             dist[wave] = d
             level = np.concatenate([level, wave])
-        if dist[target] >= 0:
+        if target is not None and dist[target] >= 0:
             return dist
         nxt = np.unique(fail[level].indices)
         level = nxt[dist[nxt] < 0]
@@ -285,12 +289,15 @@ def _distances(chain: Chain, target: int) -> np.ndarray:
         dist[level] = d
 
 
-def _shortest_edges(chain: Chain, dist: np.ndarray, target: int):
+def _shortest_edges(chain: Chain, dist: np.ndarray, target: int | None = None):
     """The distinct (source, target, kind, mode) transitions on shortest paths up to the
-    level of ``target``, sorted by target then source, kind, mode."""
+    level of ``target`` (all with ``None``), as rows of a (4, k) array sorted by target
+    then source, kind, mode."""
     s = chain.space
     du, dv = dist[s.rows], dist[s.cols]
-    on = (du >= 0) & (dv >= 0) & (dv <= dist[target]) & (dv == du + (s.kinds == 0))
+    on = (du >= 0) & (dv >= 0) & (dv == du + (s.kinds == 0))
+    if target is not None:
+        on &= dv <= dist[target]
     e = np.stack([s.cols[on], s.rows[on], s.kinds[on].astype(np.int64), s.mode_of[on]])
     if not e.shape[1]:
         return e
@@ -485,3 +492,78 @@ def explain_state(chain: Chain, label: str, max_paths: int = MAX_PATHS) -> State
     return StateExplanation(_label(chain, i), i, int(chain.space.events[i]), int(dist[i]),
                             n_paths, tuple(paths), _outgoing(chain, i, mine),
                             0.0 - float(chain.generator[i, i]), chain.spec.time_unit)
+
+
+@dataclass(frozen=True)
+class TreeNode:
+    """A state in :func:`state_tree`: its level, its depth in the tree and how its
+    parent reaches it (``via``: the failing mode, or ``repair of <mode>``; ``None``
+    for ``nominal`` and for a state no transition reaches)."""
+
+    index: int
+    label: str
+    level: int
+    depth: int
+    parent: int | None
+    via: str | None
+
+
+@dataclass(frozen=True)
+class StateTree:
+    """The first states of the shortest-path tree, depth first, and how many are left out."""
+
+    nodes: tuple[TreeNode, ...]
+    n_states: int
+
+    @property
+    def n_more(self) -> int:
+        """States not shown."""
+        return self.n_states - len(self.nodes)
+
+
+def state_tree(chain: Chain, limit: int = TREE_STATES) -> StateTree:
+    """The state space as a tree of shortest paths from ``nominal``, depth first.
+
+    Each state hangs under the first state (by index) from which a transition
+    on a shortest path reaches it: a failure from the level below, or a
+    repair within its level. Children come in index order; only the first
+    ``limit`` states get a label.
+
+    Examples
+    --------
+    >>> import markovsys as ms
+    >>> chain = ms.build_chain(ms.loads_spec('''
+    ... markovsys: 1
+    ... name: two
+    ... components:
+    ...   - {name: a, modes: [{name: failed, rate: 1.0e-3}]}
+    ...   - {name: b, modes: [{name: failed, rate: 2.0e-3}]}
+    ... '''))
+    >>> [("  " * n.depth) + n.label for n in state_tree(chain).nodes]
+    ['nominal', '  a.failed', '    a.failed+b.failed', '  b.failed']
+    """
+    dist = _distances(chain)
+    edges = _shortest_edges(chain, dist)
+    n = chain.n_states
+    parent = np.full(n, -1, dtype=np.int64)
+    kind = np.zeros(n, dtype=np.int64)
+    mode = np.zeros(n, dtype=np.int64)
+    if edges.size:
+        v, first = np.unique(edges[0], return_index=True)
+        parent[v], kind[v], mode[v] = edges[1, first], edges[2, first], edges[3, first]
+    parent[0] = -1
+    order = np.argsort(parent, kind="stable")  # children by parent, in index order
+    starts = np.searchsorted(parent[order], np.arange(-1, n + 1))
+    roots = [0] + [int(x) for x in order[starts[0]:starts[1]] if x != 0]
+    nodes: list[TreeNode] = []
+    stack = [(r, 0) for r in reversed(roots)]
+    keys = chain.mode_keys
+    while stack and len(nodes) < limit:
+        i, depth = stack.pop()
+        p = int(parent[i])
+        via = None if p < 0 else (keys[mode[i]] if kind[i] == 0 else f"repair of {keys[mode[i]]}")
+        nodes.append(TreeNode(i, _label(chain, i), int(chain.space.events[i]), depth,
+                              None if p < 0 else p, via))
+        kids = order[starts[i + 1]:starts[i + 2]]
+        stack.extend((int(k), depth + 1) for k in kids[::-1])
+    return StateTree(tuple(nodes), n)
