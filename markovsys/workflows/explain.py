@@ -226,8 +226,9 @@ def _step_lines(step, unit: str) -> list[str]:
         return [f"repair {step.mode}: {step.source} -> {step.target} "
                 f"(rate {_rate(step.rate_per_time_unit, unit)})"]
     lines = [f"{step.mode} fails (rate {_rate(step.rate_per_time_unit, unit)}): "
-             f"{step.source} -> {step.target} "
-             f"(transition rate {_rate(step.transition_rate_per_time_unit, unit)})"]
+             f"{step.source} -> {step.target}"]
+    if step.transition_rate_per_time_unit != step.rate_per_time_unit:
+        lines[0] += f" (transition rate {_rate(step.transition_rate_per_time_unit, unit)})"
     for b in step.branches:
         if not b.cascades:
             continue
