@@ -11,41 +11,37 @@ References
    AIAA 2010-2997.
 """
 
+from ._lazy import lazy_exports
 from ._version import __version__
-from .assessment.assess import Assessment, IntervalResult, assess
-from .assessment.importance import importance_measures
-from .assessment.reliability import mean_time_to, steady_state_measures
-from .assessment.metrics import (availability, class_probabilities, expected_availability,
-                                 expected_performance, performance_vector, reliability,
-                                 unknown_probability)
-from .chain.generator import Chain, State, build_chain
 from .errors import (BehaviorError, ChainError, EvaluationError, MarkovsysError, MetricsError,
                      SolverError, SpecError)
-from .evaluation.contract import ModelMetric, ModelVariable
-from .evaluation.plugins import Evaluation
-from .evaluation.runner import EvaluationResult, evaluate
-from .solvers.numeric import IntervalAverages, Solution, interval_averages, solve, steady_state
-from .spec.load import Spec, load_spec, loads_spec, spec_from_mapping
 
-# sympy, matplotlib and the workflows take a while to import: these load on first use,
-# so that the CLI and every evaluation worker start without them.
-_LAZY = {"SymbolicError": "solvers.symbolic", "SymbolicSolution": "solvers.symbolic",
-         "format_symbolic": "solvers.symbolic", "solve_symbolic": "solvers.symbolic",
-         "run": "workflows.run", "RunResult": "workflows.run", "study": "workflows.study",
-         "StudyResult": "workflows.study",
-         "report": "reports.run_report", "study_report": "reports.study_report"}
-
-
-def __getattr__(name):
-    if name in _LAZY:
-        import importlib
-
-        module = importlib.import_module(f".{_LAZY[name]}", __name__)
-        value = getattr(module, {"report": "write_report",
-                                 "study_report": "write_study_report"}.get(name, name))
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+# Every verb loads on first use (markovsys._lazy), so that the command line and every
+# evaluation worker start with only the modules they need.
+_WHERE = {
+    **dict.fromkeys(["Assessment", "IntervalResult", "assess"], "assessment.assess"),
+    **dict.fromkeys(["importance_measures"], "assessment.importance"),
+    **dict.fromkeys(["mean_time_to", "steady_state_measures"], "assessment.reliability"),
+    **dict.fromkeys(["availability", "class_probabilities", "expected_availability",
+                     "expected_performance", "performance_vector", "reliability",
+                     "unknown_probability"], "assessment.metrics"),
+    **dict.fromkeys(["Chain", "State", "build_chain"], "chain.generator"),
+    **dict.fromkeys(["ModelMetric", "ModelVariable"], "evaluation.contract"),
+    **dict.fromkeys(["Evaluation"], "evaluation.plugins"),
+    **dict.fromkeys(["EvaluationResult", "evaluate"], "evaluation.runner"),
+    **dict.fromkeys(["IntervalAverages", "Solution", "interval_averages", "solve",
+                     "steady_state"], "solvers.numeric"),
+    **dict.fromkeys(["SymbolicError", "SymbolicSolution", "format_symbolic",
+                     "solve_symbolic"], "solvers.symbolic"),
+    **dict.fromkeys(["Spec", "load_spec", "loads_spec", "spec_from_mapping"], "spec.load"),
+    **dict.fromkeys(["run", "RunResult"], "workflows.run"),
+    **dict.fromkeys(["study", "StudyResult"], "workflows.study"),
+    "report": "reports.run_report",
+    "study_report": "reports.study_report",
+}
+__getattr__, __dir__ = lazy_exports(__name__, _WHERE, globals(),
+                                    renamed={"report": "write_report",
+                                             "study_report": "write_study_report"})
 
 
 __all__ = [

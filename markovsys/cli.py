@@ -20,11 +20,10 @@ from typing import Callable
 
 from ._version import __version__
 from .errors import MarkovsysError
-from .evaluation.executors import EXECUTORS
-from .evaluation.runner import DEFAULT_TIMEOUT_S
+from .evaluation.defaults import DEFAULT_TIMEOUT_S, EXECUTORS
 from .labels import failed_terms
 from .reports.export import EXPORT_FORMATS
-from .solvers.numeric import DENSE_MAX_STATES, SOLVE_METHODS
+from .solvers._kernel import DENSE_MAX_STATES, SOLVE_METHODS
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 

@@ -13,15 +13,24 @@ References
 .. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.
 """
 
-from .assess import Assessment, IntervalResult, assess, classify_states, mission_averages
-from .classify import check_metrics, class_names, classify
-from .metrics import (availability, class_probabilities, expected_availability,
-                      expected_performance, performance_vector, reliability, unknown_probability)
-from .importance import ImportanceMeasures, importance_measures, loss_class_of
-from .reliability import (SteadyState, first_passage_probability, mean_time_to,
-                          steady_state_measures)
-from .sensitivity import (AvailabilitySensitivity, ModeImportance, RateSensitivity,
-                          availability_sensitivities, importance_ranking, rate_sensitivities)
+from .._lazy import lazy_exports
+
+_WHERE = {
+    **dict.fromkeys(["Assessment", "IntervalResult", "assess", "classify_states",
+                     "mission_averages"], "assess"),
+    **dict.fromkeys(["check_metrics", "class_names", "classify"], "classify"),
+    **dict.fromkeys(["availability", "class_probabilities", "expected_availability",
+                     "expected_performance", "performance_vector", "reliability",
+                     "unknown_probability"], "metrics"),
+    **dict.fromkeys(["ImportanceMeasures", "importance_measures", "loss_class_of"],
+                    "importance"),
+    **dict.fromkeys(["SteadyState", "first_passage_probability", "mean_time_to",
+                     "steady_state_measures"], "reliability"),
+    **dict.fromkeys(["AvailabilitySensitivity", "ModeImportance", "RateSensitivity",
+                     "availability_sensitivities", "importance_ranking",
+                     "rate_sensitivities"], "sensitivity"),
+}
+__getattr__, __dir__ = lazy_exports(__name__, _WHERE, globals())
 
 __all__ = ["Assessment", "IntervalResult", "assess", "classify_states", "mission_averages",
            "check_metrics", "class_names", "classify", "availability", "class_probabilities",

@@ -4,9 +4,15 @@ the executors (serial, processes, Dask), the result cache and the built-in ``tab
 Imports the chain and spec layers (never the solvers: behaviour does not depend on rates).
 """
 
-from .plugins import BehaviorModel, Evaluation, available_models, load_model
-from .runner import (DEFAULT_TIMEOUT_S, EvaluationResult, Job, StateResult, evaluate,
-                     model_ref, plan_jobs, spec_model)
+from .._lazy import lazy_exports
+
+_WHERE = {
+    **dict.fromkeys(["BehaviorModel", "Evaluation", "available_models", "load_model"],
+                    "plugins"),
+    **dict.fromkeys(["DEFAULT_TIMEOUT_S", "EvaluationResult", "Job", "StateResult", "evaluate",
+                     "model_ref", "plan_jobs", "spec_model"], "runner"),
+}
+__getattr__, __dir__ = lazy_exports(__name__, _WHERE, globals())
 
 __all__ = ["BehaviorModel", "Evaluation", "available_models", "load_model",
            "DEFAULT_TIMEOUT_S", "EvaluationResult", "Job", "StateResult", "evaluate",

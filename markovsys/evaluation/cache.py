@@ -50,7 +50,7 @@ from typing import Any, Iterable, Mapping, Sequence
 from ..errors import EvaluationError
 from .record import Record
 
-__all__ = ["CachedResult", "CacheEntries", "ResultCache", "job_key", "canonical_json",
+__all__ = ["CachedResult", "default_cache_path", "CacheEntries", "ResultCache", "job_key", "canonical_json",
            "SCHEMA_VERSION"]
 
 #: Bumped when the table layout changes incompatibly (a file of another layout is refused;
@@ -352,3 +352,12 @@ class ResultCache:
         n = self._db.execute(f"SELECT COUNT(*) FROM results {where}", args).fetchone()[0]
         self._retry(lambda: self._db.execute(f"DELETE FROM results {where}", args))
         return int(n)
+
+
+def default_cache_path(spec) -> str:
+    """The cache beside the spec file: ``<spec stem>.cache.sqlite`` (or in the working
+    directory for a spec that is not a file); the CLI's default ``--cache``."""
+    if spec.source and os.path.isfile(spec.source):
+        stem = os.path.splitext(os.path.basename(spec.source))[0]
+        return os.path.join(os.path.dirname(os.path.abspath(spec.source)), f"{stem}.cache.sqlite")
+    return f"{spec.name}.cache.sqlite"

@@ -52,13 +52,12 @@ from typing import Any, Iterable, Iterator, Mapping
 
 from ..errors import BehaviorError, EvaluationError
 from .plugins import InvalidNote, InvalidResult, ModelRef, normalize_result
+from .defaults import EXECUTORS
 from .record import Record
 
 __all__ = ["Task", "Outcome", "Executor", "SerialExecutor", "ProcessExecutor", "DaskExecutor",
            "make_executor", "run_task", "EXECUTORS", "STARTUP_ALLOWANCE_S"]
 
-#: Names accepted by :func:`make_executor`.
-EXECUTORS = ("serial", "processes", "dask")
 
 #: Time a worker may take to start and load the model before its job counts as timed out.
 STARTUP_ALLOWANCE_S = 300.0

@@ -62,6 +62,7 @@ from ..chain.generator import Chain
 from ..errors import BehaviorError, EvaluationError, ModelSpecError
 from ..labels import TRUNCATED, format_failed, inoperative_key
 from .cache import CachedResult, ResultCache, job_key
+from .defaults import DEFAULT_TIMEOUT_S
 from .contract import check_contract, full_design, reacting_modes
 from .executors import Executor, Task, make_executor
 from .fingerprint import model_fingerprint
@@ -73,9 +74,6 @@ __all__ = ["Job", "StateResult", "EvaluationResult", "plan_jobs", "evaluate",
            "model_ref", "spec_model", "check_inputs", "needs_retry",
            "DEFAULT_TIMEOUT_S"]
 
-#: Per-job timeout when neither the caller nor ``behavior.timeout_s`` sets one, so that a
-#: hung model never hangs a run.
-DEFAULT_TIMEOUT_S = 3600.0
 
 
 @dataclass(frozen=True)

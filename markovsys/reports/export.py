@@ -62,7 +62,6 @@ import math
 import re
 from collections.abc import Mapping, Sequence
 
-import networkx as nx
 import numpy as np
 
 from ..chain.generator import Chain
@@ -483,6 +482,8 @@ def to_graphml(chain: Chain) -> str:
     the effective view, ``comp.inoperative*N`` joined by ``,`` (empty where
     nothing is inoperative).
     """
+    import networkx as nx  # only GraphML needs it
+
     g = nx.DiGraph()
     dependents = bool(chain.spec.dependents)
     for node, data in chain.graph.nodes(data=True):

@@ -4,21 +4,15 @@
 Imports the chain and spec layers. The symbolic solver loads sympy on first use.
 """
 
-from .numeric import IntervalAverages, Solution, interval_averages, solve, steady_state
+from .._lazy import lazy_exports
 
-_LAZY = {"SymbolicError": "symbolic", "SymbolicSolution": "symbolic",
-         "format_symbolic": "symbolic", "solve_symbolic": "symbolic"}
-
-
-def __getattr__(name):
-    if name in _LAZY:
-        import importlib
-
-        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
+_WHERE = {
+    **dict.fromkeys(["IntervalAverages", "Solution", "interval_averages", "solve",
+                     "steady_state"], "numeric"),
+    **dict.fromkeys(["SymbolicError", "SymbolicSolution", "format_symbolic",
+                     "solve_symbolic"], "symbolic"),
+}
+__getattr__, __dir__ = lazy_exports(__name__, _WHERE, globals())
 
 __all__ = ["IntervalAverages", "Solution", "interval_averages", "solve", "steady_state",
            "SymbolicError", "SymbolicSolution", "format_symbolic", "solve_symbolic"]

@@ -25,7 +25,7 @@ from ..assessment.classify import TRUNCATED, matching_class, rule_holds
 from ..chain.explain import MAX_PATHS, StateExplanation, explain_state
 from ..chain.generator import Chain, build_chain
 from ..spec.load import Spec, load_spec
-from .run import default_cache_path
+from ..evaluation.cache import default_cache_path
 
 __all__ = ["ClassVerdict", "Explanation", "explain", "explanation_text", "rule_text"]
 

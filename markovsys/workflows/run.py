@@ -51,6 +51,7 @@ from ..assessment.classify import check_metrics
 from ..assessment.curves import ClassCurves, ClosedForm, class_curves, closed_form_of
 from ..chain.generator import Chain, build_chain
 from ..errors import MarkovsysError, SpecError
+from ..evaluation.cache import default_cache_path
 from ..evaluation.runner import EvaluationResult, evaluate, spec_model
 from ..solvers.numeric import Solution, solve
 from ..spec.load import Spec, load_spec
@@ -113,15 +114,6 @@ class RunResult:
 def default_out_dir(spec: Spec) -> str:
     """``results/<spec name>`` in the working directory (the CLI's default ``--out``)."""
     return os.path.join("results", spec.name)
-
-
-def default_cache_path(spec: Spec) -> str:
-    """The cache beside the spec file: ``<spec stem>.cache.sqlite`` (or in the working
-    directory for a spec that is not a file); the CLI's default ``--cache``."""
-    if spec.source and os.path.isfile(spec.source):
-        stem = os.path.splitext(os.path.basename(spec.source))[0]
-        return os.path.join(os.path.dirname(os.path.abspath(spec.source)), f"{stem}.cache.sqlite")
-    return f"{spec.name}.cache.sqlite"
 
 
 def open_log(out: str | os.PathLike | None):
