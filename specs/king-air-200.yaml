@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../markovsys/spec/schema/spec-v1.json
 # Beechcraft Super King Air 200 (USAF C-12C), the case of [Agte2010].
 # Three failure modes, no repair; rates per flight hour.
 markovsys: 1

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../../markovsys/spec/schema/spec-v1.json
 # A water pumping station: three pumps on one electrical bus, one control valve.
 # The behavioural model is the user's own module station_model.py beside this file.
 markovsys: 1
