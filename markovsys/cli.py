@@ -433,6 +433,33 @@ def _models_add(p) -> None:
     p.add_argument("name", nargs="?", help="only this model")
 
 
+# ---------------------------------------------------------------- schema and init
+def _schema(args) -> int:
+    from .spec.load import spec_schema
+
+    print(json.dumps(spec_schema(), indent=2, ensure_ascii=False))
+    return EXIT_OK
+
+
+def _init_add(p) -> None:
+    from .spec.starter import STARTER_MODELS
+
+    p.add_argument("name", help="name of the system: writes NAME.yaml (a valid spec name)")
+    p.add_argument("--model", choices=STARTER_MODELS, default="table",
+                   help="table: metrics per state written in the spec (default); python: a "
+                        "model module NAME_model.py beside the spec")
+    p.add_argument("--dir", default=".", metavar="DIR",
+                   help="folder to write to (default: the current one; created if missing)")
+
+
+def _init(args) -> int:
+    from .spec.starter import write_starter
+
+    for path in write_starter(args.name, model=args.model, folder=args.dir):
+        print(f"wrote {path}")
+    return EXIT_OK
+
+
 # ---------------------------------------------------------------- main
 #: name -> (help, add_arguments, run): every command, in the order ``--help`` lists them.
 COMMANDS: dict[str, tuple[str, Callable, Callable]] = {
@@ -449,6 +476,10 @@ COMMANDS: dict[str, tuple[str, Callable, Callable]] = {
     "cache": ("show or clear the result cache of a spec", _cache_add, _cache),
     "models": ("list the installed behavioural models with their contracts", _models_add,
                _models),
+    "schema": ("print the JSON Schema of the spec format (for editors)", lambda p: None,
+               _schema),
+    "init": ("write a commented starter spec (and for --model python a model module)",
+             _init_add, _init),
 }
 
 
