@@ -329,7 +329,7 @@ class TestStudySection:
          "    baseline: 2\n    high: 3\n    mid: 3", "study.variables.y.mid", 8,
          "unknown key 'mid'; allowed here: baseline, high, label, low"),
         (MIN + "plots:\n  scatter: g", "study.plots.scatter", 3,
-         "unknown key 'scatter'; allowed here: scatter_x, series"),
+         "unknown key 'scatter'; did you mean scatter_x?; allowed here: scatter_x, series"),
         (MIN + "plots:\n  series:\n    states: [nominal]\n    z: 1", "study.plots.series.z",
          5, "unknown key 'z'; allowed here: designs, options, states, x, y"),
         # metric and periods

@@ -42,6 +42,7 @@ from typing import Any, Mapping
 
 from ..labels import inoperative_key
 from ..spec.uses import check_named_metrics
+from ..suggest import did_you_mean
 
 __all__ = ["ModelMetric", "ModelVariable", "Contract", "model_contract", "check_contract",
            "full_design", "reacting_modes"]
@@ -178,8 +179,9 @@ def _check_modes(model, contract: Contract, spec) -> None:
                 raise spec.error(
                     f"components[{i}].modes[{j}].name",
                     f"the behavioural model {model.name!r} does not understand the mode "
-                    f"{mode.key!r}, so it would fly that state as if nothing had failed; it "
-                    f"understands: {', '.join(understood) or 'no modes'}")
+                    f"{mode.key!r}{did_you_mean(mode.key, understood)}, so it would fly that "
+                    f"state as if nothing had failed; it understands: "
+                    f"{', '.join(understood) or 'no modes'}")
 
 
 def _check_metrics(model, contract: Contract, spec) -> None:
@@ -196,7 +198,8 @@ def _check_variables(model, contract: Contract, spec) -> None:
     for name, value in (b.design if b is not None else {}).items():
         if name not in declared:
             raise spec.error(f"behavior.design.{name}", f"the behavioural model {model.name!r} "
-                                                        f"has no design variable {name!r}; it "
+                                                        f"has no design variable {name!r}"
+                                                        f"{did_you_mean(name, declared)}; it "
                                                         f"has: {names}")
         if not declared[name].admits(value):
             raise spec.error(f"behavior.design.{name}", f"{name} = {value!r} is outside its valid "
@@ -206,7 +209,9 @@ def _check_variables(model, contract: Contract, spec) -> None:
         if v.name not in declared:
             raise spec.error(f"study.variables.{v.name}", f"the behavioural model "
                                                           f"{model.name!r} has no design variable "
-                                                          f"{v.name!r}; it has: {names}")
+                                                          f"{v.name!r}"
+                                                          f"{did_you_mean(v.name, declared)}; it "
+                                                          f"has: {names}")
         for level in ("low", "baseline", "high"):
             value = getattr(v, level)
             if not declared[v.name].admits(value):

@@ -41,6 +41,7 @@ from __future__ import annotations
 from typing import Any, Callable, Mapping
 
 from ..labels import format_failed, parse_label
+from ..suggest import did_you_mean
 
 __all__ = ["TableModel", "TableOptionError", "check_table_options"]
 
@@ -60,10 +61,11 @@ def _metrics(row, what: str) -> dict[str, float]:
 def _table(options: Mapping[str, Any]):
     if not isinstance(options, Mapping):
         raise ValueError("the table model's options must be a mapping {states: ..., default: ...}")
-    extra = set(options) - {"states", "default"}
+    extra = sorted(set(options) - {"states", "default"}, key=str)
     if extra:
-        raise ValueError(f"unknown option(s) {sorted(extra)} of the table model; allowed: states, "
-                         "default")
+        raise TableOptionError(f"unknown option(s) {extra} of the table model"
+                               f"{did_you_mean(extra[0], ['states', 'default'])}; allowed: "
+                               "states, default", str(extra[0]))
     states = options.get("states", {}) or {}
     if not isinstance(states, Mapping):
         raise ValueError("options.states must be a mapping {state label: {metric: value}}")
@@ -112,6 +114,8 @@ def check_table_options(options: Mapping[str, Any], modes: Mapping[str, int]) ->
     """
     try:
         _table(options)
+    except TableOptionError:
+        raise
     except ValueError as exc:
         raise TableOptionError(str(exc)) from None
     for label in (options.get("states") or {}):
@@ -119,8 +123,8 @@ def check_table_options(options: Mapping[str, Any], modes: Mapping[str, int]) ->
         for key, n in parse_label(label).items():
             if key not in modes:
                 raise TableOptionError(f"state {label!r} names the mode {key!r}, which the spec "
-                                       f"does not define; modes: {', '.join(sorted(modes))}",
-                                       path)
+                                       f"does not define{did_you_mean(key, modes)}; modes: "
+                                       f"{', '.join(sorted(modes))}", path)
             if n > modes[key]:
                 raise TableOptionError(f"state {label!r} has {n} failed units of {key!r}, whose "
                                        f"component has only {modes[key]}", path)

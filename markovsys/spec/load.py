@@ -37,6 +37,7 @@ import yaml
 
 from ..errors import SpecError
 from ..labels import INOPERATIVE
+from ..suggest import closest, did_you_mean
 from .study import StudyConfig, study_from_mapping
 
 __all__ = [
@@ -596,14 +597,16 @@ def _describe_schema_error(err) -> str:
     # a schema may say in words what a value must be ("x-expected"): that beats
     # the generic wording for a wrong type, an empty value or a value not allowed
     hint = err.schema.get("x-expected") if isinstance(err.schema, dict) else None
+    near = (did_you_mean(err.instance, map(str, err.validator_value))
+            if v == "enum" and isinstance(err.instance, str) else "")
     if hint and v in ("type", "minItems", "minLength", "enum", "minProperties",
                       "maxProperties"):
-        return f"expected {hint}, got {err.instance!r}"
+        return f"expected {hint}, got {err.instance!r}{near}"
     if v == "additionalProperties":
         allowed = sorted(err.schema.get("properties", {}))
         extra = _unknown_keys(err)
-        return (f"unknown key{'s' if len(extra) > 1 else ''} {', '.join(map(repr, extra))}; "
-                f"allowed here: {', '.join(allowed)}")
+        return (f"unknown key{'s' if len(extra) > 1 else ''} {', '.join(map(repr, extra))}"
+                f"{_key_hint(extra, allowed)}; allowed here: {', '.join(allowed)}")
     if v == "required":
         return err.message.replace("is a required property", "is required but missing")
     if v == "exclusiveMinimum":
@@ -617,7 +620,8 @@ def _describe_schema_error(err) -> str:
         expected = " or ".join(expected) if isinstance(expected, list) else expected
         return f"expected {expected}, got {type(err.instance).__name__} {err.instance!r}"
     if v == "enum":
-        return f"must be one of {', '.join(map(str, err.validator_value))}, got {err.instance!r}"
+        return (f"must be one of {', '.join(map(str, err.validator_value))}, got "
+                f"{err.instance!r}{near}")
     if v == "const":
         return f"must be {err.validator_value!r}, got {err.instance!r}"
     if v == "pattern":
@@ -636,11 +640,31 @@ def _describe_schema_error(err) -> str:
     if v == "minLength":
         return f"expected a non-empty string, got {err.instance!r}"
     if v == "oneOf":
+        keys = sorted({k for branch in err.schema["oneOf"] for k in branch["properties"]})
+        extra = [k for k in err.instance if k not in keys] if isinstance(err.instance, dict) \
+            else []
         return ("expected a rule {metric: NAME, below|above|at_least|at_most: NUMBER}, "
-                f"or {{all: [rules]}}, or {{any: [rules]}}; got {err.instance!r}")
+                f"or {{all: [rules]}}, or {{any: [rules]}}; got {err.instance!r}"
+                + _key_hint(extra, keys))
     if v in ("minProperties", "maxProperties"):
         return f"expected a non-empty mapping of the documented form, got {err.instance!r}"
     return err.message
+
+
+def _key_hint(unknown, allowed) -> str:
+    """``"; did you mean rate?"`` for one unknown key; for several, which key means which.
+
+    Examples
+    --------
+    >>> _key_hint(["rat"], ["rate", "mtbf"]), _key_hint(["rat", "mtbff"], ["rate", "mtbf"])
+    ('; did you mean rate?', "; did you mean rate for 'rat', mtbf for 'mtbff'?")
+    """
+    unknown = [str(k) for k in unknown]
+    if len(unknown) == 1:
+        return did_you_mean(unknown[0], allowed)
+    pairs = [(k, closest(k, allowed, n=1)) for k in unknown]
+    named = [f"{near[0]} for {k!r}" for k, near in pairs if near]
+    return f"; did you mean {', '.join(named)}?" if named else ""
 
 
 def spec_from_mapping(data: Any, source: str = "<mapping>", _marks=None) -> Spec:
@@ -772,8 +796,8 @@ def _check_requires(components, fail) -> None:
             if r == c.name:
                 fail(rpath, f"component {c.name!r} requires itself")
             if r not in names:
-                fail(rpath, f"refers to the undefined component {r!r}; defined components: "
-                            f"{defined}")
+                fail(rpath, f"refers to the undefined component {r!r}{did_you_mean(r, names)}; "
+                            f"defined components: {defined}")
             if r in c.requires[:ri]:
                 fail(rpath, f"{r!r} appears twice in the requires of {c.name!r} (also "
                             f"requires[{c.requires.index(r)}])")
@@ -860,14 +884,15 @@ def _cascades(raw, components, fail) -> tuple[Cascade, ...]:
     for ki, k in enumerate(raw):
         kpath = f"cascades[{ki}]"
         if k["on"] not in mode_keys:
-            fail(f"{kpath}.on", f"refers to the undefined mode {k['on']!r}; defined modes: "
-                                f"{defined}")
+            fail(f"{kpath}.on", f"refers to the undefined mode {k['on']!r}"
+                                f"{did_you_mean(k['on'], mode_keys)}; defined modes: {defined}")
         targets = []
         for ti, t in enumerate(k["then"]):
             ref, _, units = t.partition("*")
             if ref not in mode_keys:
-                fail(f"{kpath}.then[{ti}]", f"refers to the undefined mode {ref!r}; defined "
-                                            f"modes: {defined}")
+                fail(f"{kpath}.then[{ti}]", f"refers to the undefined mode {ref!r}"
+                                            f"{did_you_mean(ref, mode_keys)}; defined modes: "
+                                            f"{defined}")
             n = None if units == "all" else (int(units) if units else 1)
             if n is not None and n > mode_keys[ref].count:
                 fail(f"{kpath}.then[{ti}]", f"asks for {n} units of {ref!r}, which has only "

@@ -43,6 +43,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Mapping
 
 from ..errors import SpecError
+from ..suggest import did_you_mean
 
 if TYPE_CHECKING:  # the spec layer's loader imports this module, not the reverse
     from .load import Spec
@@ -293,7 +294,8 @@ def _rates(spec, raw) -> tuple[str, ...]:
     for i, r in enumerate(rates):
         if r not in valid:
             path = "study.rates" if isinstance(raw, str) else f"study.rates[{i}]"
-            raise spec.error(path, f"{r!r} is not a rate of the spec; valid: {', '.join(valid)}")
+            raise spec.error(path, f"{r!r} is not a rate of the spec{did_you_mean(r, valid)}; "
+                                   f"valid: {', '.join(valid)}")
     return rates
 
 
@@ -301,7 +303,8 @@ def _loss_class(spec, loss) -> str | None:
     names = [c.name for c in spec.classes]
     if loss is not None:
         if loss not in names:
-            raise spec.error("study.loss_class", f"no class {loss!r}; classes: "
+            raise spec.error("study.loss_class", f"no class {loss!r}{did_you_mean(loss, names)}; "
+                                                 f"classes: "
                                                  f"{', '.join(names) or 'none (add classes:)'}")
         return loss
     if "system_loss" in names:
@@ -327,7 +330,8 @@ def _series(spec, raw, known) -> SeriesPlot:
         if d not in known:
             where = f"{path}.designs" if isinstance(raw.get("designs"), str) else \
                 f"{path}.designs[{i}]"
-            raise spec.error(where, f"no design {d!r}; designs: {', '.join(known)}")
+            raise spec.error(where, f"no design {d!r}{did_you_mean(d, known)}; designs: "
+                                    f"{', '.join(known)}")
     y = _names(raw["y"]) if "y" in raw else None
     return SeriesPlot(_names(raw["states"]), designs, raw.get("x"), y,
                       dict(raw.get("options") or {}))

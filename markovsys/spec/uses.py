@@ -25,6 +25,8 @@ from __future__ import annotations
 
 from typing import Iterator, Sequence
 
+from ..suggest import did_you_mean
+
 __all__ = ["rule_metrics", "metric_uses", "check_named_metrics"]
 
 
@@ -87,5 +89,5 @@ def check_named_metrics(spec, known, model_name: str, study: bool = True) -> Non
     for path, metric in metric_uses(spec, study=study):
         if metric not in known:
             raise spec.error(path, f"metric {metric!r} is not returned by the behavioural model "
-                                   f"{model_name!r}; it returns: "
+                                   f"{model_name!r}{did_you_mean(metric, known)}; it returns: "
                                    f"{', '.join(sorted(known)) or 'nothing'}")

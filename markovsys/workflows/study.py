@@ -137,6 +137,7 @@ from ..spec.load import Spec, load_spec
 from ..spec.study import (BASELINE, DesignVariable, SeriesPlot, StudyConfig, design_name,
                           study_config)
 from ..spec.uses import check_named_metrics
+from ..suggest import did_you_mean
 from .run import open_log
 
 __all__ = [
@@ -550,7 +551,9 @@ class StudyResult:
         for d in self.designs:
             if d.name == name:
                 return d
-        raise KeyError(f"no design {name!r}; designs: {', '.join(d.name for d in self.designs)}")
+        names = [d.name for d in self.designs]
+        raise KeyError(f"no design {name!r}{did_you_mean(name, names)}; designs: "
+                       f"{', '.join(names)}")
 
     def metric(self, design: str, metric: str) -> np.ndarray:
         """Any metric of every state of one design (``nan`` where unknown)."""

@@ -1,4 +1,4 @@
-# expect: study.rates[1]: 'a.failed:repair' is not a rate of the spec; valid: a.failed
+# expect: study.rates[1]: 'a.failed:repair' is not a rate of the spec; did you mean a.failed?; valid: a.failed
 markovsys: 1
 name: t
 components:

@@ -1,4 +1,4 @@
-# expect: study.plots.series.design: unknown key 'design'; allowed here: designs, options, states, x, y
+# expect: study.plots.series.design: unknown key 'design'; did you mean designs?; allowed here: designs, options, states, x, y
 markovsys: 1
 name: t
 components:
