@@ -131,3 +131,15 @@ def test_the_starter_names_a_module_python_can_import():
     text = starter_spec("2-pumps.v1", "python")
     assert "model: m2_pumps_v1_model:System2PumpsV1Model" in text
     assert ms.loads_spec(text).name == "2-pumps.v1"
+
+
+def test_the_readme_shows_what_these_tests_run(empty):
+    """"Writing specs": the command is the one the first test runs, the modeline is the
+    one init writes."""
+    text = (pathlib.Path(__file__).resolve().parent.parent / "README.md").read_text()
+    section = text.split("## Writing specs", 1)[1].split("\n## ", 1)[0]
+    assert re.findall(r"```sh\n(.*?)\n```", section, flags=re.S) == [
+        "markovsys init demo --model python && markovsys run demo.yaml"]
+    modeline = re.search(r"```yaml\n(.*?)\n```", section, flags=re.S).group(1)
+    assert main(["init", "demo"]) == 0
+    assert (empty / "demo.yaml").read_text().splitlines()[0] == modeline

@@ -131,3 +131,20 @@ def test_the_schema_command_prints_the_packaged_schema(capsys):
     assert main(["schema"]) == 0
     printed = json.loads(capsys.readouterr().out)
     assert printed == json.loads(SCHEMA_FILE.read_text())
+
+
+def test_a_draft_07_editor_gives_the_same_verdicts(schema):
+    """The YAML language server validates with JSON Schema draft 07: the schema uses only
+    keywords it knows ($defs is reached by JSON pointer), so it accepts and rejects the
+    same specs, the malformed corpus included."""
+    jsonschema.Draft7Validator.check_schema(schema)
+    d7, d2020 = jsonschema.Draft7Validator(schema), jsonschema.Draft202012Validator(schema)
+    verdicts = []
+    for path in sorted((ROOT / "tests" / "data").rglob("*.yaml")) + SHIPPED_SPECS:
+        try:
+            data = yaml.load(path.read_text(), Loader=_SpecLoader)
+        except (yaml.YAMLError, ValueError, RecursionError):
+            continue  # not YAML at all: no schema is involved
+        verdicts.append(d2020.is_valid(data))
+        assert d7.is_valid(data) == verdicts[-1], path.name
+    assert True in verdicts and verdicts.count(False) > 20
