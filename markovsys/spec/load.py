@@ -10,7 +10,8 @@ cycles, exactly one of ``rate`` and ``mtbf``, ``dormant_factor`` only where
 failure rate's uncertainty) and of ``repair_error_factor`` and
 ``repair_distribution`` (the repair rate's, only with ``repair_rate``), the ``study`` section's references and ranges, see
 :mod:`markovsys.spec.study`). Every error names the file, the line and column
-and the key path.
+and the key path; a name it does not know comes with the closest valid ones
+(:mod:`markovsys.suggest`).
 
 The result is a tree of frozen dataclasses; rates are converted to rates per
 ``time_unit`` (``mtbf`` becomes ``1 / mtbf``).
