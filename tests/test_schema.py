@@ -148,3 +148,33 @@ def test_a_draft_07_editor_gives_the_same_verdicts(schema):
         verdicts.append(d2020.is_valid(data))
         assert d7.is_valid(data) == verdicts[-1], path.name
     assert True in verdicts and verdicts.count(False) > 20
+
+
+def test_the_defaults_an_editor_shows_are_the_loaders(schema):
+    """Every ``default`` in the schema is what the loader fills in when the key is left out."""
+    spec = ms.loads_spec("""
+markovsys: 1
+name: d
+components:
+  - {name: bus, modes: [{name: failed, rate: 1}]}
+  - {name: pump, requires: [bus], modes: [{name: failed, rate: 1}]}
+cascades: [{on: bus.failed, then: [pump.failed]}]
+study: {metric: g, periods: [1]}
+""")
+    loaded = {
+        "#/properties/time_unit": spec.time_unit,
+        "#/properties/state_space/properties/order": spec.state_space.order,
+        "#/properties/state_space/properties/max_states": spec.state_space.max_states,
+        "#/properties/state_space/properties/max_events": spec.state_space.max_events,
+        "#/$defs/component/properties/count": spec.components[0].count,
+        "#/$defs/mode/properties/dormant_factor": spec.components[1].modes[0].dormant_factor,
+        "#/$defs/cascade/properties/probability": spec.cascades[0].probability,
+        "#/$defs/study/properties/probabilities": spec.study.probabilities,
+        "#/$defs/study/properties/rate_perturbation": spec.study.rate_perturbation,
+    }
+    defaults = {p: sub["default"] for p, sub in documented_schemas(schema) if "default" in sub}
+    assert defaults == loaded
+    for pointer, sub in documented_schemas(schema):
+        if "default" in sub:
+            jsonschema.Draft202012Validator({**sub, "$defs": schema["$defs"]}).validate(
+                sub["default"])
