@@ -141,6 +141,8 @@ def test_a_draft_07_editor_gives_the_same_verdicts(schema):
     d7, d2020 = jsonschema.Draft7Validator(schema), jsonschema.Draft202012Validator(schema)
     verdicts = []
     for path in sorted((ROOT / "tests" / "data").rglob("*.yaml")) + SHIPPED_SPECS:
+        if "nested too deeply" in path.read_text()[:100]:
+            continue  # refused before the schema, and seconds to parse
         try:
             data = yaml.load(path.read_text(), Loader=_SpecLoader)
         except (yaml.YAMLError, ValueError, RecursionError):
