@@ -10,6 +10,8 @@ Examples
 ['rate']
 >>> did_you_mean("left_engine.faild", ["left_engine.failed", "right_engine.failed"])
 '; did you mean left_engine.failed?'
+>>> closest("a.failed:repair", ["a.failed", "b.failed"])
+['a.failed']
 >>> did_you_mean("zzz", ["rate"])
 ''
 """
@@ -25,7 +27,7 @@ __all__ = ["closest", "did_you_mean"]
 SPREAD = 0.05
 
 
-def closest(name: str, candidates: Iterable[str], n: int = 3, cutoff: float = 0.6) -> list[str]:
+def closest(name: str, candidates: Iterable[str], n: int = 3, cutoff: float = 0.7) -> list[str]:
     """The valid names closest to `name`, best first.
 
     Parameters
@@ -43,11 +45,15 @@ def closest(name: str, candidates: Iterable[str], n: int = 3, cutoff: float = 0.
     -------
     list of str
         Up to `n` names with similarity at least `cutoff` and within :data:`SPREAD` of the
-        best, best first; empty when none is close. A case-only difference always matches.
+        best, best first; empty when none is close. A case-only difference, and a valid
+        name followed by a ``:`` qualifier, always match (first).
     """
     name = str(name)
     pool = list(dict.fromkeys(str(c) for c in candidates))
-    folded = [c for c in pool if c.lower() == name.lower() and c != name]
+    low = name.lower()
+    # a case-only difference, or a valid name with a qualifier (``a.failed:repair``)
+    folded = [c for c in pool if c != name and (
+        c.lower() == low or low.startswith(c.lower() + ":"))]
     scored = []
     for c in pool:
         m = difflib.SequenceMatcher(None, name, c)

@@ -1,4 +1,4 @@
-# expect: components[0].modes[0].distribution.normal: unknown key 'normal'; did you mean uniform?; allowed here: gamma, uniform
+# expect: components[0].modes[0].distribution.normal: unknown key 'normal'; allowed here: gamma, uniform
 markovsys: 1
 name: t
 components:
