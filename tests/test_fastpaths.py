@@ -4,14 +4,17 @@ import math
 
 import numpy as np
 import pytest
+from needs import require
 import scipy.sparse as sp
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.stats import poisson
 
 import markovsys as ms
-from markovsys.solvers.numeric import (DENSE_MAX_STATES, expm_generator, independent_groups,
-                              poisson_weights)
+from markovsys.solvers import numeric
+from markovsys.solvers.numeric import (DENSE_MAX_STATES, PARALLEL_NNZ_PER_BLOCK, _MatVec,
+                                       _uniformized_transpose, expm_generator,
+                                       independent_groups, poisson_weights)
 from markovsys.chain.statespace import enumerate_states, state_codes
 from specgen import rates, spec_mappings
 
@@ -227,7 +230,7 @@ class TestProductForm:
             ms.solve(chain, [1.0], method="product")
 
     def test_against_storm(self):
-        pytest.importorskip("stormpy")
+        require("stormpy")
         from storm_peer import storm_build, storm_transient_all
 
         chain = chain_of(independent_text(5) + """  - {name: pump, count: 2, modes:
@@ -328,6 +331,61 @@ class TestUniformization:
                          "state_space: {max_events: 0}\n")
         sol = ms.solve(chain, [5.0], method="uniformization")
         assert sol.probabilities[0, chain.index("truncated")] == pytest.approx(1 - math.exp(-5))
+
+
+
+class TestThreadedProduct:
+    """Uniformization's threaded matrix-vector product (``_MatVec``), run on a small chain by
+    lowering its threshold (it switches on by itself only from 500k non-zeros)."""
+
+    def test_every_row_block_equals_the_one_block_product(self):
+        pt, _ = _uniformized_transpose(chain_of(MODERATE).generator)
+        x = np.random.default_rng(7).random(pt.shape[0])
+        for k in (2, 3, 5):
+            mv = _MatVec(pt, min_nnz_per_block=pt.nnz // k, max_blocks=k)
+            try:
+                assert len(mv.blocks) == k and mv.bounds[-1] == pt.shape[0]
+                # each row is the same dot product in the same order: equal to the last bit
+                np.testing.assert_array_equal(mv(x), pt @ x)
+            finally:
+                mv.close()
+
+    def test_threshold_picks_the_blocks(self):
+        pt, _ = _uniformized_transpose(chain_of(MODERATE).generator)
+        assert len(_MatVec(pt, min_nnz_per_block=pt.nnz // 2 + 1).blocks) == 1
+        assert len(_MatVec(pt, min_nnz_per_block=pt.nnz // 2, max_blocks=2).blocks) == 2
+        assert len(_MatVec(pt).blocks) == 1  # PARALLEL_NNZ_PER_BLOCK: far above this chain
+        assert pt.nnz < 2 * PARALLEL_NNZ_PER_BLOCK
+
+    def test_threaded_solve_equals_one_block_and_storm(self, monkeypatch):
+        require("stormpy")
+        from storm_peer import storm_build_drn, storm_transient_all
+
+        chain = chain_of(MODERATE)
+        times = [8.0, 400.0, 2000.0]
+        made = []
+
+        class Spy(_MatVec):
+            def __init__(self, *a, **kw):
+                super().__init__(*a, **kw)
+                made.append(len(self.blocks))
+
+        monkeypatch.setattr(numeric, "_MatVec", Spy)
+        nnz = chain.generator.nnz  # P^T has the same pattern (the diagonal is already there)
+        threaded = ms.solve(chain, times, method="uniformization",
+                            parallel_nnz_per_block=nnz // 2 - 1).probabilities
+        one = ms.solve(chain, times, method="uniformization",
+                       parallel_nnz_per_block=10 ** 9).probabilities
+        assert made == [2, 1]
+        np.testing.assert_allclose(threaded, one, rtol=0, atol=1e-15)
+        model, ours, _ = storm_build_drn(chain)
+        theirs, _ = storm_transient_all(model, ours, times)
+        assert np.abs(threaded - theirs).max() <= 1e-9
+
+    def test_bad_threshold(self):
+        with pytest.raises(ms.SolverError, match="parallel_nnz_per_block"):
+            ms.solve(chain_of(MODERATE), [1.0], method="uniformization",
+                     parallel_nnz_per_block=0)
 
 
 class TestMethodChoice:

@@ -88,7 +88,8 @@ __all__ = ["Solution", "IntervalAverages", "solve", "interval_averages", "period
            "steady_state", "check_times",
            "expm_generator", "expm_and_integral", "poisson_weights", "independent_groups",
            "product_obstacle", "product_parts", "DENSE_MAX_STATES", "SOLVE_METHODS",
-           "INTERVAL_METHODS", "UNIFORMIZATION_TOLERANCE", "STEADY_STATE_TOLERANCE"]
+           "INTERVAL_METHODS", "UNIFORMIZATION_TOLERANCE", "STEADY_STATE_TOLERANCE",
+           "PARALLEL_NNZ_PER_BLOCK"]
 
 #: Probability mass uniformization may leave out per time (the Poisson tails
 #: beyond the truncation points).
@@ -98,6 +99,12 @@ UNIFORMIZATION_TOLERANCE = 1e-14
 #: no mass, so the sum stays exact; rounding keeps ``||v P - v||_1`` near 1e-16,
 #: so the bound must allow that times the remaining steps).
 STEADY_STATE_TOLERANCE = 1e-12
+
+#: Non-zeros per row block of uniformization's threaded matrix-vector product:
+#: a matrix of ``k`` times this many non-zeros runs in ``k`` blocks on threads
+#: (at most the number of cores, and at least 2 once ``k >= 2``); below twice
+#: this, one block. Override per call with ``solve(..., parallel_nnz_per_block=)``.
+PARALLEL_NNZ_PER_BLOCK = 250_000
 
 # Rounding in expm leaves probabilities of truly zero states at about -1e-17;
 # anything below this is a numerical failure, not rounding.
@@ -477,12 +484,17 @@ class _MatVec:
     """``y = A @ x`` for a CSR matrix, split into row blocks of equal non-zeros run on threads.
 
     scipy's CSR kernel releases the GIL, so on a machine with several cores the
-    blocks run in parallel; small matrices use one block.
+    blocks run in parallel; a matrix of fewer than ``2 * min_nnz_per_block``
+    non-zeros uses one block. The block count is at most ``max_blocks``
+    (default: the number of cores, but at least 2, so the threaded path runs on
+    every machine).
     """
 
-    def __init__(self, a: sp.csr_matrix, min_nnz_per_block: int = 250_000):
-        cores = os.cpu_count() or 1
-        k = int(max(1, min(cores, a.nnz // min_nnz_per_block)))
+    def __init__(self, a: sp.csr_matrix, min_nnz_per_block: int = PARALLEL_NNZ_PER_BLOCK,
+                 max_blocks: int | None = None):
+        if max_blocks is None:
+            max_blocks = max(2, os.cpu_count() or 1)
+        k = int(max(1, min(max_blocks, a.nnz // max(1, int(min_nnz_per_block)))))
         cuts = np.searchsorted(a.indptr, np.linspace(0, a.nnz, k + 1)[1:-1])
         self.bounds = [0, *sorted(set(int(c) for c in cuts)), a.shape[0]]
         self.blocks = [a[lo:hi] for lo, hi in zip(self.bounds[:-1], self.bounds[1:])]
@@ -506,7 +518,8 @@ class _MatVec:
 
 
 def _solve_uniformization(chain: Chain, t: np.ndarray,
-                          tolerance: float = UNIFORMIZATION_TOLERANCE) -> np.ndarray:
+                          tolerance: float = UNIFORMIZATION_TOLERANCE,
+                          nnz_per_block: int = PARALLEL_NNZ_PER_BLOCK) -> np.ndarray:
     """Uniformization [Jensen1953]_ for all times in one pass (see the module docstring)."""
     n = chain.n_states
     out = np.zeros((t.size, n))
@@ -521,7 +534,7 @@ def _solve_uniformization(chain: Chain, t: np.ndarray,
     last = max(r for _, r, _ in windows)
     v = chain.initial.astype(np.float64, copy=True)
     scratch = np.empty(n)
-    matvec = _MatVec(pt)
+    matvec = _MatVec(pt, nnz_per_block)
     try:
         for k in range(last + 1):
             for j, (left, right, w) in enumerate(windows):
@@ -588,7 +601,8 @@ def _clean(p: np.ndarray, what: str) -> np.ndarray:
     return np.maximum(p, 0.0)
 
 
-def solve(chain: Chain, times: Sequence[float] | None = None, method: str = "auto") -> Solution:
+def solve(chain: Chain, times: Sequence[float] | None = None, method: str = "auto", *,
+          parallel_nnz_per_block: int | None = None) -> Solution:
     """Transient state probabilities ``p(t) = p(0) exp(Q t)``.
 
     Parameters
@@ -602,6 +616,11 @@ def solve(chain: Chain, times: Sequence[float] | None = None, method: str = "aut
         components without truncation, else ``uniformization``. ``sparse``
         (``expm_multiply``) is used only when asked for. See the module
         docstring for each method.
+    parallel_nnz_per_block : int, optional
+        Uniformization only: non-zeros per row block of its threaded
+        matrix-vector product (default :data:`PARALLEL_NNZ_PER_BLOCK`); a
+        matrix with at least twice this many runs on threads. The result does
+        not depend on it (up to rounding).
 
     Returns
     -------
@@ -635,9 +654,14 @@ def solve(chain: Chain, times: Sequence[float] | None = None, method: str = "aut
         raise SolverError(f"{where}no times to solve at: pass times or set mission.times in "
                           "the spec")
     how = _pick_transient(chain, method)
-    worker = {"dense": _solve_dense, "sparse": _solve_sparse,
-              "uniformization": _solve_uniformization, "product": _solve_product}[how]
-    out = worker(chain, t)
+    if how == "uniformization":
+        block = PARALLEL_NNZ_PER_BLOCK if parallel_nnz_per_block is None else parallel_nnz_per_block
+        if int(block) < 1:
+            raise SolverError(f"parallel_nnz_per_block must be >= 1, got {block}")
+        out = _solve_uniformization(chain, t, nnz_per_block=int(block))
+    else:
+        worker = {"dense": _solve_dense, "sparse": _solve_sparse, "product": _solve_product}[how]
+        out = worker(chain, t)
     return Solution(chain, tuple(float(x) for x in t), _clean(out, "transient solution"), how)
 
 
