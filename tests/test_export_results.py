@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from needs import require
 
 from markovsys.errors import MarkovsysError
 from markovsys.evaluation.executors import SerialExecutor
@@ -107,7 +108,7 @@ class TestModelFiles:
 
     @pytest.mark.parametrize("name", ["pumping-station", "table"])
     def test_storm_matches_class_probabilities(self, runs, name):
-        stormpy = pytest.importorskip("stormpy")  # noqa: F841
+        stormpy = require("stormpy")  # noqa: F841
         res, folder = runs[name]
         theirs, model = storm_class_probabilities(folder)
         assert model.nr_states == res.chain.n_states
@@ -122,7 +123,7 @@ class TestModelFiles:
 
     def test_storm_reward_labels_match_unknown(self, runs):
         # the 'unknown_<metric>' label holds where EG leaves the state out
-        stormpy = pytest.importorskip("stormpy")
+        stormpy = require("stormpy")
         res, folder = runs["table"]
         prog = stormpy.parse_prism_program(str(folder / "model.pm"), prism_compatibility=True)
         t = res.times[-1]
@@ -133,7 +134,7 @@ class TestModelFiles:
 
     def test_a_wrong_state_in_a_label_is_caught(self, runs):
         # the planted bug the Storm check must see: one state moved to another class
-        pytest.importorskip("stormpy")
+        require("stormpy")
         from storm_peer import storm_check_properties
 
         res, folder = runs["table"]
@@ -169,7 +170,7 @@ class TestNames:
 class TestDrn:
     @pytest.mark.parametrize("spec", ["table", "pumping-station"])
     def test_storm_reads_our_drn(self, runs, spec):
-        pytest.importorskip("stormpy")
+        require("stormpy")
         from storm_peer import storm_build_drn, storm_drn_label_probability, storm_transient_all
 
         res, _ = runs[spec]

@@ -27,12 +27,10 @@ import pytest
 from markovsys.workflows.run import run
 from markovsys.workflows.study import study
 
+from needs import chromium
 from test_noise_and_rounding import _write
 
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-
-pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="no chromium: the layout of the HTML "
-                                "reports cannot be checked (apt-get install chromium)")
+CHROMIUM = chromium()  # skips the module without Chromium, fails it under CI=true
 
 #: Runs once the page is laid out; writes what is wrong as JSON into <pre id=layout>.
 PROBE = """<script>

@@ -6,6 +6,7 @@ import copy
 
 import numpy as np
 import pytest
+from needs import require
 import scipy.sparse as sp
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -508,7 +509,7 @@ state_space: {max_events: 3}
 
     @pytest.mark.parametrize("form", ["structured", "explicit"])
     def test_transient_probabilities_equal_storms(self, form):
-        pytest.importorskip("stormpy")
+        require("stormpy")
         from storm_peer import storm_transient
 
         chain = chain_of(self.SPEC)
@@ -518,7 +519,7 @@ state_space: {max_events: 3}
 
     @pytest.mark.parametrize("form", ["structured", "explicit"])
     def test_inoperative_labels_equal_ours(self, form):
-        pytest.importorskip("stormpy")
+        require("stormpy")
         from storm_peer import storm_label_probability
 
         chain = chain_of(self.SPEC)

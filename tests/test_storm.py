@@ -2,13 +2,14 @@
 
 import numpy as np
 import pytest
+from needs import require
 from hypothesis import HealthCheck, given, settings
 
 import markovsys as ms
 from specgen import spec_mappings
 from test_requires import requires_mappings
 
-stormpy = pytest.importorskip("stormpy")
+stormpy = require("stormpy")
 from storm_peer import storm_transient  # noqa: E402
 
 FIXED = {

@@ -23,6 +23,7 @@ from markovsys.cli import main
 from markovsys.errors import SpecError
 from markovsys.workflows.study import (DesignVariable, design_sensitivities, study, study_config,
                              study_designs)
+from needs import chromium
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -384,17 +385,7 @@ class TestReducedKingAir:
         assert (tmp_path / "out" / "series.png").stat().st_size > 1000
 
 
-def _chromium():
-    for name in ("/usr/bin/chromium", "/usr/bin/chromium-browser"):
-        if os.path.exists(name):
-            return name
-    return None
-
-
 class TestHtmlInBrowser:
-    @pytest.mark.skipif(_chromium() is None,
-                        reason="no /usr/bin/chromium: the headless-browser check of the HTML "
-                               "report cannot run (apt-get install chromium)")
     def test_headless_screenshot(self, done, tmp_path):
         from PIL import Image
 
@@ -402,7 +393,7 @@ class TestHtmlInBrowser:
         shot = tmp_path / "shot.png"
         profile = tempfile.mkdtemp(prefix="chromium-")
         try:
-            subprocess.run([_chromium(), "--headless", "--no-sandbox", "--disable-gpu",
+            subprocess.run([chromium(), "--headless", "--no-sandbox", "--disable-gpu",
                             "--disable-background-networking", "--disable-component-update",
                             "--disable-sync", "--no-first-run", f"--user-data-dir={profile}",
                             f"--screenshot={shot}", "--window-size=1200,900",

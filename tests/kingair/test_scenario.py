@@ -12,6 +12,7 @@ import math
 import os
 
 import pytest
+from needs import require
 
 from behavior.kingair import model
 from behavior.kingair import scenario as sc
@@ -58,7 +59,7 @@ def reference_aircraft(cache_dir):
 
 @pytest.fixture(scope="session")
 def baseline_aircraft(cache_dir):
-    pytest.importorskip("optvl")
+    require("optvl")
     return model.build_aircraft(None, cache_dir)
 
 
@@ -158,7 +159,7 @@ class TestTrim:
         "behavior.kingair.design", fromlist=["table1_designs"]).table1_designs()))
     def test_table1_design_trims(self, name, cache_dir):
         # only XML + trim here (AVL ~1 s per design); flying is tested on the baseline
-        pytest.importorskip("optvl")
+        require("optvl")
         from behavior.kingair.design import table1_designs
 
         folder = model.build_aircraft(table1_designs()[name], cache_dir)
