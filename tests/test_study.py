@@ -23,6 +23,7 @@ from markovsys.cli import main
 from markovsys.errors import SpecError
 from markovsys.workflows.study import (DesignVariable, design_sensitivities, study, study_config,
                              study_designs)
+from browser import page_problems
 from needs import chromium
 
 REPO = Path(__file__).resolve().parents[1]
@@ -407,3 +408,9 @@ class TestHtmlInBrowser:
         assert colours is not None and len(colours) > 50  # text and plots, not a blank page
         dark = sum(n for n, (r, g, b) in colours if r + g + b < 200)
         assert dark > 2000  # rendered text
+        # every plot loaded, nothing off the page, no NaN in the text (tests/browser.py);
+        # y does not move G_nominal, so its EG/G_nominal ratio is inf, as documented
+        # (DesignSensitivity.expectation_ratio)
+        problems = page_problems(chromium(), page, 1200, tmp_path)
+        assert problems.count('text says inf in column "ratio": "inf"') == 2
+        assert [p for p in problems if not p.endswith('"ratio": "inf"')] == []
