@@ -1,15 +1,23 @@
 """The command line, driven through its real entry point."""
 
 import json
+import math
+import os
 import pathlib
+import signal
 import subprocess
 import sys
+import time
 
 import networkx as nx
 import pytest
+import yaml
 
 import markovsys as ms
 from markovsys.cli import main
+from markovsys.evaluation.cache import ResultCache
+
+from test_evaluation import MODELS, _labels, spec_of
 
 ROOT = pathlib.Path(__file__).parent.parent
 KING_AIR = str(ROOT / "specs" / "king-air-200.yaml")
@@ -44,7 +52,9 @@ class TestSolve:
                         "state_space: {max_events: 1}\n")
         data = json.loads(run("solve", str(spec), "--times", "10", "--format", "json").stdout)
         assert data["states"][-1]["label"] == "truncated"
-        assert data["states"][-1]["probability"][0] > 0
+        # both units failed by t = 10: (1 - e^-0.1)^2
+        assert data["states"][-1]["probability"][0] == pytest.approx((1 - math.exp(-0.1)) ** 2,
+                                                                     rel=1e-12)
 
     def test_table_and_csv(self, capsys):
         assert main(["solve", KING_AIR, "--times", "8"]) == 0
@@ -147,3 +157,109 @@ def test_states_show_what_a_model_sees_with_requires(capsys):
     assert rows["pump.failed"]["inoperative"] == []
     assert main(["states", str(spec)]) == 0
     assert "pump.inoperative*3" in capsys.readouterr().out
+
+
+# ---------------------------------------------------------------- process-level behaviour
+def model_env():
+    return {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(MODELS)] + [p for p in [os.environ.get("PYTHONPATH")] if p])}
+
+
+def write_spec(path, **options):
+    path.write_text(yaml.safe_dump(spec_of(names="abcde", max_events=2, options=options)))
+    return path
+
+
+def cached(path) -> dict[str, str]:
+    """``{label: status}`` of the results in the cache at ``path``."""
+    with ResultCache(path) as c:
+        rows = [c.get(k) for k in c.keys()]
+    return {"+".join(k if n == 1 else f"{k}*{n}" for k, n in sorted(r.failed_modes.items()))
+            or "nominal": r.status for r in rows}
+
+
+def test_no_subcommand_exits_2(capsys):
+    assert main([]) == 2
+    assert "COMMAND" in capsys.readouterr().err
+    proc = run()
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+
+
+def test_ctrl_c_exits_130_and_keeps_every_finished_result(tmp_path):
+    # Ctrl-C reaches the whole process group (the run and its workers), as from a terminal
+    done, cache = tmp_path / "done", tmp_path / "c.sqlite"
+    spec = write_spec(tmp_path / "s.yaml", sleep_s=0.2, done_log=str(done))
+    proc = subprocess.Popen([sys.executable, "-m", "markovsys", "run", str(spec), "--workers",
+                             "2", "--cache", str(cache), "--out", str(tmp_path / "out"),
+                             "--no-progress", "-q"], env=model_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 60
+    while len(_labels(done)) < 4 and time.monotonic() < deadline:
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and "Traceback" not in err
+    finished, kept = set(_labels(done)), cached(cache)
+    assert 4 <= len(kept) < 16 and set(kept.values()) == {"ok"}  # no interrupt stored as failure
+    # what the workers finished is in the cache, but for the (at most 2) results in flight
+    assert set(kept) <= finished and len(finished - set(kept)) <= 2
+    assert not (tmp_path / "out" / "results.json").exists()
+
+
+def test_a_closed_pipe_is_not_an_error(tmp_path):
+    # `markovsys states SPEC | head -1`: the reader goes away after the first line
+    spec = tmp_path / "big.yaml"
+    spec.write_text(yaml.safe_dump(spec_of(names="abcdefghijkl", max_events=4)))
+    proc = subprocess.Popen([sys.executable, "-m", "markovsys", "states", str(spec)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    first = proc.stdout.readline()
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=60) == 0, err
+    assert first.strip() and err == ""
+
+
+@pytest.fixture
+def models_on_path(monkeypatch):
+    monkeypatch.syspath_prepend(str(MODELS))
+
+
+def test_retry_failed_and_progress(tmp_path, models_on_path, capsys):
+    log, cache = tmp_path / "log", tmp_path / "c.sqlite"
+    spec = tmp_path / "s.yaml"
+    spec.write_text(yaml.safe_dump(spec_of(names="abc", max_events=None,
+                                           options={"raise_for": ["b.failed"], "log": str(log)})))
+    args = ["run", str(spec), "--workers", "2", "--cache", str(cache), "--out",
+            str(tmp_path / "out"), "-q"]
+    assert main(args + ["--progress"]) == 0
+    first = _labels(log)
+    assert len(first) == 8 and cached(cache)["b.failed"] == "failed"
+    # --progress on a stream that is not a terminal: a plain line at every 10 %, no live bar
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.splitlines() if ln.startswith("evaluating faulty:")]
+    assert lines[-1].startswith("evaluating faulty: 8/8 (100 %), 1 failed")
+    assert len(lines) == 8 and "\r" not in err
+    # the failure, and only it, is evaluated again (without the flag it comes from the cache:
+    # test_evaluation.py::TestFaultIsolation::test_longer_timeout_retries_a_timed_out_job)
+    assert main(args + ["--retry-failed", "--no-progress"]) == 0
+    assert _labels(log) == first + ["b.failed"]
+    assert "evaluating" not in capsys.readouterr().err
+
+
+def test_method_picks_the_solver(tmp_path, capsys):
+    spec = tmp_path / "s.yaml"
+    spec.write_text("markovsys: 1\nname: s\ncomponents:\n"
+                    "  - {name: a, modes: [{name: f, rate: 0.1, repair_rate: 1.0}]}\n")
+    # two-state repairable unit: p_failed(t) = l/(l+m) (1 - e^{-(l+m) t})
+    want = 0.1 / 1.1 * (1 - math.exp(-1.1 * 2))
+    for method in ("dense", "uniformization", "sparse"):
+        assert main(["solve", str(spec), "--times", "2", "--format", "json",
+                     "--method", method]) == 0
+        data = json.loads(capsys.readouterr().out)
+        assert data["method"] == method
+        failed = next(s for s in data["states"] if s["label"] == "a.f")
+        assert failed["probability"][0] == pytest.approx(want, rel=1e-9), method
+    with pytest.raises(SystemExit) as exc:
+        main(["solve", str(spec), "--method", "magic"])
+    assert exc.value.code == 2

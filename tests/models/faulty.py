@@ -3,11 +3,15 @@
 ``Faulty`` computes ``g = g0 - penalty * (failed units)`` and ``spare = units
 left``; the options choose states (by label) for which it raises, hangs,
 returns NaN or kills its process, and a file to which it appends one line per
-evaluation (label and process id), so tests can count evaluations.
+evaluation (label and process id), so tests can count evaluations. ``done_log``
+gets the label once the evaluation has finished; ``kill_parent_for`` kills the
+worker's parent (a Dask worker) once, the first time, leaving ``kill_marker``
+(the two process ids).
 """
 
 import math
 import os
+import signal
 import time
 
 __all__ = ["Faulty", "FaultyV2", "NoEvaluate", "Picky", "WithSeries"]
@@ -37,12 +41,21 @@ class Faulty:
             time.sleep(3600)
         if label in options.get("crash_for", ()):
             os._exit(3)
+        if label in options.get("kill_parent_for", ()) and not os.path.exists(
+                options["kill_marker"]):
+            with open(options["kill_marker"], "w", encoding="utf-8") as fh:
+                fh.write(f"{os.getppid()} {os.getpid()}\n")
+            os.kill(os.getppid(), signal.SIGKILL)
+            time.sleep(3600)  # this process dies with its parent (PR_SET_PDEATHSIG)
         if options.get("sleep_s"):
             time.sleep(float(options["sleep_s"]))
         units = sum(failed_modes.values())
         if label in options.get("nan_for", ()):
             return {"g": math.nan, "spare": 0.0}
         g = float(design.get("g0", 100.0)) - float(options.get("penalty", 10.0)) * units
+        if options.get("done_log"):
+            with open(options["done_log"], "a", encoding="utf-8") as fh:
+                fh.write(f"{label}\n")
         return {"g": g, "spare": float(options.get("units", 3)) - units}
 
 
