@@ -85,8 +85,9 @@ def test_expected_availability(chain, g):
 def test_expected_availability_weights_by_duration():
     # the same per-interval availabilities, computed by hand, weighted 2 : 6 (not 1 : 1)
     p = [[0.25, 0.75], [0.5, 0.5]]
-    assert ms.expected_availability(p, [2.0, 6.0], [3.0, 1.0], [3.0, 3.0]) == 0.25 * 2 / 8 + 0.5 * 6 / 8
-    assert ms.expected_availability(p, [6.0, 2.0], [3.0, 1.0], [3.0, 3.0]) == 0.25 * 6 / 8 + 0.5 * 2 / 8
+    g, w = [3.0, 1.0], [3.0, 3.0]
+    assert ms.expected_availability(p, [2.0, 6.0], g, w) == 0.25 * 2 / 8 + 0.5 * 6 / 8
+    assert ms.expected_availability(p, [6.0, 2.0], g, w) == 0.25 * 6 / 8 + 0.5 * 2 / 8
 
 
 def test_availability_sensitivities(chain, g):

@@ -40,11 +40,12 @@ class TestExpectations:
             ms.expected_performance(p, g, unknown="error")
 
     def test_ea_by_hand(self):
-        # two intervals: 2 h needing G >= 50, then 6 h needing G >= 10
-        p = [[0.9, 0.08, 0.02], [0.6, 0.3, 0.1]]
+        # two intervals: 2 h needing G >= 50 (A = 0.9), then 6 h needing G >= 10 (A = 0.7);
+        # weighted by duration, not averaged (0.8)
+        p = [[0.9, 0.08, 0.02], [0.5, 0.2, 0.3]]
         g = [100.0, 20.0, 0.0]
         ea = ms.expected_availability(p, [2.0, 6.0], g, [50.0, 10.0])
-        assert ea == pytest.approx((0.9 * 2 + 0.9 * 6) / 8)
+        assert ea == pytest.approx((0.9 * 2 + 0.7 * 6) / 8, rel=1e-15)
 
     def test_ea_shape_errors(self):
         with pytest.raises(ms.MetricsError):

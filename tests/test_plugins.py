@@ -7,11 +7,12 @@ import pytest
 
 import markovsys as ms
 from markovsys.errors import BehaviorError, SpecError
-from markovsys.evaluation.plugins import (ENTRY_POINT_GROUP, Evaluation, InvalidResult, available_models,
+from markovsys.evaluation.plugins import (Evaluation, InvalidResult, available_models,
                                check_model, load_model, normalize_result, relevant_modes)
 from markovsys.evaluation import spec_model
 from markovsys.evaluation.table_model import TableModel
 from markovsys.labels import parse_label
+from needs import require
 
 MODELS = Path(__file__).parent / "models"
 
@@ -65,14 +66,15 @@ class TestLoadModel:
         with pytest.raises(BehaviorError, match=r"'faulty:NoEvaluate'.*no method evaluate"):
             load_model("faulty:NoEvaluate")
 
-    def test_kingair_entry_point_fails_cleanly_or_loads(self):
-        # the King Air model is written in parallel; either it loads, or the error names it
-        try:
-            model = load_model("kingair-climbing-turn")
-        except BehaviorError as exc:
-            assert "kingair-climbing-turn" in str(exc) and ENTRY_POINT_GROUP in str(exc)
-        else:
-            assert model.name == "kingair-climbing-turn"
+    def test_kingair_entry_point_loads(self):
+        require("jsbsim", "the King Air model flies in JSBSim")
+        from behavior.kingair.model import KingAirClimbingTurn
+
+        assert available_models()["kingair-climbing-turn"] == \
+            "behavior.kingair.model:KingAirClimbingTurn"
+        model = load_model("kingair-climbing-turn")
+        assert type(model) is KingAirClimbingTurn and model.name == "kingair-climbing-turn"
+        assert set(model.reacts_to) == {"left_engine.failed", "rudder.stuck", "ailerons.stuck"}
 
     def test_empty_name(self):
         with pytest.raises(BehaviorError):

@@ -2,11 +2,14 @@
 only format what the run computed (issue: one place for each thing)."""
 
 import dataclasses
+import html
 import json
 import math
+import re
 
 import numpy as np
 import pytest
+import sympy
 
 import markovsys as ms
 import markovsys.solvers.numeric as numeric
@@ -49,10 +52,26 @@ class TestClosedForm:
     def test_markdown_and_html_carry_the_formulas(self, result):
         md = markdown(result)
         assert "## Closed form" in md
-        assert "P[loss](t)" in md
+        rates = {row.split("|")[2].strip(" `"): float(row.split("|")[4])
+                 for row in md.splitlines() if row.startswith("| $\\lambda")}
+        assert rates == {"pump_a.failed": 1e-3, "pump_b.failed": 2e-3}
+        assert "| P[loss](t) | $" in md and "| `pump_a.failed+pump_b.failed` | $p(t) = " in md
+        # the HTML's formulas, read back as sympy, are the closed forms of the two pumps
         page = html_report(result)
-        assert "<h2>Closed form</h2>" in page
-        assert "lambda_pump_a_failed" in page
+        block = html.unescape(page.split("<h2>Closed form</h2><pre>", 1)[1].split("</pre>")[0])
+        values = dict(re.findall(r"^  (lambda_\w+) = ([0-9.e+-]+) /h", block, re.M))
+        assert values == {"lambda_pump_a_failed": "0.001", "lambda_pump_b_failed": "0.002"}
+        formulas = dict(re.findall(r"^(p\[[^]]+\]|P\[\w+\])\(t\) = (.+)$", block, re.M))
+        a, b = math.exp(-1e-3 * 700.0), math.exp(-2e-3 * 700.0)
+        want = {"p[nominal]": a * b, "p[pump_a.failed]": (1 - a) * b,
+                "p[pump_b.failed]": a * (1 - b),
+                "p[pump_a.failed+pump_b.failed]": (1 - a) * (1 - b),
+                "P[loss]": (1 - a) * (1 - b), "P[ok]": 1 - (1 - a) * (1 - b)}
+        at = {sympy.Symbol(k): float(v) for k, v in values.items()} | {sympy.Symbol("t"): 700.0}
+        got = {k: float(sympy.sympify(v).subs(at)) for k, v in formulas.items()}
+        assert got.keys() == want.keys()
+        for k in want:
+            assert got[k] == pytest.approx(want[k], rel=1e-12), k
 
     def test_formula_matches_the_numbers(self, result):
         sol = ms.solve_symbolic(result.chain)

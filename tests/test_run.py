@@ -2,6 +2,7 @@
 
 import csv
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -78,7 +79,15 @@ class TestRun:
         assert "Expected availability EA (eq. 1)" in md and "| truncated |" in md
         # truncated probability is reported beside unknown
         assert doc["classes"]["unknown"] == [0.0, 0.0]
-        assert doc["truncated_probability"][1] > 0
+        # truncated: the second pump fails after the first (rate lp from pump.failed; a bus
+        # failure there joins bus.failed+pump.failed*2): lp * integral of P(pump.failed),
+        # P(pump.failed)(s) = 2 lp (e^{-r1 s} - e^{-r0 s}) / (r0 - r1)
+        lp, lb = 0.001, 0.0001
+        r0, r1 = 2 * lp + lb, lp + lb
+        for t, got in zip((10.0, 1000.0), doc["truncated_probability"]):
+            want = lp * 2 * lp / (r0 - r1) * ((1 - math.exp(-r1 * t)) / r1
+                                              - (1 - math.exp(-r0 * t)) / r0)
+            assert got == pytest.approx(want, rel=1e-9)
 
     def test_a_library_call_writes_nothing_unless_asked(self, tmp_path, monkeypatch, serial):
         monkeypatch.chdir(tmp_path)
