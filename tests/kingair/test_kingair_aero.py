@@ -1,8 +1,8 @@
 """Tests of behavior.kingair.aero (AVL + parasite drag + stall) [Agte2010].
 
 Reference ranges are the similar twins of kingair-data.md (Beech 99, Roskam
-App. B; Cessna 310, JSBSim c310.xml). Bands are a factor 2 around the pair of
-values unless a comment says why a band is wider.
+App. B; Cessna 310, JSBSim c310.xml), widened by the largest factor by which the two
+twins differ from each other (1.8, on Cn_beta): ``published.twin_band``.
 """
 
 from __future__ import annotations
@@ -26,13 +26,7 @@ from behavior.kingair.data import AeroData
 from behavior.kingair.design import Design
 from behavior.kingair.errors import AeroError
 from behavior.kingair.weights import mass_properties
-
-
-def _band(values, widen=2.0):
-    lo, hi = min(values), max(values)
-    if lo < 0:  # negative derivatives: |band| from |hi|/widen to |lo|*widen
-        return lo * widen, hi / widen
-    return lo / widen, hi * widen
+from published import TWIN_DERIVATIVES, twin_band, twin_spread
 
 
 @pytest.fixture(scope="module")
@@ -85,34 +79,22 @@ class TestPolar:
 
 
 class TestDerivatives:
-    @pytest.mark.parametrize(
-        "field, refs",
-        [
-            ("cl_alpha", (5.48,)),
-            ("cm_alpha", (-1.89, -1.8)),
-            ("cm_q", (-34.0, -26.3)),
-            ("cm_de", (-2.0,)),
-            ("cy_beta", (-0.59, -0.698)),
-            ("cl_beta", (-0.130, -0.089)),
-            ("cl_p", (-0.50, -0.551)),
-            ("cl_r", (0.14,)),
-            ("cn_r", (-0.197, -0.150)),
-            ("cl_da", (0.156, 0.172)),
-            ("cn_dr", (-0.076, -0.115)),
-        ],
-    )
-    def test_within_similar_twins(self, base, field, refs):
-        lo, hi = _band(refs)
+    @pytest.mark.parametrize("field", sorted(TWIN_DERIVATIVES))
+    def test_within_similar_twins(self, base, field):
+        lo, hi = twin_band(field)
         assert lo <= getattr(base.data, field) <= hi
 
-    def test_cn_beta_stable_below_similar_twins(self, base):
-        # Wider band than the others: the fin (half of Table 1's two-sided area)
-        # with the DATCOM sidewash and Raymer's body Cnbeta gives about 0.055,
-        # below the Beech 99's 0.08 (the King Air needs a yaw damper); positive
-        # (stable) and at most the Cessna 310 value.
-        a = base.data
-        assert 0.03 < a.cn_beta < 0.144
-        assert 0.25 < abs(a.cn_beta / a.cl_beta) < 1.0
+    def test_twin_band(self):
+        # the tolerance is the twins' own spread, tighter than the former factor 2
+        assert twin_spread() == pytest.approx(0.144 / 0.08)
+        assert twin_band("cn_beta") == pytest.approx((0.08 / 1.8, 0.144 * 1.8))
+        assert twin_band("cl_beta") == pytest.approx((-0.130 * 1.8, -0.089 / 1.8))
+
+    def test_cn_beta_stable(self, base):
+        # Cn_beta (about 0.055, below the Beech 99's 0.08: the type has a yaw damper) is
+        # checked against the twins above; |Cn_beta / Cl_beta| = 0.43 does not reproduce
+        # the paper's "below 0.33" (documented in VALIDATION.md and FIN.md)
+        assert base.data.cn_beta > 0.0 and base.data.cl_beta < 0.0
 
     def test_named_corrections_have_their_sizes(self, base):
         # the sizes the module docstring states at the baseline

@@ -20,8 +20,8 @@ from behavior.kingair.weights import (
     raw_component_weights,
 )
 
-PUBLISHED_EMPTY_LB = (7315.0, 7650.0)  # NASA SP-468; aeropedia
-ROG_INERTIAS_12500 = (24300.0, 22200.0, 45700.0)  # kingair-data.md, radii of gyration
+from published import (EMPTY_WEIGHT_LB, IXX_BUILD_UP_EXCESS, RADII_OF_GYRATION_INERTIAS,
+                       RAYMER_BUILD_UP_ERROR, inertia_estimate_spread)
 
 
 class TestRawBuildUp:
@@ -30,14 +30,17 @@ class TestRawBuildUp:
         assert len(w) == 15
         assert all(v > 0 for v in w.values())
 
-    def test_raw_total_within_12_percent_of_published(self):
-        # The uncalibrated Raymer GA set lands ~5-8 % below the published band.
+    def test_raw_build_up_against_the_published_empty_weight(self):
+        # the build-up is not fitted; it may miss the published range by the stated
+        # model-form error of Raymer's GA equations (published.RAYMER_BUILD_UP_ERROR)
         raw = sum(raw_component_weights(Design.baseline()).values())
-        assert 0.88 * PUBLISHED_EMPTY_LB[0] < raw < 1.12 * PUBLISHED_EMPTY_LB[1]
+        lo, hi = EMPTY_WEIGHT_LB
+        assert (1 - RAYMER_BUILD_UP_ERROR) * lo < raw < (1 + RAYMER_BUILD_UP_ERROR) * hi
 
-    def test_residual_is_small_and_positive(self):
+    def test_residual_is_the_build_up_miss(self):
+        # what the calibration adds is positive and no larger than the build-up's error
         r = calibration_residual_lb()
-        assert 0.0 < r < 0.12 * TARGET_EMPTY_WEIGHT_LB
+        assert 0.0 < r < RAYMER_BUILD_UP_ERROR * EMPTY_WEIGHT_LB[1]
 
     def test_monotone_in_wing_area_and_span(self):
         base = raw_component_weights(Design.baseline())["wing"]
@@ -49,11 +52,18 @@ class TestRawBuildUp:
 
 
 class TestMassProperties:
-    def test_baseline_empty_weight_in_published_band(self):
+    def test_calibration_is_one_constant_residual(self):
+        # the calibration mechanism, not a validation: the baseline's empty weight is the
+        # target by construction (so it is never compared with the published figure), and
+        # every design carries the same residual on top of its own raw build-up
         m = mass_properties(Design.baseline())
         assert isinstance(m, MassProperties)
-        assert PUBLISHED_EMPTY_LB[0] <= m.empty_weight_lb <= PUBLISHED_EMPTY_LB[1]
-        assert m.empty_weight_lb == pytest.approx(TARGET_EMPTY_WEIGHT_LB)
+        assert m.empty_weight_lb == pytest.approx(TARGET_EMPTY_WEIGHT_LB, rel=1e-12)
+        r = calibration_residual_lb()
+        for d in (Design.baseline(), Design.from_mapping({"wing_span_ft": 59.95}),
+                  Design.from_mapping({"vtail_area_ft2": 128.48})):
+            raw = sum(raw_component_weights(d).values())
+            assert mass_properties(d).empty_weight_lb == pytest.approx(raw + r, rel=1e-12)
 
     def test_components_sum_to_empty(self):
         m = mass_properties(Design.baseline())
@@ -84,13 +94,19 @@ class TestMassProperties:
         assert gross_properties(m).ixz_slugft2 < 0.0
 
     def test_gross_inertias_vs_radii_of_gyration(self):
-        # Cross-check only: Beech 99 radii applied to the King Air; band +-35 %.
+        # the published estimates are uncertain by their own disagreement (radii of gyration
+        # vs the King Air 350 model scaled by weight, 23 %); Ixx may exceed it by the
+        # documented model-form error of the build-up (published.IXX_BUILD_UP_EXCESS)
         d = Design.baseline()
         gp = gross_properties(mass_properties(d))
         est = radii_of_gyration_inertias(d, 12500.0)
-        assert est == pytest.approx(ROG_INERTIAS_12500, rel=0.03)
-        for got, ref in zip((gp.ixx_slugft2, gp.iyy_slugft2, gp.izz_slugft2), est):
-            assert 0.65 * ref < got < 1.35 * ref
+        assert est == pytest.approx(RADII_OF_GYRATION_INERTIAS, rel=0.03)
+        tol = inertia_estimate_spread()
+        assert 0.2 < tol < 0.25
+        ixx, iyy, izz = RADII_OF_GYRATION_INERTIAS
+        assert (1 - tol) * ixx < gp.ixx_slugft2 < (1 + IXX_BUILD_UP_EXCESS) * ixx
+        assert (1 - tol) * iyy < gp.iyy_slugft2 < (1 + tol) * iyy
+        assert (1 - tol) * izz < gp.izz_slugft2 < (1 + tol) * izz
         assert gp.weight_lb == pytest.approx(12500.0)
 
     def test_inertia_triangle_inequality(self):

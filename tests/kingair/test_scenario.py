@@ -28,6 +28,9 @@ from behavior.kingair.reference import (
     reference_aero_data,
     reference_mass_properties,
 )
+from published import (BANK_PS_COST_FT_MIN, CLIMB_MODEL_FORM_ERROR, CLIMB_TO_5000_FT_MIN,
+                       ONE_ENGINE_CLIMB_FT_MIN, ONE_ENGINE_TURN_COST_FT_MIN,
+                       SEA_LEVEL_CLIMB_FT_MIN, UNVERIFIED_FIGURE_TOLERANCE)
 
 ALL_STATES = {
     "N": (),
@@ -172,34 +175,30 @@ class TestTrim:
 
 class TestScenario:
     def test_two_engine_climb(self, results):
-        """Two engines, state N: Ps in [1,200, 2,700] ft/min.
+        """Two engines, state N, 5,000 ft, 140 KCAS, 15 deg bank, against published climbs.
 
-        Published: 2,520 ft/min initial climb at sea level and 12,500 lb
-        (aeropedia); about 2,000 ft/min average climbing to 5,000 ft at
-        145 KIAS (SKYbrary, a climb-power figure). At 5,000 ft the flat-rated
-        PT6A-41 still gives 850 shp, but at the same calibrated speed the true
-        speed is 7.7 % higher, so the power required (D V) is 7.7 % higher,
-        and the 15 deg bank adds 1/cos^2(15) - 1 = 7 % induced drag: the
-        sea-level figure is an upper bound (2,520 plus 7 % modelling
-        tolerance = 2,700). The lower bound allows the climb-power average
-        (2,000) minus 40 % for model error (drag build-up, propeller).
+        Above: the published initial climb at sea level and 12,500 lb (2,520 ft/min,
+        aeropedia) is an upper bound (at 5,000 ft the flat-rated PT6A-41 gives the same
+        850 shp but the power required is higher, and the bank adds induced drag), plus
+        the model-form error of the climb rate. Below: about 2,000 ft/min to 5,000 ft at
+        climb power (SKYbrary) is a lower bound of full power, less the model-form error
+        and the bank's cost. Every figure and tolerance: ``published.py``.
         """
         r = results["N"]
         assert not r.lost
-        assert 1200.0 <= r.ps_ft_min <= 2700.0
+        low = CLIMB_TO_5000_FT_MIN * (1 - CLIMB_MODEL_FORM_ERROR) - BANK_PS_COST_FT_MIN
+        high = SEA_LEVEL_CLIMB_FT_MIN * (1 + CLIMB_MODEL_FORM_ERROR)
+        assert low <= r.ps_ft_min <= high
         assert r.bank_deg == pytest.approx(15.0, abs=1.0)
 
     def test_one_engine_out(self, results):
-        """State 1: Ps in [-300, 900] ft/min.
-
-        Published single-engine climb at sea level is about 740 ft/min
-        (unverified). At 5,000 ft the power required is 7.7 % higher (about
-        30 hp, i.e. -80 ft/min) and the bank and the rudder-held zero sideslip
-        add drag; the band is wide because the figure itself is unverified.
-        """
+        """State 1 against the single-engine climb at sea level (about 740 ft/min,
+        unverified: its uncertainty and the turn's cost at 5,000 ft in ``published.py``)."""
         r = results["1"]
         assert not r.lost
-        assert -300.0 <= r.ps_ft_min <= 900.0
+        tol = UNVERIFIED_FIGURE_TOLERANCE * ONE_ENGINE_CLIMB_FT_MIN
+        assert ONE_ENGINE_CLIMB_FT_MIN - tol - ONE_ENGINE_TURN_COST_FT_MIN <= r.ps_ft_min
+        assert r.ps_ft_min <= ONE_ENGINE_CLIMB_FT_MIN + tol
         assert r.ps_ft_min < results["N"].ps_ft_min - 1000.0
 
     def test_no_bank_control_is_lost_or_sinking(self, results):
@@ -300,10 +299,13 @@ class TestScenarioClock:
 
 
 class TestModel:
-    def test_evaluate_keys(self, cache_dir):
+    def test_evaluate_returns_the_scenario_values(self, cache_dir, reference_aircraft):
         m = model.evaluate([], source="reference", cache_dir=cache_dir)
-        assert set(m) == set(model.METRIC_NAMES)
-        assert m["lost"] in (0.0, 1.0)
+        r = sc.run_scenario(reference_aircraft, ())  # deterministic: test_deterministic
+        assert m == {"ps_ft_min": r.ps_ft_min, "bank_deg": r.bank_deg,
+                     "ps_raw_ft_min": r.ps_raw_ft_min, "bank_raw_deg": r.bank_raw_deg,
+                     "lost": 0.0}
+        assert tuple(m) == model.METRIC_NAMES
 
     def test_plugin_protocol(self, cache_dir):
         from markovsys.evaluation.plugins import check_model

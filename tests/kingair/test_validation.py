@@ -16,6 +16,7 @@ import pytest
 from behavior.kingair import model
 from behavior.kingair import validation as val
 from behavior.kingair.properties import PROPERTY_NAMES
+from published import CLIMB_MODEL_FORM_ERROR, SEA_LEVEL_CLIMB_FT_MIN
 
 VALIDATION_MD = Path(__file__).resolve().parents[2] / "behavior" / "kingair" / "VALIDATION.md"
 
@@ -39,7 +40,12 @@ def test_describe_design_has_the_required_columns():
 
 
 def test_static_rows_inside_their_bands(static_rows):
-    outside = [(r.quantity, r.ours, r.low, r.high) for r in static_rows if r.inside is False]
+    # the empty weight is left out: it is the published figure by construction (the one
+    # calibrated quantity; its raw build-up is compared in test_kingair_weights.py)
+    calibrated = [r for r in static_rows if r.note.startswith("by construction")]
+    assert [r.quantity for r in calibrated] == ["empty weight"]
+    outside = [(r.quantity, r.ours, r.low, r.high) for r in static_rows
+               if r.inside is False and r not in calibrated]
     assert not outside
 
 
@@ -61,7 +67,21 @@ def test_validation_file_has_the_loss_pattern():
     assert text.count("| baseline |") >= 1
 
 
-def test_two_engine_climb_at_5000_ft(tmp_path):
-    folder = model.build_aircraft(None, tmp_path)
-    rate = val._trimmed_climb_ft_min(folder, 5000.0, 145.0)
-    assert 1600.0 <= rate <= 2600.0
+@pytest.fixture(scope="module")
+def baseline_folder(tmp_path_factory):
+    return model.build_aircraft(None, tmp_path_factory.mktemp("validation"))
+
+
+def test_two_engine_climb_at_sea_level(baseline_folder):
+    # the published initial climb (aeropedia, 12,500 lb) against the best rate flown in
+    # JSBSim (wings level, full power), within the model-form error of excess power
+    rate, _ = val.best_climb(baseline_folder, 0.0)
+    assert abs(rate - SEA_LEVEL_CLIMB_FT_MIN) <= CLIMB_MODEL_FORM_ERROR * SEA_LEVEL_CLIMB_FT_MIN
+
+
+def test_two_engine_climb_at_5000_ft(baseline_folder):
+    # SKYbrary's "about 2,000 ft/min" is an average climb to 5,000 ft at climb power, the
+    # model flies full power (VALIDATION.md): above it, and not above the sea-level rate
+    rate = val._trimmed_climb_ft_min(baseline_folder, 5000.0, 145.0)
+    sea_level, _ = val.best_climb(baseline_folder, 0.0)
+    assert 2000.0 <= rate <= sea_level
