@@ -306,7 +306,10 @@ class TestStudyEndToEnd:
         assert r.runs.n_failed > 0
         assert r.state_classes["baseline"][2] == "unknown"
         assert any("failed to evaluate" in w for w in r.warnings)
-        assert r.unknown_probability["baseline"][1] > 0
+        # unknown: every state with b failed, i.e. P(b failed) of the repairable b at 1000 h
+        lam, mu = 5.0e-4, 0.01
+        assert r.unknown_probability["baseline"][1] == pytest.approx(
+            lam / (lam + mu) * (1 - math.exp(-(lam + mu) * 1000.0)), rel=1e-9)
         code = main(["study", str(spec), "--no-cache", "--executor", "serial", "--out",
                      str(root / "o"), "--strict", "-q"])
         assert code == 1
