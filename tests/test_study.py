@@ -7,8 +7,6 @@ import json
 import math
 import os
 import shutil
-import subprocess
-import tempfile
 import textwrap
 import time
 from pathlib import Path
@@ -23,6 +21,8 @@ from markovsys.cli import main
 from markovsys.errors import SpecError
 from markovsys.workflows.study import (DesignVariable, design_sensitivities, study, study_config,
                              study_designs)
+from browser import page_problems
+from needs import chromium
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -306,7 +306,10 @@ class TestStudyEndToEnd:
         assert r.runs.n_failed > 0
         assert r.state_classes["baseline"][2] == "unknown"
         assert any("failed to evaluate" in w for w in r.warnings)
-        assert r.unknown_probability["baseline"][1] > 0
+        # unknown: every state with b failed, i.e. P(b failed) of the repairable b at 1000 h
+        lam, mu = 5.0e-4, 0.01
+        assert r.unknown_probability["baseline"][1] == pytest.approx(
+            lam / (lam + mu) * (1 - math.exp(-(lam + mu) * 1000.0)), rel=1e-9)
         code = main(["study", str(spec), "--no-cache", "--executor", "serial", "--out",
                      str(root / "o"), "--strict", "-q"])
         assert code == 1
@@ -384,35 +387,13 @@ class TestReducedKingAir:
         assert (tmp_path / "out" / "series.png").stat().st_size > 1000
 
 
-def _chromium():
-    for name in ("/usr/bin/chromium", "/usr/bin/chromium-browser"):
-        if os.path.exists(name):
-            return name
-    return None
-
-
 class TestHtmlInBrowser:
-    @pytest.mark.skipif(_chromium() is None,
-                        reason="no /usr/bin/chromium: the headless-browser check of the HTML "
-                               "report cannot run (apt-get install chromium)")
-    def test_headless_screenshot(self, done, tmp_path):
-        from PIL import Image
-
+    def test_in_headless_chromium(self, done, tmp_path):
         page = done[0] / "out" / "report.html"
-        shot = tmp_path / "shot.png"
-        profile = tempfile.mkdtemp(prefix="chromium-")
-        try:
-            subprocess.run([_chromium(), "--headless", "--no-sandbox", "--disable-gpu",
-                            "--disable-background-networking", "--disable-component-update",
-                            "--disable-sync", "--no-first-run", f"--user-data-dir={profile}",
-                            f"--screenshot={shot}", "--window-size=1200,900",
-                            page.resolve().as_uri()],
-                           check=True, capture_output=True, timeout=60)
-        finally:
-            shutil.rmtree(profile, ignore_errors=True)
-        img = Image.open(shot).convert("RGB")
-        assert img.size == (1200, 900)
-        colours = img.getcolors(maxcolors=1 << 20)
-        assert colours is not None and len(colours) > 50  # text and plots, not a blank page
-        dark = sum(n for n, (r, g, b) in colours if r + g + b < 200)
-        assert dark > 2000  # rendered text
+        assert page.read_text().count("<img ") >= 3  # the plots the probe must see loaded
+        # every plot loaded, nothing off the page, no NaN in the text (tests/browser.py);
+        # y does not move G_nominal, so its EG/G_nominal ratio is inf, as documented
+        # (DesignSensitivity.expectation_ratio)
+        problems = page_problems(chromium(), page, 1200, tmp_path)
+        assert problems.count('text says inf in column "ratio": "inf"') == 2
+        assert [p for p in problems if not p.endswith('"ratio": "inf"')] == []
