@@ -254,13 +254,20 @@ class TestDerivatives:
         chain, sol = solved(text, seed)
         index = {m.key: i for i, m in enumerate(chain.spec.modes)}
         t = 1.7
-        derivs = [sol.derivatives(p) for p in sol.probabilities]
+        # every state of the small chains; of the 24-state cascade chain the first, the
+        # last and six drawn at random (each symbolic derivative costs about a second)
+        states = np.arange(chain.n_states)
+        if chain.n_states > 12:
+            rng = np.random.default_rng(seed)
+            states = np.unique(np.r_[0, chain.n_states - 1,
+                                     rng.choice(chain.n_states, 6, replace=False)])
+        derivs = [sol.derivatives(sol.probabilities[k]) for k in states]
         got = sol.evaluate([d[r.symbol] for r in sol.rates for d in derivs], t)
-        got = got.reshape(len(sol.rates), chain.n_states)
+        got = got.reshape(len(sol.rates), len(states))
         for rate, row in zip(sol.rates, got):
             want = frechet_sensitivity(chain, index[rate.mode],
                                        0 if rate.kind == "failure" else 1, t)
-            np.testing.assert_allclose(row, want, rtol=1e-10, atol=1e-14)
+            np.testing.assert_allclose(row, want[states], rtol=1e-10, atol=1e-14)
 
     def test_derivative_of_reliability(self):
         chain, sol = solved(CASCADE, 2)
