@@ -391,9 +391,9 @@ class TestHtmlInBrowser:
     def test_in_headless_chromium(self, done, tmp_path):
         page = done[0] / "out" / "report.html"
         assert page.read_text().count("<img ") >= 3  # the plots the probe must see loaded
-        # every plot loaded, nothing off the page, no NaN in the text (tests/browser.py);
-        # y does not move G_nominal, so its EG/G_nominal ratio is inf, as documented
-        # (DesignSensitivity.expectation_ratio)
+        # every plot loaded, nothing off the page, no NaN or inf in the text
+        # (tests/browser.py); y does not move G_nominal, so its EG/G_nominal ratio, inf
+        # (DesignSensitivity.expectation_ratio), reads "only in EG"
         problems = page_problems(chromium(), page, 1200, tmp_path)
-        assert problems.count('text says inf in column "ratio": "inf"') == 2
-        assert [p for p in problems if not p.endswith('"ratio": "inf"')] == []
+        assert problems == []
+        assert page.read_text().count("<td class=\"n\">only in EG</td>") == 2

@@ -122,6 +122,22 @@ def _change(v, noise: bool, digits: int) -> str:
     return NOISE_TEXT if noise else change_text(v, 0.0, digits)
 
 
+#: The ratio cell where the nominal metric does not change: the variable matters only in
+#: expectation (EG changes), or not at all (neither does).
+ONLY_IN_EG_TEXT, NEITHER_TEXT = "only in EG", "-"
+
+
+def _ratio(v: float, noise: bool) -> str:
+    """``|EG range| / |nominal range|`` in words where the nominal range is 0."""
+    if noise:
+        return NOISE_TEXT
+    if math.isinf(v):
+        return ONLY_IN_EG_TEXT
+    if math.isnan(v):
+        return NEITHER_TEXT
+    return change_text(v, 0.0, 3)
+
+
 # ------------------------------------------------------------------ JSON
 def _fields(obj) -> dict:
     """The fields of a result record that are not mappings, floats as JSON numbers."""
@@ -306,7 +322,7 @@ def _sensitivity_tables(result) -> list[Table]:
             row = [_period_cell(result, s.period), s.variable, _change(s.deg_dx, n, 4),
                    _change(s.deg_per_10pct, n, 4), _change(s.deg_range, n, 4),
                    _g(s.dgn_per_10pct, 4), _g(s.dgn_range, 4),
-                   _change(s.expectation_ratio, n, 3)]
+                   _ratio(s.expectation_ratio, n)]
             if cfg.loss_class:
                 row.append(change_text(s.dclass_range.get(cfg.loss_class), ACCURACY, 3))
             rows.append(row)
@@ -318,7 +334,8 @@ def _sensitivity_tables(result) -> list[Table]:
                          heads, rows,
                          "dEG/dx per unit of x (secant over low..high); per +10 %: dEG/dx x "
                          "0.1 |x_baseline|; ratio: |EG range| / |nominal range|, large where a "
-                         f"variable matters only in expectation; {noise_note}",
+                         f"variable matters only in expectation ('{ONLY_IN_EG_TEXT}' where the "
+                         f"nominal metric does not change at all); {noise_note}",
                          (0, *range(2, len(heads)))))
     if result.rate_sensitivities:
         rows = []
