@@ -199,9 +199,10 @@ def test_ctrl_c_exits_130_and_keeps_every_finished_result(tmp_path):
     assert proc.returncode == 130, err
     assert "interrupted" in err and "Traceback" not in err
     finished, kept = set(_labels(done)), cached(cache)
-    assert 4 <= len(kept) < 16 and set(kept.values()) == {"ok"}  # no interrupt stored as failure
-    # what the workers finished is in the cache, but for the (at most 2) results in flight
-    assert set(kept) <= finished and len(finished - set(kept)) <= 2
+    assert len(kept) < 16 and set(kept.values()) == {"ok"}  # no interrupt stored as failure
+    # what the workers finished is in the cache, but for the (at most 2, one per worker)
+    # results finished in a worker and not yet received when the interrupt came
+    assert set(kept) <= finished and len(finished) >= 4 and len(finished - set(kept)) <= 2
     assert not (tmp_path / "out" / "results.json").exists()
 
 
