@@ -320,6 +320,11 @@ def _run_add(p) -> None:
                         "(default: results/<spec name>)")
     p.add_argument("--times", type=float, nargs="+", metavar="T",
                    help="report times in the spec's time unit (default: mission.times)")
+    p.add_argument("--tolerance", type=float, metavar="EPS",
+                   help="evaluate states by decreasing probability until the unevaluated "
+                        "probability times each metric's declared range is at most EPS; "
+                        "results become bounds (default: evaluation.tolerance, else every "
+                        "state)")
     _evaluation_arguments(p)
 
 
@@ -328,7 +333,10 @@ def _run(args) -> int:
     from .workflows.run import default_out_dir, run
 
     spec = _load(args.spec)
-    result = run(spec, times=args.times, **_evaluation_options(args, spec, default_out_dir))
+    if args.tolerance is not None and not 0 <= args.tolerance < float("inf"):
+        raise MarkovsysError(f"--tolerance must be a finite number >= 0, got {args.tolerance!r}")
+    result = run(spec, times=args.times, tolerance=args.tolerance,
+                 **_evaluation_options(args, spec, default_out_dir))
     if not args.quiet:
         print(summary_text(result))
     return EXIT_FAILURE if args.strict and result.evaluation.n_failed else EXIT_OK

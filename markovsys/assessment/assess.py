@@ -45,7 +45,7 @@ import numpy as np
 
 from ..chain.generator import Chain
 from ..errors import MetricsError
-from ..evaluation.runner import EvaluationResult
+from ..evaluation.runner import UNEVALUATED, EvaluationResult
 from ..labels import TRUNCATED, UNKNOWN
 from ..solvers.numeric import IntervalAverages, Solution, interval_averages
 from .classify import class_names, classify
@@ -54,7 +54,8 @@ from .metrics import (class_probabilities, expected_availability, expected_perfo
                       unknown_probability)
 from .reliability import SteadyState, mean_time_to, steady_state_measures
 
-__all__ = ["IntervalResult", "Assessment", "classify_states", "mission_averages", "assess"]
+__all__ = ["IntervalResult", "Bound", "Bounds", "Assessment", "classify_states", "mission_averages",
+           "assess"]
 
 
 @dataclass(frozen=True)
@@ -74,6 +75,9 @@ class IntervalResult:
     unknown_probability : float
         Interval-averaged probability of states whose ``metric`` is unknown
         (failed evaluations and ``truncated``); they count as unavailable.
+    unevaluated_probability : float
+        Interval-averaged probability of the states a tolerance left
+        unevaluated (counted unavailable in ``availability``).
     """
 
     name: str
@@ -83,6 +87,56 @@ class IntervalResult:
     at_least: float
     availability: float
     unknown_probability: float
+    unevaluated_probability: float = 0.0
+
+
+@dataclass(frozen=True)
+class Bound:
+    """A measure bounded over the states a tolerance left unevaluated.
+
+    Attributes
+    ----------
+    lower, upper : ndarray (or float for EA)
+        What a full evaluation gives lies within: the evaluated states' part
+        plus the unevaluated probability times the metric's declared ``low``
+        (``high``); for a class probability or EA, plus 0 (the unevaluated
+        probability).
+    value : ndarray (or float)
+        The midpoint of ``[lower, upper]`` (its error is at most half the
+        width); the evaluated part alone where a bound is infinite.
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+    value: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Bounds:
+    """The bounds of a run with a tolerance (:func:`markovsys.evaluation.runner.evaluate_within`).
+
+    Attributes
+    ----------
+    tolerance : float
+    evaluated_states : int
+        States evaluated (or from the cache), ``truncated`` not counted.
+    unevaluated_probability : ndarray
+        At each time.
+    classes : mapping of str to Bound
+        The probability of every class (the reserved ones exact).
+    expected_performance : mapping of str to Bound
+    expected_availability : Bound or None
+    unbounded_metrics : tuple of str
+        Metrics without declared bounds: their EG bounds are infinite.
+    """
+
+    tolerance: float
+    evaluated_states: int
+    unevaluated_probability: np.ndarray
+    classes: Mapping[str, Bound]
+    expected_performance: Mapping[str, Bound]
+    expected_availability: Bound | None
+    unbounded_metrics: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -139,6 +193,7 @@ class Assessment:
     mean_time_to: Mapping[str, float | None] = field(default_factory=dict)
     steady_state: SteadyState | None = None
     importance: tuple[ImportanceMeasures, ...] = ()
+    bounds: Bounds | None = None
 
 
 def classify_states(spec, evaluation: EvaluationResult) -> tuple[tuple[str, ...], tuple[str, ...]]:
@@ -155,8 +210,8 @@ def classify_states(spec, evaluation: EvaluationResult) -> tuple[tuple[str, ...]
                            "system can be assessed only with every state evaluated")
     classes, notes = [], []
     for s in evaluation.states:
-        if s.status == TRUNCATED:
-            classes.append(TRUNCATED)
+        if s.status in (TRUNCATED, UNEVALUATED):
+            classes.append(s.status)
             notes.append("")
             continue
         name, why = classify(s.metrics if s.ok else None, spec.classes)
@@ -179,13 +234,17 @@ def _intervals(spec, evaluation, averages: IntervalAverages):
     avg = averages.probabilities
     gm = np.vstack([evaluation.performance(iv.metric) for iv in ivs])
     ea = expected_availability(avg, durations, gm, [iv.at_least for iv in ivs])
+    skipped = np.array([s.status == UNEVALUATED for s in evaluation.states], dtype=bool)
     out, t0 = [], 0.0
     for m, iv in enumerate(ivs):
         ok = np.zeros(gm.shape[1], dtype=bool)
         np.greater_equal(gm[m], iv.at_least, out=ok, where=~np.isnan(gm[m]))
+        unevaluated = {"unevaluated_probability": float(avg[m, skipped].sum())} if (
+            evaluation.tolerance is not None) else {}
         out.append(IntervalResult(iv.name or f"interval {m + 1}", t0, iv.duration, iv.metric,
                                   iv.at_least, float(avg[m, ok].sum()),
-                                  float(avg[m, np.isnan(gm[m])].sum())))
+                                  float(avg[m, np.isnan(gm[m]) & ~skipped].sum()),
+                                  **unevaluated))
         t0 += iv.duration
     return ea, tuple(out)
 
@@ -224,10 +283,14 @@ def assess(chain: Chain, solution: Solution, evaluation: EvaluationResult, *,
     spec = chain.spec
     state_classes, notes = classify_states(spec, evaluation)
     names = tuple(class_names(spec.classes))
+    if evaluation.tolerance is not None:
+        names = names[:-2] + (UNEVALUATED,) + names[-2:]
     p = solution.probabilities
     cp = class_probabilities(p, state_classes, names)
     eg, eg_unknown = {}, {}
-    for metric in (evaluation.metric_names if metrics is None else metrics):
+    if metrics is None:  # with a tolerance, every declared metric is bounded, evaluated or not
+        metrics = sorted(set(evaluation.metric_names) | set(evaluation.bounds))
+    for metric in metrics:
         g = evaluation.performance(metric)
         eg[metric] = expected_performance(p, g)
         eg_unknown[metric] = unknown_probability(p, g)
@@ -243,5 +306,40 @@ def assess(chain: Chain, solution: Solution, evaluation: EvaluationResult, *,
     loss = loss_class_of(spec)
     if importance and loss is not None:
         imp = importance_measures(chain, state_classes, loss, solution.times)
+    bounds = None if evaluation.tolerance is None else _bounds(evaluation, cp, eg, ea,
+                                                               intervals)
     return Assessment(tuple(solution.times), state_classes, notes, names, cp, cp[UNKNOWN],
-                      cp[TRUNCATED], eg, eg_unknown, ea, intervals, mtt, ss, imp)
+                      cp[TRUNCATED], eg, eg_unknown, ea, intervals, mtt, ss, imp, bounds)
+
+
+def _bound(part, left, low, high) -> Bound:
+    """``part + left * [low, high]``, with its midpoint (``part`` where a side is infinite)."""
+    with np.errstate(invalid="ignore"):
+        lower = part + np.where(left > 0, left * low, 0.0)
+        upper = part + np.where(left > 0, left * high, 0.0)
+    finite = np.isfinite(lower) & np.isfinite(upper)
+    value = np.where(finite, 0.5 * (np.where(finite, lower, 0.0) + np.where(finite, upper, 0.0)),
+                     part)
+    if np.ndim(part) == 0:
+        lower, upper, value = float(lower), float(upper), float(value)
+    return Bound(lower, upper, value)
+
+
+def _bounds(evaluation, cp, eg, ea, intervals) -> Bounds:
+    """What a full evaluation can give, from the evaluated part and the unevaluated
+    probability (:class:`Bounds`)."""
+    left = np.asarray(cp[UNEVALUATED], dtype=float)
+    exact = (UNEVALUATED, UNKNOWN, TRUNCATED)
+    classes = {k: _bound(v, 0.0 * left if k in exact else left, 0.0, 1.0)
+               for k, v in cp.items()}
+    perf = {m: _bound(v, left, *evaluation.bounds.get(m, (-np.inf, np.inf)))
+            for m, v in eg.items()}
+    avail = None
+    if ea is not None:
+        total = sum(iv.duration for iv in intervals)
+        missed = sum(iv.unevaluated_probability * iv.duration for iv in intervals) / total
+        avail = _bound(ea, missed, 0.0, 1.0)
+    n = sum(1 for s in evaluation.states if s.status not in (UNEVALUATED, TRUNCATED))
+    return Bounds(evaluation.tolerance, n, left, classes, perf, avail,
+                  tuple(m for m in eg if not np.isfinite(np.subtract(
+                      *evaluation.bounds.get(m, (-np.inf, np.inf))))))

@@ -53,7 +53,7 @@ import os
 import re
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -63,7 +63,7 @@ from ..errors import BehaviorError, EvaluationError, ModelSpecError
 from ..labels import TRUNCATED, format_failed, inoperative_key
 from .cache import CachedResult, ResultCache, job_key
 from .defaults import DEFAULT_TIMEOUT_S
-from .contract import check_contract, full_design, reacting_modes
+from .contract import check_contract, full_design, model_contract, reacting_modes
 from .executors import Executor, Task, make_executor
 from .fingerprint import model_fingerprint
 from .plugins import BehaviorModel, ModelRef, check_model, load_model, relevant_modes
@@ -71,9 +71,12 @@ from .progress import Progress
 from .record import Record
 
 __all__ = ["Job", "StateResult", "EvaluationResult", "plan_jobs", "evaluate",
+           "UNEVALUATED", "Selection", "metric_ranges", "select_jobs", "evaluate_within",
            "model_ref", "spec_model", "check_inputs", "needs_retry",
            "DEFAULT_TIMEOUT_S"]
 
+#: Status (and class) of a state left out by a tolerance (:func:`evaluate_within`).
+UNEVALUATED = "unevaluated"
 
 
 @dataclass(frozen=True)
@@ -155,6 +158,15 @@ class EvaluationResult:
         The design variables evaluated (with the model's declared defaults).
     n_states : int or None
         States of the chain (``None``: as many as ``states`` holds).
+    tolerance : float or None
+        The tolerance of :func:`evaluate_within` (``None``: every state evaluated);
+        the states it left out have status :data:`UNEVALUATED`.
+    ranges : mapping of str to float or None
+        With a tolerance: the declared range ``high - low`` of each metric
+        (``None`` where the model declares no bounds).
+    bounds : mapping of str to (float, float)
+        With a tolerance: the declared ``(low, high)`` of each metric, ``-inf`` /
+        ``inf`` where not declared.
     """
 
     model: str
@@ -169,6 +181,20 @@ class EvaluationResult:
     cache_path: str | None = None
     design: Mapping[str, Any] = field(default_factory=dict)
     n_states: int | None = None
+    tolerance: float | None = None
+    ranges: Mapping[str, float | None] = field(default_factory=dict)
+    bounds: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+
+    @property
+    def n_unevaluated(self) -> int:
+        """States left out by the tolerance."""
+        return sum(1 for s in self.states if s.status == UNEVALUATED)
+
+    @property
+    def unbounded_metrics(self) -> tuple[str, ...]:
+        """With a tolerance: the metrics whose range the model does not declare, which
+        stop on the unevaluated probability alone."""
+        return tuple(m for m, r in self.ranges.items() if r is None)
 
     @property
     def complete(self) -> bool:
@@ -671,8 +697,10 @@ def _cached_or_run(unique: Mapping[str, Job], cache, timeout_s, retry_failed, ru
 
 
 def _result(chain, m, jobs, results, elapsed, described, cache_path, design,
-            truncated=True) -> EvaluationResult:
-    states = []
+            truncated=True, skipped=()) -> EvaluationResult:
+    states = [StateResult(UNEVALUATED, {}, message="not evaluated: below the tolerance",
+                          index=i, label=chain.labels[i], job=job.key)
+              for job in skipped for i in job.states]
     for job in jobs:
         res, cached = results[job.key]
         for i in job.states:
@@ -689,3 +717,152 @@ def _result(chain, m, jobs, results, elapsed, described, cache_path, design,
     return EvaluationResult(m.name, m.version, tuple(states), tuple(jobs),
                             len(jobs) - n_evaluated, n_evaluated, n_failed, elapsed, described,
                             cache_path, dict(design), chain.n_states)
+
+
+# ------------------------------------------------------------------ tolerance
+@dataclass(frozen=True)
+class Selection:
+    """The jobs a tolerance keeps (:func:`select_jobs`).
+
+    Attributes
+    ----------
+    evaluate : tuple of Job
+        In decreasing order of their largest state probability.
+    skip : tuple of Job
+        The rest: their states are :data:`UNEVALUATED`.
+    unevaluated_probability : ndarray
+        Per row of the weights (mission times, then interval averages), the
+        probability of the skipped states.
+    scale : float
+        What the unevaluated probability is multiplied by before it is held to
+        the tolerance: the largest declared metric range, and at least 1 (class
+        probabilities and EA stop on the probability itself).
+    """
+
+    evaluate: tuple[Job, ...]
+    skip: tuple[Job, ...]
+    unevaluated_probability: np.ndarray
+    scale: float
+
+
+def metric_ranges(model, options: Mapping[str, Any] | None = None
+                  ) -> tuple[dict[str, tuple[float, float]], dict[str, float | None]]:
+    """The declared ``(low, high)`` of each metric of the model's contract
+    (:class:`~markovsys.evaluation.contract.ModelMetric`) and its range ``high - low``
+    (``None`` where a bound is not declared).
+
+    Examples
+    --------
+    >>> from markovsys.evaluation.contract import ModelMetric
+    >>> m = type("M", (), {"metrics": {"g": ModelMetric(low=0.0, high=5.0),
+    ...                                "h": ModelMetric(low=0.0)}})()
+    >>> metric_ranges(m)
+    ({'g': (0.0, 5.0), 'h': (0.0, inf)}, {'g': 5.0, 'h': None})
+    """
+    metrics = model_contract(model, options).metrics or {}
+    bounds, ranges = {}, {}
+    for name, mm in metrics.items():
+        low = -np.inf if mm.low is None else float(mm.low)
+        high = np.inf if mm.high is None else float(mm.high)
+        bounds[name] = (low, high)
+        ranges[name] = high - low if np.isfinite(high - low) else None
+    return bounds, ranges
+
+
+def select_jobs(jobs: Sequence[Job], weights, tolerance: float,
+                ranges: Mapping[str, float | None] | None = None) -> Selection:
+    """The fewest jobs, by decreasing probability, that leave at most ``tolerance``.
+
+    A job's order is the largest probability of its states over the rows of
+    ``weights`` (the mission times and, for EA, the interval averages). Jobs
+    are kept until, on every row, the probability of the states left out,
+    times ``max(1, largest finite range)``, is at most ``tolerance``. The rule
+    depends only on probabilities and declared ranges, not on results: the
+    whole selection is known before any run, and it runs as one batch that
+    keeps every worker busy.
+
+    Parameters
+    ----------
+    jobs : sequence of Job
+    weights : array, shape (n_rows, n_states)
+    tolerance : float
+        ``>= 0``.
+    ranges : mapping of str to float or None, optional
+        Declared metric ranges (:func:`metric_ranges`); ``None`` entries (no
+        bounds) stop on the probability alone.
+
+    Returns
+    -------
+    Selection
+
+    Examples
+    --------
+    >>> jobs = [Job(k, {}, (i,)) for i, k in enumerate("abc")]
+    >>> sel = select_jobs(jobs, [[0.9, 0.099, 0.001]], 0.01)
+    >>> [j.key for j in sel.evaluate], sel.unevaluated_probability
+    (['a', 'b'], array([0.001]))
+    """
+    if not tolerance >= 0:
+        raise EvaluationError(f"the tolerance must be >= 0, got {tolerance!r}")
+    w = np.atleast_2d(np.asarray(weights, dtype=float))
+    mass = np.array([w[:, list(j.states)].sum(axis=1) for j in jobs]).reshape(len(jobs), -1)
+    peak = np.array([w[:, list(j.states)].max() for j in jobs])
+    order = np.argsort(-peak, kind="stable")
+    # left[n]: the mass of the jobs after the first n, per row (summed from the small end)
+    left = np.zeros((len(jobs) + 1, w.shape[0]))
+    left[:-1] = np.cumsum(mass[order][::-1], axis=0)[::-1]
+    scale = max([1.0] + [r for r in (ranges or {}).values() if r is not None])
+    n = int(np.argmax(left.max(axis=1) * scale <= tolerance))  # left[-1] = 0 always holds
+    return Selection(tuple(jobs[k] for k in order[:n]), tuple(jobs[k] for k in order[n:]),
+                     left[n], scale)
+
+
+def evaluate_within(chain: Chain, weights, tolerance: float, model=None, *,
+                    design: Mapping[str, Any] | None = None,
+                    options: Mapping[str, Any] | None = None, **run_options
+                    ) -> EvaluationResult:
+    """Evaluate the most probable states of ``chain``, leaving at most ``tolerance``.
+
+    :func:`evaluate` of the jobs :func:`select_jobs` keeps, with the model's
+    declared metric ranges (:func:`metric_ranges`); every other state has
+    status :data:`UNEVALUATED`. A metric without declared bounds stops on the
+    unevaluated probability alone (``EvaluationResult.unbounded_metrics``).
+    The cache keys each job alone, so a tighter tolerance later runs only the
+    jobs it adds.
+
+    Parameters
+    ----------
+    chain : Chain
+    weights : array, shape (n_rows, n_states)
+        The state probabilities at the mission times and, for EA, the interval
+        averages.
+    tolerance : float
+    model, design, options
+        As for :func:`evaluate`.
+    **run_options
+        ``executor``, ``workers``, ``scheduler``, ``cache``, ``timeout_s``,
+        ``retry_failed``, ``progress``, ``stderr``, ``label`` of :func:`evaluate`.
+
+    Returns
+    -------
+    EvaluationResult
+        Every state, with ``tolerance``, ``bounds`` and ``ranges`` set.
+    """
+    timeout_s = _timeout(chain.spec, run_options.pop("timeout_s", None))
+    cache = run_options.pop("cache", None)
+    retry_failed = run_options.pop("retry_failed", False)
+    m, ref, options, (wanted,) = _checked_inputs(chain, model, options, [design])
+    code = model_fingerprint(m, ref.name)
+    bounds, ranges = metric_ranges(m, options)
+    sel = select_jobs(plan_jobs(chain, m, options, wanted, None, code), weights, tolerance,
+                      ranges)
+    start = time.monotonic()
+    results, described, cache_path = _cached_or_run(
+        {j.key: j for j in sel.evaluate}, cache, timeout_s, retry_failed,
+        lambda todo, db: _run_jobs(m, ref, todo, db, run_options.get("executor", "processes"),
+                                   run_options.get("workers"), run_options.get("scheduler"),
+                                   timeout_s, run_options.get("progress"),
+                                   run_options.get("stderr"), run_options.get("label")))
+    out = _result(chain, m, list(sel.evaluate), results, time.monotonic() - start, described,
+                  cache_path, wanted, skipped=sel.skip)
+    return replace(out, tolerance=float(tolerance), bounds=bounds, ranges=ranges)

@@ -40,6 +40,7 @@ import os
 import numpy as np
 
 from ..assessment.accuracy import ACCURACY
+from ..evaluation.runner import UNEVALUATED
 from ..labels import TRUNCATED, UNKNOWN, failed_terms
 from .formatting import (Table, document_head, duration_text, figure, html_image, html_page,
                          html_section, json_number, main_metric, markdown_page,
@@ -49,7 +50,7 @@ from .formatting import (Table, document_head, duration_text, figure, html_image
 
 __all__ = ["to_dict", "write_report", "summary_text", "markdown", "html_report",
            "plot_class_probabilities", "plot_reliability", "plot_state_metric", "closed_form",
-           "reliability_tables", "importance_table", "rates_table", "prism_files"]
+           "reliability_tables", "importance_table", "bounds_table", "rates_table", "prism_files"]
 
 #: States listed in the printed summary (the most probable ones beyond this).
 SUMMARY_MAX_STATES = 40
@@ -121,7 +122,7 @@ def to_dict(result) -> dict:
                          k: [json_number(x) for x in v] for k, v in sr.series.items()},
                      **({"note": sr.note} if sr.note else {})})
     behavior = result.spec.behavior
-    return {
+    return _with_bounds({
         **document_head(result.spec),
         "model": {"name": ev.model, "version": ev.version,
                   "design": dict(behavior.design), "options": dict(behavior.options)},
@@ -154,7 +155,34 @@ def to_dict(result) -> dict:
                         "criticality": json_number(r.criticality)} for r in result.importance],
         "states": states,
         "jobs": jobs,
-    }
+    }, result)
+
+
+def _bound_dict(b) -> dict:
+    """``{"value", "lower", "upper"}`` of a :class:`~markovsys.assessment.assess.Bound`."""
+    def form(v):
+        return json_number(v) if np.ndim(v) == 0 else [json_number(x) for x in v]
+    return {"value": form(b.value), "lower": form(b.lower), "upper": form(b.upper)}
+
+
+def _with_bounds(doc: dict, result) -> dict:
+    """``doc`` (the JSON of a run) with the intervals of a run with a tolerance: every
+    class probability, EG and EA as ``{"value", "lower", "upper"}``, and the counts."""
+    b = result.bounds
+    if b is None:
+        return doc
+    doc["classes"] = {k: _bound_dict(v) for k, v in b.classes.items()}
+    for m, v in b.expected_performance.items():
+        doc["expected_performance"][m].update(_bound_dict(v))
+    if b.expected_availability is not None:
+        doc["expected_availability"].update(_bound_dict(b.expected_availability))
+        for iv, d in zip(result.intervals, doc["expected_availability"]["intervals"]):
+            d["unevaluated_probability"] = iv.unevaluated_probability
+    doc["tolerance"] = b.tolerance
+    doc["evaluated_states"] = b.evaluated_states
+    doc["unevaluated_probability"] = [json_number(x) for x in b.unevaluated_probability]
+    doc["unbounded_metrics"] = list(b.unbounded_metrics)
+    return doc
 
 
 def _steady_dict(ss) -> dict | None:
@@ -199,7 +227,8 @@ def _tables(result, limit) -> list[Table]:
     rows = [[name] + [_p(v) for v in result.class_probabilities[name]]
             for name in result.class_names]
     out.append(Table("Class probabilities", ["class"] + times, rows,
-                     "unknown: evaluation failed; truncated: beyond state_space.max_events",
+                     "unknown: evaluation failed; truncated: beyond state_space.max_events"
+                     + ("; unevaluated: left out by the tolerance" if result.bounds else ""),
                      range(1, 1 + nt)))
     if result.expected_performance:
         left = result.performance_unknown_probability
@@ -211,7 +240,8 @@ def _tables(result, limit) -> list[Table]:
             if not same:
                 rows.append([f"  p left out of {m}"] + [_p(x) for x in left[m]])
         if same:
-            rows.append(["p left out (unknown, truncated)"] + [_p(x) for x in first])
+            rows.append([("p left out (unknown, truncated, unevaluated)" if result.bounds else
+                          "p left out (unknown, truncated)")] + [_p(x) for x in first])
         out.append(Table("Expected performance EG (eq. 2)", ["metric"] + times, rows,
                          "EG sums over the states whose metric is known; the probability of "
                          "the others is the 'p left out' row", range(1, 1 + nt)))
@@ -223,6 +253,9 @@ def _tables(result, limit) -> list[Table]:
                          f"{near_one_text(ea, 1.0 - ea, decimals=9)}",
                          ["interval", "start", "duration", "metric", "W", "A(W)", "unknown p"],
                          rows, "", (1, 2, 5, 6)))
+    bounds = bounds_table(result)
+    if bounds is not None:
+        out.append(bounds)
     out += reliability_tables(result)
     imp = importance_table(result)
     if imp is not None:
@@ -370,6 +403,50 @@ def importance_table(result) -> Table | None:
                  _IMPORTANCE_NOTE, (2, 3, 4, 5, 6, 7))
 
 
+def _interval_text(lower, upper, fmt=_g) -> str:
+    return f"[{fmt(lower)}, {fmt(upper)}]"
+
+
+def bounds_table(result) -> Table | None:
+    """The bounds of a run with a tolerance: every class probability, EG and EA as
+    ``[lower, upper]`` at each time; ``None`` without a tolerance."""
+    b = result.bounds
+    if b is None:
+        return None
+    times = [_tlabel(result, t) for t in result.times]
+    rows = [[f"P({k})"] + [_interval_text(lo, hi, _p) for lo, hi in zip(v.lower, v.upper)]
+            for k, v in b.classes.items() if k not in (UNEVALUATED, UNKNOWN, TRUNCATED)]
+    rows += [[f"EG {m}"] + [_interval_text(lo, hi) for lo, hi in zip(v.lower, v.upper)]
+             for m, v in b.expected_performance.items()]
+    if b.expected_availability is not None:
+        ea = b.expected_availability
+        rows.append(["EA"] + [_interval_text(ea.lower, ea.upper, _p)] * len(times))
+    rows.append(["p unevaluated"] + [_p(x) for x in b.unevaluated_probability])
+    return Table(f"Bounds over the unevaluated states (tolerance {b.tolerance:g})",
+                 ["measure"] + times, rows,
+                 "a full evaluation lies within [lower, upper]: the evaluated states' part plus "
+                 "the unevaluated probability times the metric's declared low and high (0 and 1 "
+                 "for a probability); results.json's value is the midpoint",
+                 range(1, 1 + len(times)))
+
+
+def _bounds_lines(result) -> list[str]:
+    """The header lines of a run with a tolerance."""
+    b = result.bounds
+    if b is None:
+        return []
+    left = ", ".join(f"{_p(v)} at {_tlabel(result, t)}"
+                     for t, v in zip(result.times, b.unevaluated_probability))
+    n = b.evaluated_states + result.evaluation.n_unevaluated
+    lines = [f"tolerance {b.tolerance:g}: {b.evaluated_states} of {n} states evaluated, in "
+             f"decreasing order of probability; unevaluated probability {left}"]
+    if b.unbounded_metrics:
+        lines.append(f"WARNING: the model declares no bounds for {', '.join(b.unbounded_metrics)}:"
+                     " the tolerance stopped on the probability alone and their EG bounds are "
+                     "infinite")
+    return lines
+
+
 def _header_lines(result) -> list[str]:
     ev, ch = result.evaluation, result.chain
     lines = [
@@ -382,7 +459,7 @@ def _header_lines(result) -> list[str]:
         f"{ev.n_failed} failed; {ev.elapsed_s:.2f} s",
         f"accuracy: {ACCURACY:.0e} on a probability or a change of one (the solvers'); a "
         "measure computed from numbers below it is shown as '< noise'",
-    ]
+    ] + _bounds_lines(result)
     if ev.n_failed:
         unk = ", ".join(f"{_p(v)} at {_tlabel(result, t)}"
                         for t, v in zip(result.times, result.unknown_probability))

@@ -46,6 +46,7 @@ __all__ = [
     "Mode",
     "Component",
     "Cascade",
+    "EvaluationOptions",
     "CascadeTarget",
     "StateSpaceOptions",
     "Interval",
@@ -202,6 +203,22 @@ class StateSpaceOptions:
 
 
 @dataclass(frozen=True)
+class EvaluationOptions:
+    """How many states the behavioural model evaluates (the ``evaluation:`` section).
+
+    Attributes
+    ----------
+    tolerance : float or None
+        Evaluate states in decreasing order of probability until the
+        unevaluated probability, times each metric's declared range, is at most
+        this (:func:`markovsys.evaluation.runner.select_jobs`); ``None``
+        evaluates every state.
+    """
+
+    tolerance: float | None = None
+
+
+@dataclass(frozen=True)
 class Interval:
     """One interval of the mission for expected availability (eq. 1 of [Agte2010]_).
 
@@ -253,6 +270,7 @@ class Spec:
     components : tuple of Component
     cascades : tuple of Cascade
     state_space : StateSpaceOptions
+    evaluation : EvaluationOptions
     mission : Mission
     behavior : BehaviorSpec or None
     classes : tuple of ClassSpec
@@ -268,6 +286,7 @@ class Spec:
     cascades: tuple[Cascade, ...] = ()
     state_space: StateSpaceOptions = StateSpaceOptions()
     mission: Mission = Mission()
+    evaluation: EvaluationOptions = EvaluationOptions()
     behavior: BehaviorSpec | None = None
     classes: tuple[ClassSpec, ...] = ()
     study: StudyConfig | None = None
@@ -718,6 +737,7 @@ def spec_from_mapping(data: Any, source: str = "<mapping>", _marks=None) -> Spec
         cascades=_cascades(data.get("cascades") or [], components, fail),
         state_space=_state_space(data.get("state_space") or {}),
         mission=_mission(data.get("mission") or {}, fail),
+        evaluation=_evaluation(data.get("evaluation") or {}, fail),
         behavior=behavior,
         classes=_classes(data.get("classes") or [], behavior, fail),
         description=data.get("description", ""),
@@ -909,6 +929,13 @@ def _state_space(ss) -> StateSpaceOptions:
         order=ss.get("order", "aggregated"),
         max_states=int(ss.get("max_states", StateSpaceOptions.max_states)),
     )
+
+
+def _evaluation(ev, fail) -> EvaluationOptions:
+    tolerance = ev.get("tolerance")
+    if tolerance is not None and not math.isfinite(tolerance):
+        fail("evaluation.tolerance", f"must be a finite number >= 0, got {tolerance!r}")
+    return EvaluationOptions(None if tolerance is None else float(tolerance))
 
 
 def _mission(ms, fail) -> Mission:

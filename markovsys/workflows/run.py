@@ -40,23 +40,26 @@ References
 
 from __future__ import annotations
 
+import math
 import os
 import time
+import warnings
 from dataclasses import dataclass, field, replace
 from typing import Mapping, Sequence
 
+import numpy as np
 
-from ..assessment.assess import Assessment, IntervalResult, assess
+from ..assessment.assess import Assessment, IntervalResult, assess, mission_averages
 from ..assessment.classify import check_metrics
 from ..assessment.curves import ClassCurves, ClosedForm, class_curves, closed_form_of
 from ..chain.generator import Chain, build_chain
 from ..errors import MarkovsysError, SpecError
 from ..evaluation.cache import default_cache_path
-from ..evaluation.runner import EvaluationResult, evaluate, spec_model
+from ..evaluation.runner import EvaluationResult, evaluate, evaluate_within, spec_model
 from ..solvers.numeric import Solution, solve
 from ..spec.load import Spec, load_spec
 
-__all__ = ["IntervalResult", "RunResult", "run", "default_cache_path", "default_out_dir",
+__all__ = ["IntervalResult", "RunResult", "UnboundedMetricWarning", "run", "default_cache_path", "default_out_dir",
            "open_log"]
 
 
@@ -146,11 +149,35 @@ def _checked_spec(spec_or_path, times):
     return spec, times
 
 
+def _checked_tolerance(tolerance) -> float:
+    """``tolerance`` as a float; a MarkovsysError unless finite and >= 0."""
+    try:
+        value = float(tolerance)
+    except (TypeError, ValueError):
+        value = float("nan")
+    if not (math.isfinite(value) and value >= 0):
+        raise MarkovsysError(f"the tolerance must be a finite number >= 0, got {tolerance!r}")
+    return value
+
+
+def _warn_unbounded(ev: EvaluationResult) -> None:
+    """Warn that the metrics without declared bounds stop on the probability alone."""
+    if ev.unbounded_metrics:
+        warnings.warn(f"model {ev.model!r} declares no bounds (low and high) for the metric(s) "
+                      f"{', '.join(ev.unbounded_metrics)}: the tolerance stops on the "
+                      "unevaluated probability alone, and their EG bounds are infinite",
+                      UnboundedMetricWarning, stacklevel=3)
+
+
+class UnboundedMetricWarning(UserWarning):
+    """A tolerance met a metric whose range the model does not declare."""
+
+
 def run(spec_or_path: Spec | str | os.PathLike, *, out: str | os.PathLike | None = None,
         executor="processes", workers: int | None = None, scheduler: str | None = None,
         cache=None, timeout_s: float | None = None, retry_failed: bool = False,
         times: Sequence[float] | None = None, progress: bool | None = None,
-        details: bool | None = None) -> RunResult:
+        details: bool | None = None, tolerance: float | None = None) -> RunResult:
     """Build, solve, evaluate and assess one spec; write its report to ``out``.
 
     ``run`` is :func:`~markovsys.solve` + :func:`~markovsys.evaluate` +
@@ -184,6 +211,15 @@ def run(spec_or_path: Spec | str | os.PathLike, *, out: str | os.PathLike | None
         Also compute what the report draws: class probabilities, first-passage
         probabilities and unavailability on a time grid and, for small chains,
         the closed form (default: when ``out`` is given).
+    tolerance : float, optional
+        Evaluate the states in decreasing order of their largest probability
+        over the mission times and interval averages, and stop once the
+        unevaluated probability, times the declared range of every metric (at
+        least 1: class probabilities and EA stop on the probability itself), is
+        at most ``tolerance`` (:func:`~markovsys.evaluation.runner.evaluate_within`);
+        the result's ``bounds`` then hold every EG, class probability and EA
+        as an interval. Default ``evaluation.tolerance`` of the spec; ``None``
+        evaluates every state.
 
     Returns
     -------
@@ -203,16 +239,25 @@ def run(spec_or_path: Spec | str | os.PathLike, *, out: str | os.PathLike | None
     spec_model(spec)  # fail early, before solving, if the model cannot be loaded
     chain = build_chain(spec)
     solution = solve(chain, times)
+    averages = mission_averages(chain)
+    tolerance = spec.evaluation.tolerance if tolerance is None else _checked_tolerance(tolerance)
     log = open_log(out)
     try:
-        ev = evaluate(chain, executor=executor, workers=workers, scheduler=scheduler,
-                      cache=cache, timeout_s=timeout_s, retry_failed=retry_failed,
-                      progress=progress, stderr=log)
+        options = dict(executor=executor, workers=workers, scheduler=scheduler, cache=cache,
+                       timeout_s=timeout_s, retry_failed=retry_failed, progress=progress,
+                       stderr=log)
+        if tolerance is None:
+            ev = evaluate(chain, **options)
+        else:
+            weights = solution.probabilities if averages is None else np.vstack(
+                [solution.probabilities, averages.probabilities])
+            ev = evaluate_within(chain, weights, tolerance, **options)
+            _warn_unbounded(ev)
     finally:
         if log is not None:
             log.close()
     check_metrics(spec, set(ev.metric_names), ev.model)
-    a = assess(chain, solution, ev, reliability=True, importance=True)
+    a = assess(chain, solution, ev, averages=averages, reliability=True, importance=True)
     result = RunResult(spec, chain, solution, ev, a)
     if out is not None if details is None else details:
         ordered = [c.name for c in spec.classes]

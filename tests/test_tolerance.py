@@ -1,0 +1,201 @@
+"""``run --tolerance``: probability-ordered evaluation with bounds (issue 15, item 1).
+
+The reference is always the full evaluation of the same spec: the bounds of a
+run with a tolerance must contain it, and the stopping rule is re-derived here
+from the state probabilities, not from the selection's own numbers.
+"""
+
+import json
+import pathlib
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import markovsys as ms
+from markovsys.assessment.assess import assess
+from markovsys.cli import main
+from markovsys.evaluation.executors import SerialExecutor
+from markovsys.evaluation.runner import UNEVALUATED, evaluate, evaluate_within
+from markovsys.reports.run_report import markdown, to_dict
+from markovsys.workflows.run import UnboundedMetricWarning, run
+from specgen import spec_mappings
+
+MODELS = pathlib.Path(__file__).parent / "models"
+CLASSES = [{"name": "loss", "when": {"metric": "flow", "below": 8}},
+           {"name": "degraded", "when": {"metric": "g", "below": 50}}, {"name": "ok"}]
+
+
+@pytest.fixture(scope="module", autouse=True)
+def models_on_path():
+    with pytest.MonkeyPatch.context() as mp:
+        mp.syspath_prepend(str(MODELS))
+        yield
+
+
+@pytest.fixture(scope="module")
+def serial():
+    with SerialExecutor() as ex:
+        yield ex
+
+
+def _within(value, lower, upper):
+    slack = 1e-12 * (1.0 + np.abs(value))
+    return bool(np.all(lower - slack <= value) and np.all(value <= upper + slack))
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=list(HealthCheck))
+@given(data=spec_mappings(max_components=3, cascades=True),
+       tolerance=st.sampled_from([0.0, 1e-6, 1e-3, 0.05, 1.0, 50.0]),
+       times=st.sampled_from([[0.1], [0.5, 3.0]]))
+def test_the_bounds_contain_the_full_evaluation(data, tolerance, times, serial):
+    data.update(mission={"times": times, "intervals": [
+        {"duration": 1.0, "metric": "flow", "at_least": 9}, {"duration": 2.0, "metric": "g",
+                                                            "at_least": 40}]},
+                behavior={"model": "bounded:Bounded"}, classes=CLASSES)
+    spec = ms.spec_from_mapping(data)
+    chain = ms.build_chain(spec)
+    sol = ms.solve(chain, times)
+    averages = ms.interval_averages(chain, [1.0, 2.0])
+    weights = np.vstack([sol.probabilities, averages.probabilities])
+    full = assess(chain, sol, evaluate(chain, executor=serial, progress=False))
+    ev = evaluate_within(chain, weights, tolerance, executor=serial, progress=False)
+    part = assess(chain, sol, ev)
+    b = part.bounds
+    for name in full.class_names:
+        assert _within(full.class_probabilities[name], b.classes[name].lower,
+                       b.classes[name].upper), name
+    for m in ("g", "flow"):
+        bound = b.expected_performance[m]
+        assert _within(full.expected_performance[m], bound.lower, bound.upper), m
+        assert _within(bound.value, bound.lower, bound.upper)
+    ea = b.expected_availability
+    assert _within(full.expected_availability, ea.lower, ea.upper)
+    # the stopping rule, from the probabilities: what is left, times the largest range (100)
+    skipped = np.array([s.status == UNEVALUATED for s in ev.states])
+    assert np.all(weights[:, skipped].sum(axis=1) * 100.0 <= tolerance * (1 + 1e-9))
+    assert np.allclose(b.unevaluated_probability, sol.probabilities[:, skipped].sum(axis=1),
+                       rtol=1e-12, atol=0)
+    # ... and by decreasing probability: nothing skipped is above anything evaluated
+    peak = weights.max(axis=0)
+    done = np.array([s.ok for s in ev.states])
+    if skipped.any() and done.any():
+        job_peak = {}
+        for s in ev.states:
+            if s.job is not None:
+                job_peak[s.job] = max(job_peak.get(s.job, 0.0), peak[s.index])
+        evaluated = {s.job for s in ev.states if s.ok}
+        assert max(job_peak[j] for j in set(job_peak) - evaluated) <= min(
+            job_peak[j] for j in evaluated)
+        # and no shorter prefix would do: the last job evaluated was needed
+        last = min(evaluated, key=lambda j: job_peak[j])
+        with_last = skipped | np.array([s.job == last for s in ev.states])
+        assert weights[:, with_last].sum(axis=1).max() * 100.0 > tolerance
+
+
+def _spec(n_modes, max_events, tolerance=None, log=None):
+    """``n_modes`` one-mode components (rates 1e-5 to 7e-5 per hour), a 10 h mission."""
+    comps = [{"name": f"c{i}", "modes": [{"name": "failed", "rate": 1e-5 * (1 + i % 7)}]}
+             for i in range(n_modes)]
+    data = {"markovsys": 1, "name": f"modes{n_modes}", "components": comps,
+            "state_space": {"max_events": max_events}, "mission": {"times": [10.0]},
+            "behavior": {"model": "bounded:Bounded", "options": {"log": str(log)} if log else {}},
+            "classes": CLASSES}
+    if tolerance is not None:
+        data["evaluation"] = {"tolerance": tolerance}
+    return ms.spec_from_mapping(data)
+
+
+def _assessed(chain, sol, tolerance, cache, serial):
+    ev = evaluate_within(chain, sol.probabilities, tolerance, executor=serial, cache=cache,
+                         progress=False)
+    return ev, assess(chain, sol, ev)
+
+
+def test_thirty_modes_run_a_small_fraction(tmp_path, serial, capsys):
+    log, cache = tmp_path / "calls.log", tmp_path / "cache.sqlite"
+    chain = ms.build_chain(_spec(30, 3, log=log))
+    sol = ms.solve(chain, [10.0])
+    n = chain.n_states - 1
+    ev, a = _assessed(chain, sol, 1e-6 * 100.0, cache, serial)  # 1e-6 x the range of g
+    calls = len(log.read_text().splitlines())
+    assert n == 4526 and calls == ev.n_evaluated == a.bounds.evaluated_states
+    assert calls < 0.1 * n
+    left = a.bounds.unevaluated_probability
+    assert np.all(left * 100.0 <= 1e-4) and np.all(left > 0)
+    g = a.bounds.expected_performance["g"]
+    with capsys.disabled():
+        print(f"\n30 modes, max_events 3: {calls} runs of {n} states at EPS = 1e-6 x range "
+              f"({calls / n:.1%}); unevaluated p {left[0]:.2e}; EG g in "
+              f"[{g.lower[0]:.7f}, {g.upper[0]:.7f}]")
+    # a tighter tolerance runs only the states it adds, the others come from the cache
+    ev2, a2 = _assessed(chain, sol, 3e-7 * 100.0, cache, serial)
+    again = len(log.read_text().splitlines()) - calls
+    assert ev2.n_cached == calls
+    assert again == ev2.n_evaluated == a2.bounds.evaluated_states - calls > 0
+    g2 = a2.bounds.expected_performance["g"]
+    assert g.lower[0] - 1e-12 <= g2.lower[0] <= g2.upper[0] <= g.upper[0] + 1e-12
+
+
+def test_results_json_and_report(tmp_path, serial):
+    res = run(_spec(8, 2, tolerance=1e-3), executor=serial, cache=None, progress=False)
+    doc, report = to_dict(res), markdown(res)
+    assert doc["tolerance"] == 1e-3 and doc["evaluated_states"] == res.bounds.evaluated_states
+    assert 0 < res.bounds.evaluated_states < 36
+    assert doc["unevaluated_probability"] == pytest.approx(list(res.bounds.unevaluated_probability))
+    for v in [*doc["classes"].values(), *doc["expected_performance"].values()]:
+        assert set(v) >= {"value", "lower", "upper"}
+        assert np.all(np.array(v["lower"]) <= np.array(v["upper"]))
+    loss = doc["classes"]["loss"]
+    assert loss["upper"][0] == pytest.approx(loss["lower"][0] + doc["unevaluated_probability"][0],
+                                             rel=1e-12)
+    classes = {s["class"] for s in doc["states"]}
+    assert UNEVALUATED in classes and {"unknown", "truncated"} <= set(doc["classes"])
+    assert "Bounds over the unevaluated states (tolerance 0.001)" in report
+    assert f"{res.bounds.evaluated_states} of 37 states evaluated" in report
+
+
+def test_no_tolerance_no_bounds(serial):
+    res = run(_spec(2, None), executor=serial, cache=None, progress=False)
+    doc = to_dict(res)
+    assert res.bounds is None and "tolerance" not in doc and UNEVALUATED not in doc["classes"]
+    assert isinstance(doc["classes"]["ok"], list)
+
+
+def test_a_metric_without_bounds_warns(serial):
+    spec = ms.spec_from_mapping({**{"markovsys": 1, "name": "half", "mission": {"times": [10.0]},
+                                    "state_space": {"max_events": 2}},
+                                 "components": [{"name": f"c{i}", "modes": [
+                                     {"name": "failed", "rate": 1e-3}]} for i in range(4)],
+                                 "behavior": {"model": "bounded:HalfBounded"}})
+    with pytest.warns(UnboundedMetricWarning, match="no bounds .* for the metric.s. g"):
+        res = run(spec, executor=serial, cache=None, tolerance=1e-3, progress=False)
+    g = res.bounds.expected_performance["g"]
+    assert res.bounds.unbounded_metrics == ("g",)
+    assert np.all(np.isinf(g.upper)) and np.all(np.isfinite(g.lower))
+    # mass-only for g; flow's declared range (10) still scales the rule
+    assert np.all(res.bounds.unevaluated_probability * 10.0 <= 1e-3)
+    assert np.all(res.bounds.unevaluated_probability > 0)
+
+
+@pytest.mark.parametrize("value, message", [
+    ("-1", "must be >= 0"), ("abc", "expected number"), (".inf", "finite number")])
+def test_bad_tolerance_in_the_spec(tmp_path, capsys, value, message):
+    path = tmp_path / "s.yaml"
+    path.write_text("markovsys: 1\nname: s\ncomponents: [{name: a, modes: [{name: f, rate: 1}]}]\n"
+                    f"evaluation:\n  tolerance: {value}\n")
+    assert main(["run", str(path), "-q"]) == 2
+    err = capsys.readouterr().err
+    assert f"{path}:5:3: evaluation.tolerance" in err and message in err
+    assert "Traceback" not in err
+
+
+@pytest.mark.parametrize("value", ["-1e-3", "nan", "inf"])
+def test_bad_tolerance_on_the_command_line(tmp_path, capsys, value):
+    path = tmp_path / "s.yaml"
+    path.write_text("markovsys: 1\nname: s\ncomponents: [{name: a, modes: [{name: f, rate: 1}]}]\n"
+                    "mission: {times: [1]}\nbehavior: {model: table, options: {default: {g: 1}}}\n")
+    assert main(["run", str(path), "-q", f"--tolerance={value}"]) == 2
+    err = capsys.readouterr().err
+    assert "--tolerance must be a finite number >= 0" in err and "Traceback" not in err
