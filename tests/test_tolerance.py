@@ -199,3 +199,10 @@ def test_bad_tolerance_on_the_command_line(tmp_path, capsys, value):
     assert main(["run", str(path), "-q", f"--tolerance={value}"]) == 2
     err = capsys.readouterr().err
     assert "--tolerance must be a finite number >= 0" in err and "Traceback" not in err
+
+
+def test_unevaluated_states_count_as_failed_for_the_mean_times():
+    from markovsys.assessment.reliability import failure_sets
+
+    sets = failure_sets(["ok", UNEVALUATED, "loss", "ok"], ["loss", "ok"])
+    assert sets["loss"].tolist() == [False, True, True, False]

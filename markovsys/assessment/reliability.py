@@ -71,6 +71,7 @@ from scipy.sparse.csgraph import breadth_first_order
 
 from ..chain.generator import Chain
 from ..errors import SolverError
+from ..evaluation.runner import UNEVALUATED
 from ..labels import TRUNCATED, UNKNOWN
 from ..solvers.numeric import DENSE_MAX_STATES, check_times
 from ..solvers.numeric import expm_generator, steady_state
@@ -83,7 +84,7 @@ __all__ = ["ACCURACY", "SteadyState", "failure_sets", "mean_time_to", "mean_time
 
 
 #: Classes whose states have no known place in the order (counted as failed).
-NOT_ORDERED = (UNKNOWN, TRUNCATED, UNCLASSIFIED)
+NOT_ORDERED = (UNKNOWN, TRUNCATED, UNCLASSIFIED, UNEVALUATED)
 
 
 def failure_sets(state_classes: Sequence[str], ordered: Sequence[str]) -> dict[str, np.ndarray]:
@@ -100,7 +101,8 @@ def failure_sets(state_classes: Sequence[str], ordered: Sequence[str]) -> dict[s
     -------
     dict of str to ndarray of bool
         For each class but the last, the states in it, in a worse class, or in
-        ``unknown``, ``truncated`` or ``unclassified``.
+        ``unknown``, ``truncated``, ``unclassified`` or ``unevaluated`` (left out by a
+        tolerance).
 
     Examples
     --------

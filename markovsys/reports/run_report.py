@@ -63,6 +63,7 @@ _METHOD = "behavioural-Markov modelling"
 # the headings are short (a time, a metric's name): none is broken across lines either
 _CSS = page_css(75, 0.9, "th{white-space:nowrap}\n"
                          "tr.unknown td{background:#fff3f0}tr.truncated td{background:#f3f3f3}\n"
+                         "tr.unevaluated td{color:#777}\n"
                          ".warn{color:#a40;font-weight:bold}\n")
 
 
@@ -358,8 +359,10 @@ def reliability_tables(result) -> list[Table]:
     out = []
     if result.mean_time_to:
         rows = [[name, duration_text(v, unit)] for name, v in result.mean_time_to.items()]
+        note = _MTT_NOTE + ("; so do unevaluated ones" if getattr(result, "bounds", None)
+                            else "")
         out.append(Table("Mean time to each class (MTTF)", ["class or worse", "mean time"], rows,
-                         _MTT_NOTE, (1,)))
+                         note, (1,)))
     ss = result.steady_state
     if ss is not None:
         rows = [[f"pi({name})", _p(v)] for name, v in ss.class_probabilities.items()]
