@@ -206,3 +206,19 @@ def test_unevaluated_states_count_as_failed_for_the_mean_times():
 
     sets = failure_sets(["ok", UNEVALUATED, "loss", "ok"], ["loss", "ok"])
     assert sets["loss"].tolist() == [False, True, True, False]
+
+
+def test_the_command_line_option_overrides_the_spec(tmp_path, capsys):
+    path = tmp_path / "s.yaml"
+    comps = "".join(f"  - {{name: c{i}, modes: [{{name: failed, rate: 1.0e-3}}]}}\n"
+                    for i in range(5))
+    path.write_text(f"markovsys: 1\nname: s\ncomponents:\n{comps}mission: {{times: [10]}}\n"
+                    "behavior: {model: 'bounded:Bounded'}\nevaluation: {tolerance: 0.5}\n")
+    out = tmp_path / "out"
+    assert main(["run", str(path), "--executor", "serial", "--no-cache", "--out", str(out),
+                 "--tolerance", "1e-3"]) == 0
+    printed = capsys.readouterr().out
+    doc = json.loads((out / "results.json").read_text())
+    assert doc["tolerance"] == 1e-3 and 1 < doc["evaluated_states"] < 32
+    assert f"{doc['evaluated_states']} of 32 states evaluated" in printed
+    assert "Bounds over the unevaluated states (tolerance 0.001)" in printed
