@@ -222,3 +222,19 @@ def test_the_command_line_option_overrides_the_spec(tmp_path, capsys):
     assert doc["tolerance"] == 1e-3 and 1 < doc["evaluated_states"] < 32
     assert f"{doc['evaluated_states']} of 32 states evaluated" in printed
     assert "Bounds over the unevaluated states (tolerance 0.001)" in printed
+
+
+def test_unknown_may_gain_the_unevaluated_probability(serial):
+    # the double failure raises: a full evaluation has it unknown, the tolerance skips it
+    spec = ms.spec_from_mapping({
+        "markovsys": 1, "name": "f", "mission": {"times": [1.0]},
+        "components": [{"name": n, "modes": [{"name": "x", "rate": 0.01}]} for n in "ab"],
+        "behavior": {"model": "faulty:Faulty", "options": {"raise_for": ["a.x+b.x"]}}})
+    chain = ms.build_chain(spec)
+    sol = ms.solve(chain, [1.0])
+    full = assess(chain, sol, evaluate(chain, executor=serial, progress=False))
+    ev, part = _assessed(chain, sol, 1e-3, None, serial)
+    assert ev.n_unevaluated == 1 and full.unknown_probability[0] > 0
+    unknown = part.bounds.classes["unknown"]
+    assert unknown.lower[0] == 0 and _within(full.unknown_probability, unknown.lower,
+                                             unknown.upper)

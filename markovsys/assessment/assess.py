@@ -123,7 +123,8 @@ class Bounds:
     unevaluated_probability : ndarray
         At each time.
     classes : mapping of str to Bound
-        The probability of every class (the reserved ones exact).
+        The probability of every class (``unevaluated`` and ``truncated`` exact;
+        ``unknown`` up to the unevaluated probability more, should their runs fail).
     expected_performance : mapping of str to Bound
     expected_availability : Bound or None
     unbounded_metrics : tuple of str
@@ -329,7 +330,7 @@ def _bounds(evaluation, cp, eg, ea, intervals) -> Bounds:
     """What a full evaluation can give, from the evaluated part and the unevaluated
     probability (:class:`Bounds`)."""
     left = np.asarray(cp[UNEVALUATED], dtype=float)
-    exact = (UNEVALUATED, UNKNOWN, TRUNCATED)
+    exact = (UNEVALUATED, TRUNCATED)  # an unevaluated state's run could fail: unknown is not
     classes = {k: _bound(v, 0.0 * left if k in exact else left, 0.0, 1.0)
                for k, v in cp.items()}
     perf = {m: _bound(v, left, *evaluation.bounds.get(m, (-np.inf, np.inf)))

@@ -418,7 +418,7 @@ def bounds_table(result) -> Table | None:
         return None
     times = [_tlabel(result, t) for t in result.times]
     rows = [[f"P({k})"] + [_interval_text(lo, hi, _p) for lo, hi in zip(v.lower, v.upper)]
-            for k, v in b.classes.items() if k not in (UNEVALUATED, UNKNOWN, TRUNCATED)]
+            for k, v in b.classes.items() if k not in (UNEVALUATED, TRUNCATED)]
     rows += [[f"EG {m}"] + [_interval_text(lo, hi) for lo, hi in zip(v.lower, v.upper)]
              for m, v in b.expected_performance.items()]
     if b.expected_availability is not None:
