@@ -7,7 +7,10 @@ the expected availability EA over ``mission.intervals`` (eq. 1, with the
 interval-averaged probabilities) follow. States whose evaluation failed are
 class ``unknown`` and the ``truncated`` state is class ``truncated``; EG
 leaves both out and their probabilities are reported beside it, so the
-uncertain part of the answer is always visible.
+uncertain part of the answer is always visible. States a tolerance left out
+(:func:`markovsys.evaluation.runner.evaluate_within`) are class
+``unevaluated``; then :attr:`Assessment.bounds` holds every class probability,
+EG and EA as an interval that contains what a full evaluation gives.
 
 ``run`` assesses one design, ``study`` every design of a study: both call
 :func:`assess`, which computes each quantity once.
@@ -153,7 +156,8 @@ class Assessment:
     class_notes : tuple of str
         Why a state is ``unknown`` (failed evaluation or missing metric); empty otherwise.
     class_names : tuple of str
-        Classes in report order (the spec's, then ``unknown`` and ``truncated``).
+        Classes in report order (the spec's, then ``unevaluated`` with a
+        tolerance, ``unknown`` and ``truncated``).
     class_probabilities : mapping of str to ndarray
         Probability of each class at each time.
     unknown_probability, truncated_probability : ndarray
@@ -178,6 +182,9 @@ class Assessment:
         for the loss class at each time
         (:func:`markovsys.assessment.importance.importance_measures`); empty
         unless ``assess(..., importance=True)``.
+    bounds : Bounds or None
+        With a tolerance (an evaluation that left states ``unevaluated``): the
+        interval of every class probability, EG and EA; ``None`` otherwise.
     """
 
     times: tuple[float, ...]

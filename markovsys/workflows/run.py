@@ -59,7 +59,8 @@ from ..evaluation.runner import EvaluationResult, evaluate, evaluate_within, spe
 from ..solvers.numeric import Solution, solve
 from ..spec.load import Spec, load_spec
 
-__all__ = ["IntervalResult", "RunResult", "UnboundedMetricWarning", "run", "default_cache_path", "default_out_dir",
+__all__ = ["IntervalResult", "RunResult", "UnboundedMetricWarning", "run", "default_cache_path",
+           "default_out_dir",
            "open_log"]
 
 
