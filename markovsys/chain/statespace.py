@@ -58,10 +58,12 @@ Algorithm
 The ``aggregated`` space is generated level by level (a level is the states
 of ``d`` events) with numpy: for each mode, every state of the frontier
 fails at once (an array operation over the frontier), cascades are expanded
-for groups of states that share the same branch of the cascade tree (their
-number depends on the spec, not on the number of states), and new states are
-found with a mark array over the codes (``np.unique`` when the code space is
-large), and each level's transitions are turned into indices as soon as the
+once per distinct pattern of the columns the failure can touch (the components
+its cascades reach; their number depends on the spec, not on the number of
+states) for groups of patterns that share the same branch of the cascade tree,
+and mapped back to the states by pattern; new states are found with a mark
+array over the codes (a sort when the code space is large), and each level's
+transitions are turned into indices as soon as the
 next level is known: through a direct code -> index table when the code space
 has at most 2**25 codes, an open-addressing hash table (vectorised linear
 probing) for larger ``int64`` code spaces, binary search for codes beyond
@@ -334,6 +336,46 @@ class _Model:
         results.append((rows, counts, prob))
 
 
+def _unique(codes: np.ndarray) -> np.ndarray:
+    """``np.unique(codes)`` by sorting (numpy's hash-based ``unique`` of int64 is
+    several times slower than a sort for the target codes of a level)."""
+    if codes.size < 2:
+        return codes.copy()
+    codes = np.sort(codes)
+    keep = np.empty(codes.size, dtype=bool)
+    keep[0] = True
+    np.not_equal(codes[1:], codes[:-1], out=keep[1:])
+    return codes[keep]
+
+
+def _local_strides(model: "_Model", cols: list[int]) -> np.ndarray | None:
+    """Mixed-radix strides of the columns ``cols`` (``None`` if their codes would
+    not fit in int64), to tell their patterns apart."""
+    radix = [model.comp_count[model.comp_of[x]] + 1 for x in cols]
+    if math.prod(radix) >= 2**62:
+        return None
+    return np.cumprod([1] + radix[:-1]).astype(np.int64)
+
+
+def _patterns(counts: np.ndarray, strides: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct rows of ``counts``: the first row of each (in the order of their
+    codes) and, for every row, the number of its pattern."""
+    if counts.shape[0] == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    if strides is None:
+        _, first, inverse = np.unique(counts, axis=0, return_index=True, return_inverse=True)
+        return first, inverse.ravel()
+    codes = counts.astype(np.int64) @ strides
+    order = np.argsort(codes, kind="stable")
+    ordered = codes[order]
+    starts = np.empty(codes.size, dtype=bool)
+    starts[0] = True
+    np.not_equal(ordered[1:], ordered[:-1], out=starts[1:])
+    inverse = np.empty(codes.size, dtype=np.int64)
+    inverse[order] = np.cumsum(starts) - 1
+    return order[starts], inverse
+
+
 def requirements(spec: Spec, name: str, why: str) -> tuple[str, ...]:
     """:meth:`Spec.requirements`, refusing a required component the spec lacks.
 
@@ -583,8 +625,9 @@ class _HashIndex:
         self.vals = np.full(size, -1, dtype=np.int64)
 
     def _hash(self, codes):
+        # the codes are non-negative int64: their bits read as uint64 are the same number
         with np.errstate(over="ignore"):
-            return codes.astype(np.uint64) * self._GOLDEN
+            return np.multiply(codes.view(np.uint64), self._GOLDEN)
 
     def _slots(self, codes, h=None):
         h = self._hash(codes) if h is None else h
@@ -623,7 +666,8 @@ class _HashIndex:
     def __call__(self, codes):
         out = np.full(codes.size, -1, dtype=np.int64)
         h = self._hash(codes)
-        where = np.flatnonzero(self.filter[h >> np.uint64(64 - self._FILTER_BITS)])
+        h >>= np.uint64(64 - self._FILTER_BITS)
+        where = np.flatnonzero(self.filter[h])
         del h
         # probe for the codes that pass the filter only, on compressed arrays
         want = codes[where]
@@ -700,7 +744,10 @@ class _LevelByLevel:
         self.limit = spec.state_space.max_states
         self.codec = _codec(model)
         self.comp_count = np.array(model.comp_count, dtype=np.int64)
-        self.restricted = {m: model.restricted(m) for m in model.cascades_on}
+        self.restricted = {}  # mode -> (reduced model, its columns, their pattern strides)
+        for m in model.cascades_on:
+            sub, cols = model.restricted(m)
+            self.restricted[m] = (sub, cols, _local_strides(model, cols))
         self.repairable = [m for m in range(self.nm) if model.repair[m]]
         self.index = _Index(self.codec)
         # small code spaces: discovery with a mark array instead of np.unique
@@ -747,7 +794,7 @@ class _LevelByLevel:
             found = [f for f in found if f.size]
             if not found:
                 break
-            extra = np.unique(np.concatenate(found))
+            extra = _unique(np.concatenate(found))
             self._count(extra.size)
             index.add(extra, self.offset + frontier.shape[0])
             part, part_codes = codec.decode(extra, self.small), extra
@@ -772,16 +819,28 @@ class _LevelByLevel:
         scodes = frontier_codes[sel]
         if m not in model.cascades_on:
             return [(sel, scodes + codec.strides[m], base * 1.0, 0, m)]
-        # expand the cascades on the columns they can touch only
+        # expand the cascades on the columns they can touch only, once per distinct
+        # pattern of those columns (their number depends on the spec, not on the states)
         out = []
-        sub, cols = self.restricted[m]
+        sub, cols, local = self.restricted[m]
         src_counts = frontier[np.ix_(sel, cols)]
+        first, inverse = _patterns(src_counts, local)
+        patterns = src_counts[first]
         strides = codec.strides[cols]
-        for rows, after, prob in sub.outcomes_vec(src_counts, cols.index(m)):
-            change = after - src_counts[rows]
+        every = np.arange(sel.size)
+        for prow, after, prob in sub.outcomes_vec(patterns, cols.index(m)):
+            change = after - patterns[prow]
             change = change.astype(object if codec.dtype is object else np.int64)
-            tcodes = scodes[rows] + change @ strides
-            out.append((sel[rows], tcodes, base[rows] * prob, 0, m))
+            if prow.size == first.size:  # every pattern: every row
+                rows, delta = every, (change @ strides)[inverse]
+            else:
+                member = np.zeros(first.size, dtype=bool)
+                member[prow] = True
+                rows = np.flatnonzero(member[inverse])
+                per = np.zeros(first.size, dtype=change.dtype)
+                per[prow] = change @ strides
+                delta = per[inverse[rows]]
+            out.append((sel[rows], scodes[rows] + delta, base[rows] * prob, 0, m))
         return out
 
     def transitions(self, frontier_codes, frontier) -> list:
@@ -816,7 +875,7 @@ class _LevelByLevel:
             cand = np.flatnonzero(marks).astype(np.int64)
             marks[cand] = False
         else:
-            cand = np.unique(np.concatenate(found)) if found else new
+            cand = _unique(np.concatenate(found)) if found else new
         new = self.index.missing(cand)
         if new.size:
             self._count(new.size)
