@@ -52,7 +52,7 @@ DENSE_BLOCK_MAX_STATES = 400
 
 # ---------------------------------------------------------------- method names
 #: Values of ``method`` for :func:`markovsys.solvers.numeric.solve`.
-SOLVE_METHODS = ("auto", "dense", "sparse", "uniformization", "product")
+SOLVE_METHODS = ("auto", "dense", "sparse", "uniformization", "product", "krylov")
 
 #: Values of ``method`` for :func:`markovsys.solvers.numeric.interval_averages`.
 INTERVAL_METHODS = ("auto", "dense", "sparse")
