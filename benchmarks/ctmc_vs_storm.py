@@ -31,6 +31,13 @@ chained cascades, no repair, truncated at k = 3 and 4 events, at 8 h and
 ``indep-n:uniformization`` (n = 16, 18, 20), the general path on chains that
 ``auto`` solves in product form.
 
+Issue 15 adds ``cascade30-6`` (``cascade30`` truncated at 6 events, the cascade
+model of >= 1 M states) and ``stiff-n``: n repairable components with failure
+rates 1e-5 .. 1e-3 and repair rates 0.1 .. 100 per h, chained probabilistic
+cascades (no product form), at 1,000 h (``Λ t`` of 3e5 and more), which ``auto``
+solves with ``krylov``. They are not in the default list (run them with
+``--models``): Storm's uniformization needs ``Λ t`` steps on them.
+
 Targets: max |p_ours - p_storm| <= 1e-9 on every state; ours (build + solve)
 <= 0.5 x Storm's (build + check) for chains of 65,536 states or more; n = 20
 in <= 60 s and <= 4 GB peak.
@@ -109,6 +116,25 @@ state_space: {max_events: %d, order: aggregated, max_states: 2000000}
 """
 
 
+STIFF_FAIL = (1e-5, 1e-4, 1e-3, 3e-5)  # 1/h
+STIFF_REPAIR = (1e2, 1.0, 1e-1, 10.0)  # 1/h
+
+
+def stiff_spec(n: int):
+    """n single-unit repairable components, rates 1e-5 .. 1e2 per h, each failure
+    setting off the next component's with probability 0.05 (no product form)."""
+    import markovsys as ms
+
+    comps = [{"name": f"u{i:02d}", "modes": [{"name": "failed", "rate": STIFF_FAIL[i % 4],
+                                             "repair_rate": STIFF_REPAIR[i % 4]}]}
+             for i in range(n)]
+    cascades = [{"on": f"u{i:02d}.failed", "then": [f"u{i + 1:02d}.failed"], "probability": 0.05}
+                for i in range(n - 1)]
+    return ms.spec_from_mapping({"markovsys": 1, "name": f"stiff-{n}", "time_unit": "h",
+                                 "components": comps, "cascades": cascades,
+                                 "state_space": {"max_states": 3_000_000}})
+
+
 def model_spec(name: str):
     """The spec and the times [h] of a benchmark model (``name[:method]``)."""
     import markovsys as ms
@@ -120,6 +146,8 @@ def model_spec(name: str):
     if name.startswith("cascade30-"):
         k = int(name.split("-")[1])
         return ms.loads_spec(CASCADE30 % k, source=f"<cascade30, max_events {k}>"), [8.0, 20000.0]
+    if name.startswith("stiff-"):
+        return stiff_spec(int(name.split("-")[1])), [1000.0]
     if name == "king-air":
         return ms.load_spec(ROOT / "specs" / "king-air-200.yaml"), [8.0, 20000.0]
     raise SystemExit(f"unknown model {name!r}; known: {', '.join(MODELS)}")
