@@ -38,6 +38,8 @@ References
 
 from __future__ import annotations
 
+import math
+
 from typing import Any, Callable, Mapping
 
 from ..labels import format_failed, parse_label
@@ -142,15 +144,33 @@ class TableModel:
 
     def metrics_for(self, options: Mapping[str, Any]) -> dict[str, Any]:
         """The metrics of the table: every metric named in a row or the default row
-        (nothing if the options are malformed; :meth:`check_options` says why)."""
+        (nothing if the options are malformed; :meth:`check_options` says why), each
+        bounded by its least and greatest value in the table.
+
+        Examples
+        --------
+        >>> m = TableModel().metrics_for({"states": {"nominal": {"g": 3}}, "default": {"g": -1}})
+        >>> m["g"].low, m["g"].high
+        (-1.0, 3.0)
+        """
         from .contract import ModelMetric
 
         try:
             rows, default = _table(options)
         except ValueError:
             return {}
-        names = {k for row in rows.values() for k in row} | set(default or {})
-        return {k: ModelMetric(description="from the table") for k in sorted(names)}
+        every = [*rows.values(), *([default] if default else [])]
+        names = {k for row in every for k in row}
+        out = {}
+        for k in sorted(names):
+            # every value the model can return is in the table: its least and greatest
+            # are exact bounds (what ``run --tolerance`` needs), unless one is not finite
+            values = [float(row[k]) for row in every if k in row]
+            finite = all(math.isfinite(v) for v in values)
+            out[k] = ModelMetric(low=min(values) if finite else None,
+                                 high=max(values) if finite else None,
+                                 description="from the table")
+        return out
 
     def check_options(self, options: Mapping[str, Any], modes: Mapping[str, int]) -> None:
         """Check the table against the spec's modes (:func:`check_table_options`)."""
