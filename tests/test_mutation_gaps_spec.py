@@ -1,0 +1,76 @@
+"""Gaps in the tests of markovsys.spec.load found by mutation testing
+(``benchmarks/mutation.py``)."""
+
+import dataclasses
+
+import pytest
+
+import markovsys as ms
+from markovsys.spec import load
+
+SPEC = """markovsys: 1
+name: frozen
+components:
+  - {name: a, modes: [{name: failed, rate: 1.0, repair_rate: 0.5}]}
+  - {name: b, modes: [{name: failed, rate: 2.0}]}
+cascades: [{on: a.failed, then: [b.failed]}]
+state_space: {max_events: 1}
+mission: {times: [1.0], intervals: [{duration: 2.0, metric: g, at_least: 1.0}]}
+behavior: {model: table, design: {x: 1.0}}
+classes: [{name: ok, when: {metric: g, at_least: 0.0}}]
+"""
+
+
+def _records():
+    spec = ms.loads_spec(SPEC)
+    return {"Spec": spec, "Component": spec.components[0], "Mode": spec.components[0].modes[0],
+            "StateSpaceOptions": spec.state_space, "Mission": spec.mission,
+            "Interval": spec.mission.intervals[0], "BehaviorSpec": spec.behavior,
+            "ClassSpec": spec.classes[0], "Cascade": spec.cascades[0]}
+
+
+def test_every_spec_record_class_is_frozen():
+    classes = [v for v in vars(load).values() if isinstance(v, type) and dataclasses.is_dataclass(v)
+               and v.__module__ == load.__name__]
+    assert len(classes) >= 11
+    for cls in classes:
+        assert cls.__dataclass_params__.frozen, cls.__name__
+
+
+@pytest.mark.parametrize("name", ["Spec", "Component", "Mode", "StateSpaceOptions", "Mission",
+                                  "Interval", "BehaviorSpec", "ClassSpec", "Cascade"])
+def test_loaded_records_cannot_be_changed(name):
+    record = _records()[name]
+    field = dataclasses.fields(record)[0].name
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        setattr(record, field, None)
+
+
+RULE = """markovsys: 1
+name: x
+components:
+  - name: a
+    modes: [{name: failed, rate: 1.0}]
+behavior: {model: table}
+classes:
+  - name: ok
+    when:
+      metric: g
+      at_leest: 0
+"""
+
+
+def test_a_malformed_rule_is_reported_at_the_rule_not_at_one_of_its_keys():
+    # the rule's schema is a choice of forms: no key of it is "unknown" on its own
+    with pytest.raises(ms.SpecError) as err:
+        ms.loads_spec(RULE, source="s.yaml")
+    assert (err.value.line, err.value.key_path) == (9, "classes[0].when")
+    assert "did you mean at_least?" in str(err.value)
+
+
+def test_a_bad_cascade_target_names_the_target_syntax():
+    text = SPEC.replace("then: [b.failed]", "then: [b]")
+    with pytest.raises(ms.SpecError) as err:
+        ms.loads_spec(text, source="s.yaml")
+    assert err.value.key_path == "cascades[0].then[0]"
+    assert "expected 'component.mode', optionally with '*N' or '*all', got 'b'" in str(err.value)
