@@ -1,0 +1,76 @@
+"""Gaps in the tests of markovsys.evaluation.runner found by mutation testing
+(``benchmarks/mutation.py``)."""
+
+from pathlib import Path
+
+import pytest
+
+import markovsys as ms
+from markovsys.evaluation import evaluate
+from markovsys.evaluation.plugins import load_model
+
+MODELS = Path(__file__).parent / "models"
+
+
+@pytest.fixture(autouse=True)
+def models_on_path(monkeypatch):
+    monkeypatch.syspath_prepend(str(MODELS))
+
+
+def chain_of(names="abc"):
+    return ms.build_chain(ms.spec_from_mapping({
+        "markovsys": 1, "name": "gaps",
+        "components": [{"name": n, "modes": [{"name": "failed", "rate": 0.01}]} for n in names],
+        "state_space": {"max_events": 1}, "mission": {"times": [10.0]},
+        "behavior": {"model": "faulty:Faulty", "design": {"g0": 100.0}, "options": {}}}))
+
+
+def test_the_progress_log_counts_the_failed_runs(capsys):
+    chain = chain_of()
+    evaluate(chain, load_model("faulty:Faulty"), executor="serial", progress=True,
+             options={"raise_for": ["a.failed", "c.failed"]}, label="gaps")
+    last = capsys.readouterr().err.splitlines()[-1]   # captured: a log, not a terminal
+    # four jobs (nominal and three single failures; truncated is never run), two of them raise
+    assert last.startswith("gaps: 4/4 (100 %), 2 failed"), last
+
+
+def test_the_result_names_the_cache_it_used(tmp_path):
+    chain, model = chain_of("ab"), load_model("faulty:Faulty")
+    path = tmp_path / "c.sqlite"
+    first = evaluate(chain, model, executor="serial", cache=path)
+    assert first.cache_path == str(path) and first.n_evaluated == 3
+    again = evaluate(chain, model, executor="serial", cache=path)
+    assert again.cache_path == str(path) and again.n_cached == 3
+    assert evaluate(chain, model, executor="serial").cache_path is None
+
+
+TABLE = """\
+markovsys: 1
+name: t
+components:
+  - {name: pump, modes: [{name: failed, rate: 0.01}]}
+mission: {times: [1]}
+behavior:
+  model: table
+  options:
+    states: {nominal: {flow: 2}, pump.failed: {flow: 1}}
+"""
+
+
+@pytest.mark.parametrize("extra, key", [
+    ("    rows: {}\n", "behavior.options.rows"),         # the message quotes the option
+    ("    default: 3\n", "behavior.options.default"),    # the message names it as a word
+])
+def test_a_rejected_option_is_reported_at_its_key(extra, key):
+    from markovsys.evaluation.runner import spec_model
+
+    with pytest.raises(ms.SpecError) as err:
+        spec_model(ms.loads_spec(TABLE + extra, source="t.yaml"))
+    assert (err.value.key_path, err.value.line) == (key, 10)
+
+
+def test_spec_model_checks_the_spec_options_and_returns_the_model():
+    from markovsys.evaluation.runner import spec_model
+
+    model, ref = spec_model(ms.loads_spec(TABLE))
+    assert model.name == "table" and ref.name == "table"
