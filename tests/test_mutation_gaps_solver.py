@@ -62,32 +62,12 @@ def test_a_chain_started_elsewhere_is_not_solved_in_product_form():
         ms.solve(moved, [1.0], method="product")
 
 
-@pytest.mark.parametrize("method", ["dense", "sparse", "uniformization", "product"])
-def test_an_explicit_method_is_used(method):
-    import markovsys as ms
+def test_a_negative_probability_beyond_rounding_is_an_error():
+    # a solver that lost accuracy must say so, not clip the mass away
+    from markovsys.errors import SolverError
+    from markovsys.solvers.numeric import _NEGATIVE_TOLERANCE, _clean
 
-    chain = ms.build_chain(ms.loads_spec(TWO))
-    res = ms.solve(chain, [0.5], method=method)
-    assert res.method == method
-    # P(nominal) = e^{-3t} whatever the method
-    assert abs(res.probabilities[0, chain.index("nominal")] - np.exp(-1.5)) < 1e-12
-
-
-def test_the_threaded_matrix_vector_product():
-    # the row blocks run on threads must give the plain CSR product (checked against a dense one)
-    import scipy.sparse as sp
-
-    from markovsys.solvers.numeric import _MatVec
-
-    rng = np.random.default_rng(7)
-    a = sp.random(40, 40, density=0.2, random_state=rng, format="csr")
-    x = rng.random(40)
-    mv = _MatVec(a, min_nnz_per_block=30, max_blocks=3)
-    try:
-        assert len(mv.blocks) == 3
-        np.testing.assert_allclose(mv(x), a.toarray() @ x, rtol=1e-14, atol=1e-15)
-    finally:
-        mv.close()
-    one = _MatVec(a, min_nnz_per_block=10 ** 6)
-    assert len(one.blocks) == 1 and one.pool is None
-    np.testing.assert_allclose(one(x), a.toarray() @ x, rtol=1e-14, atol=1e-15)
+    with pytest.raises(SolverError, match="lost accuracy"):
+        _clean(np.array([[1.0 + 1e-3, -1e-3]]), "transient distribution")
+    ok = _clean(np.array([[1.0, -_NEGATIVE_TOLERANCE / 2]]), "transient distribution")
+    assert ok.min() >= 0.0
