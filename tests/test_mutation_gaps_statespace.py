@@ -30,3 +30,50 @@ def test_the_dormant_factor_scales_the_rate_while_inoperative(method):
     assert rates[("nominal", "pump.failed")] == 3.0                   # operative: the full rate
     assert rates[("gen.failed", "gen.failed+pump.failed")] == 0.75    # inoperative: 0.25 x 3
     assert rates[("pump.failed", "gen.failed+pump.failed")] == 2.0
+
+
+def test_a_dormant_factor_of_zero_drops_the_transition():
+    # zero rates are dropped, and the other transitions of the level keep their targets
+    from markovsys.chain.statespace import enumerate_states
+
+    spec = ms.loads_spec(SPEC.replace("dormant_factor: 0.25", "dormant_factor: 0.0"))
+    fast, ref = enumerate_states(spec, method="vectorized"), enumerate_states(spec, method="reference")
+    for space in (fast, ref):
+        assert space.rates.min() > 0 and space.rows.size == 3   # 4 states, one edge gone
+    codes = {tuple(c) for c in ref.counts}
+    assert {tuple(c) for c in fast.counts} == codes
+
+    def edges(space):
+        return sorted((tuple(space.counts[r]), tuple(space.counts[c]), float(q))
+                      for r, c, q in zip(space.rows, space.cols, space.rates))
+
+    assert edges(fast) == edges(ref)
+
+
+REPAIRABLE = """markovsys: 1
+name: r
+components:
+  - {name: a, modes: [{name: failed, rate: 1.0, repair_rate: 1.0}]}
+  - {name: b, modes: [{name: failed, rate: 2.0, repair_rate: 1.0}]}
+  - {name: c, modes: [{name: failed, rate: 2.0, repair_rate: 1.0}]}
+state_space: {max_events: 2, max_states: 5}
+"""
+
+
+@pytest.mark.parametrize("method", ["vectorized", "reference"])
+def test_max_states_applies_with_max_events(method):
+    from markovsys.chain.statespace import enumerate_states
+    from markovsys.errors import ChainError
+
+    with pytest.raises(ChainError, match="max_states"):
+        enumerate_states(ms.loads_spec(REPAIRABLE), method=method)
+
+
+def test_a_truncated_sequence_space_has_one_sequence_per_state():
+    from markovsys.chain.statespace import enumerate_states
+
+    spec = ms.loads_spec(REPAIRABLE.replace("max_events: 2, max_states: 5",
+                                            "max_events: 1, order: sequence"))
+    space = enumerate_states(spec)
+    assert space.truncated == len(space.counts) - 1
+    assert len(space.sequences) == len(space.counts) and space.sequences[-1] is None
