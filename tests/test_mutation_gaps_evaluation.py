@@ -74,3 +74,42 @@ def test_spec_model_checks_the_spec_options_and_returns_the_model():
 
     model, ref = spec_model(ms.loads_spec(TABLE))
     assert model.name == "table" and ref.name == "table"
+
+
+class _Strict:
+    """A model whose option check quotes the option it rejects (and names another as a word)."""
+
+    name, version, reacts_to = "strict", "1", None
+
+    def evaluate(self, failed_modes, design, options):
+        return {"flow": 1.0}
+
+    def check_options(self, options, modes):
+        if options.get("beta", 0) > options.get("alpha", 0):
+            raise ValueError("'beta' must not exceed alpha")
+
+    def check_design(self, design):
+        if design.get("size_m", 1.0) > 5.0:
+            raise ValueError("size_m must be at most 5")
+
+
+def test_the_quoted_option_wins_over_one_named_as_a_word():
+    from markovsys.evaluation.runner import check_inputs
+
+    spec = ms.loads_spec(TABLE.replace("    states: {nominal: {flow: 2}, pump.failed: {flow: 1}}",
+                                       "    alpha: 1\n    beta: 2"), source="t.yaml")
+    with pytest.raises(ms.SpecError) as err:
+        check_inputs(_Strict(), spec)          # the options are the spec's behavior.options
+    assert err.value.key_path == "behavior.options.beta" and err.value.line == 10
+    check_inputs(_Strict(), spec, options={"alpha": 3, "beta": 2})
+
+
+def test_the_design_checked_is_the_spec_design():
+    from markovsys.evaluation.runner import check_inputs
+
+    spec = ms.loads_spec(TABLE.replace("  options:\n", "  design: {size_m: 9.0}\n  options:\n"),
+                         source="t.yaml")
+    with pytest.raises(ms.SpecError, match="size_m must be at most 5") as err:
+        check_inputs(_Strict(), spec)          # the designs are [behavior.design]
+    assert err.value.key_path == "behavior.design.size_m"
+    check_inputs(_Strict(), spec, designs=[{"size_m": 2.0}])

@@ -77,3 +77,31 @@ def test_a_truncated_sequence_space_has_one_sequence_per_state():
     space = enumerate_states(spec)
     assert space.truncated == len(space.counts) - 1
     assert len(space.sequences) == len(space.counts) and space.sequences[-1] is None
+
+
+CASCADE = """markovsys: 1
+name: k
+components:
+  - {name: a, modes: [{name: failed, rate: 1.0, repair_rate: 4.0}]}
+  - {name: b, modes: [{name: failed, rate: 2.0, repair_rate: 3.0}]}
+  - {name: c, modes: [{name: failed, rate: 0.5, repair_rate: 1.0}]}
+cascades: [{on: a.failed, then: [b.failed]}]
+state_space: {max_events: %s}
+"""
+
+
+@pytest.mark.parametrize("max_events", ["null", "2", "3"])
+def test_a_state_reached_only_by_repair_has_its_edges(max_events):
+    # {a} alone is never a failure target (a takes b down with it), only the repair of b
+    # from {a, b}: the vectorised generator finds it after the level that needs it
+    from markovsys.chain.statespace import enumerate_states
+
+    spec = ms.loads_spec(CASCADE % max_events)
+    fast, ref = enumerate_states(spec, method="vectorized"), enumerate_states(spec, method="reference")
+
+    def edges(space):
+        return sorted((tuple(space.counts[r]), tuple(space.counts[c]), float(q))
+                      for r, c, q in zip(space.rows, space.cols, space.rates))
+
+    assert edges(fast) == edges(ref)
+    assert ((1, 0, 0), (0, 0, 0), 4.0) in edges(ref)   # a repaired alone: the state exists
