@@ -183,6 +183,13 @@ def test_no_subcommand_exits_2(capsys):
     assert "COMMAND" in capsys.readouterr().err
 
 
+def _default_sigint():
+    """In the child: SIGINT as a terminal's shell leaves it. A pytest-xdist worker ignores
+    SIGINT, and an ignored signal stays ignored across exec, so Python in the child would
+    never raise KeyboardInterrupt."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_exits_130_and_keeps_every_finished_result(tmp_path):
     # Ctrl-C reaches the whole process group (the run and its workers), as from a terminal
     done, cache = tmp_path / "done", tmp_path / "c.sqlite"
@@ -190,7 +197,8 @@ def test_ctrl_c_exits_130_and_keeps_every_finished_result(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "markovsys", "run", str(spec), "--workers",
                              "2", "--cache", str(cache), "--out", str(tmp_path / "out"),
                              "--no-progress", "-q"], env=model_env(), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=_default_sigint)
     deadline = time.monotonic() + 60
     while len(_labels(done)) < 4 and time.monotonic() < deadline:
         time.sleep(0.02)
