@@ -354,6 +354,14 @@ def _uncertainty_add(p) -> None:
     _evaluation_arguments(p)
 
 
+def _note_tolerance_ignored(spec, command: str) -> None:
+    """Say that ``evaluation.tolerance`` is not used here (every state is evaluated, so
+    the results are exact, not bounds), rather than leave the user to think it was."""
+    if spec.evaluation.tolerance is not None:
+        print(f"markovsys {command}: note: evaluation.tolerance applies to 'run' only; "
+              f"{command} evaluates every state", file=sys.stderr)
+
+
 def _uncertainty(args) -> int:
     from .workflows.run import default_out_dir
     from .workflows.uncertainty import summary_text, uncertainty
@@ -361,6 +369,7 @@ def _uncertainty(args) -> int:
     if args.samples < 2:
         raise MarkovsysError(f"--samples must be >= 2, got {args.samples}")
     spec = _load(args.spec)
+    _note_tolerance_ignored(spec, "uncertainty")
     options = _evaluation_options(
         args, spec, lambda s: os.path.join(default_out_dir(s), "uncertainty"))
     result = uncertainty(spec, samples=args.samples, seed=args.seed, **options)
@@ -382,6 +391,7 @@ def _study(args) -> int:
     from .workflows.study import default_study_dir, study
 
     spec = _load(args.spec)
+    _note_tolerance_ignored(spec, "study")
     result = study(spec, **_evaluation_options(args, spec, default_study_dir))
     if not args.quiet:
         print(summary_text(result))

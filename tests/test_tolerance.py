@@ -238,3 +238,19 @@ def test_unknown_may_gain_the_unevaluated_probability(serial):
     unknown = part.bounds.classes["unknown"]
     assert unknown.lower[0] == 0 and _within(full.unknown_probability, unknown.lower,
                                              unknown.upper)
+
+
+def test_study_says_it_evaluates_every_state(tmp_path, capsys):
+    # a tolerance in the spec does not silently pass for bounds in a study: it says so
+    path = tmp_path / "s.yaml"
+    path.write_text("markovsys: 1\nname: s\n"
+                    "components: [{name: a, modes: [{name: failed, rate: 1.0e-3}]}]\n"
+                    "mission: {times: [10]}\nevaluation: {tolerance: 0.5}\n"
+                    "behavior: {model: table, design: {x: 1.0},\n"
+                    "  options: {states: {nominal: {g: 1}}, default: {g: 0}}}\n"
+                    "classes: [{name: loss, when: {metric: g, below: 0.5}}, {name: ok}]\n"
+                    "study: {metric: g, periods: [10]}\n")
+    assert main(["study", str(path), "--executor", "serial", "--no-cache",
+                 "--out", str(tmp_path / "out"), "-q"]) == 0
+    err = capsys.readouterr().err
+    assert "evaluation.tolerance applies to 'run' only; study evaluates every state" in err
