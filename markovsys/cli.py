@@ -488,7 +488,10 @@ def _models(args) -> int:
             failed = True
             print(f"{name}: {ref}: cannot be loaded: {exc}")
     if args.name and args.name not in available_models():
-        raise MarkovsysError(f"no installed behavioural model {args.name!r}; installed: "
+        from .suggest import did_you_mean
+
+        raise MarkovsysError(f"no installed behavioural model {args.name!r}"
+                             f"{did_you_mean(args.name, available_models())}; installed: "
                              f"{', '.join(sorted(available_models()))}")
     return EXIT_FAILURE if failed else EXIT_OK
 

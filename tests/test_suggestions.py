@@ -211,3 +211,15 @@ def test_a_misspelt_design_variable(tmp_path, capsys, monkeypatch):
     assert code == 2 and "; did you mean pump_capacity_pct?" in err
     assert f"plant.yaml:{line_of(text, 'pump_capacty_pct')}:" in err
     assert ": behavior.design.pump_capacty_pct: " in err
+
+
+def test_a_misspelt_model_name(tmp_path, capsys):
+    text = BASE + TABLE.replace("  model: table", "  model: tabel")
+    err = check(tmp_path, capsys, text, "tabel", "behavior.model", "table")
+    assert "no behavioural model 'tabel'" in err
+
+
+def test_a_misspelt_model_name_in_models(capsys):
+    assert main(["models", "tabel"]) == 2
+    err = capsys.readouterr().err
+    assert "no installed behavioural model 'tabel'; did you mean table?" in err

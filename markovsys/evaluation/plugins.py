@@ -108,6 +108,7 @@ from importlib import metadata
 from typing import Any, Mapping, Protocol, Sequence, runtime_checkable
 
 from ..errors import BehaviorError, DesignPropertiesError
+from ..suggest import did_you_mean
 from .contract import full_design
 from .progress import Progress
 
@@ -265,8 +266,9 @@ def load_model(name: str, *, search_path: Sequence[str] = ()) -> BehaviorModel:
     else:
         known = ", ".join(sorted(eps)) or "none"
         raise BehaviorError(
-            f"no behavioural model {name!r}: it is neither an entry point of the group "
-            f"{ENTRY_POINT_GROUP!r} (registered: {known}) nor a 'module:attr' reference")
+            f"no behavioural model {name!r}{did_you_mean(name, eps)}: it is neither an entry "
+            f"point of the group {ENTRY_POINT_GROUP!r} (registered: {known}) nor a "
+            "'module:attr' reference")
     model = check_model(obj, where=where)
     _LOADED[key] = model
     return model
