@@ -208,12 +208,18 @@ def test_unevaluated_states_count_as_failed_for_the_mean_times():
     assert sets["loss"].tolist() == [False, True, True, False]
 
 
-def test_the_command_line_option_overrides_the_spec(tmp_path, capsys):
-    path = tmp_path / "s.yaml"
+def _write_components(folder, n, model, extra=""):
+    """``folder/s.yaml``: ``n`` one-mode components at 1e-3 per hour, a 10 h mission."""
+    path = folder / "s.yaml"
     comps = "".join(f"  - {{name: c{i}, modes: [{{name: failed, rate: 1.0e-3}}]}}\n"
-                    for i in range(5))
+                    for i in range(n))
     path.write_text(f"markovsys: 1\nname: s\ncomponents:\n{comps}mission: {{times: [10]}}\n"
-                    "behavior: {model: 'bounded:Bounded'}\nevaluation: {tolerance: 0.5}\n")
+                    f"behavior: {{model: '{model}'}}\n{extra}")
+    return path
+
+
+def test_the_command_line_option_overrides_the_spec(tmp_path, capsys):
+    path = _write_components(tmp_path, 5, "bounded:Bounded", "evaluation: {tolerance: 0.5}\n")
     out = tmp_path / "out"
     assert main(["run", str(path), "--executor", "serial", "--no-cache", "--out", str(out),
                  "--tolerance", "1e-3"]) == 0
@@ -254,3 +260,17 @@ def test_study_says_it_evaluates_every_state(tmp_path, capsys):
                  "--out", str(tmp_path / "out"), "-q"]) == 0
     err = capsys.readouterr().err
     assert "evaluation.tolerance applies to 'run' only; study evaluates every state" in err
+
+
+def test_a_value_outside_the_declared_bounds_is_refused(tmp_path, capsys):
+    # bounds over the unevaluated states rest on the model's declared [low, high]: a model
+    # that breaks them gets an error, not bounds that may not hold
+    path = _write_components(tmp_path, 3, "bounded:TooTight")
+    cache = tmp_path / "c.sqlite"
+    assert main(["run", str(path), "--executor", "serial", "--cache", str(cache),
+                 "--out", str(tmp_path / "out"), "--tolerance", "1e-3", "-q"]) == 2
+    err = capsys.readouterr().err
+    assert "returned g = 100 for state 'nominal', outside its declared bounds [0, 50]" in err
+    assert not (tmp_path / "out" / "results.json").exists()
+    assert main(["run", str(path), "--executor", "serial", "--cache", str(cache),
+                 "--out", str(tmp_path / "out"), "-q"]) == 0  # without a tolerance: no bounds

@@ -865,4 +865,20 @@ def evaluate_within(chain: Chain, weights, tolerance: float, model=None, *,
                                    run_options.get("stderr"), run_options.get("label")))
     out = _result(chain, m, list(sel.evaluate), results, time.monotonic() - start, described,
                   cache_path, wanted, skipped=sel.skip)
+    _check_declared_bounds(m, out, bounds)
     return replace(out, tolerance=float(tolerance), bounds=bounds, ranges=ranges)
+
+
+def _check_declared_bounds(m, result: EvaluationResult, bounds) -> None:
+    """Refuse bounds built on a contract the model broke: a metric of an evaluated state
+    outside the model's declared ``[low, high]`` means the unevaluated states may lie
+    outside it too (the results stay in the cache)."""
+    for s in result.states:
+        for name, value in (s.metrics or {}).items() if s.ok else ():
+            low, high = bounds.get(name, (-np.inf, np.inf))
+            if not low <= value <= high:
+                raise EvaluationError(
+                    f"model {m.name!r} returned {name} = {value:g} for state {s.label!r}, "
+                    f"outside its declared bounds [{low:g}, {high:g}]: the bounds over the "
+                    "unevaluated states would not hold; correct the model's declared bounds "
+                    "or run without a tolerance (the results are kept in the cache)")

@@ -14,7 +14,7 @@ from faulty import _label  # this folder is on the path of the tests that load t
 
 from markovsys.evaluation.contract import ModelMetric
 
-__all__ = ["Bounded", "HalfBounded"]
+__all__ = ["Bounded", "HalfBounded", "TooTight"]
 
 
 class Bounded:
@@ -42,3 +42,10 @@ class HalfBounded(Bounded):
 
     name = "half-bounded"
     metrics = {"g": ModelMetric("", 0.0, None), "flow": ModelMetric("kg/s", 0.0, 10.0)}
+
+
+class TooTight(Bounded):
+    """As :class:`Bounded`, but declares ``g`` in [0, 50]: a broken contract."""
+
+    name = "too-tight"
+    metrics = {"g": ModelMetric("", 0.0, 50.0), "flow": ModelMetric("kg/s", 0.0, 10.0)}
