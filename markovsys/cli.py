@@ -63,10 +63,11 @@ def _validate(args):
     if spec.study is not None and spec.behavior is not None:
         # every design the study will fly, checked by the model, as `study` does
         from .evaluation.runner import check_inputs
-        from .workflows.study import check_series_options, study_designs
+        from .workflows.study import check_series_options, check_series_states, study_designs
 
         designs = study_designs(spec, spec.study)
         check_inputs(model, spec, designs=[d.design for d in designs])
+        check_series_states(spec, chain, spec.study)
         check_series_options(model, spec, spec.study)
         checked.append("study section valid")
     elif spec.study is not None:

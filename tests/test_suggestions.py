@@ -194,6 +194,12 @@ def test_a_misspelt_state_label_of_the_series_plot(tmp_path, capsys):
     assert not (tmp_path / "out").exists()
 
 
+def test_validate_checks_the_series_plot_labels_too(tmp_path, capsys):
+    text = STUDY.replace("states: [nominal]", "states: [left_engine.faild]")
+    check(tmp_path, capsys, text, "left_engine.faild", "study.plots.series.states[0]",
+          "left_engine.failed", "validate")
+
+
 def test_a_far_name_gets_no_suggestion(tmp_path, capsys):
     code, err, _ = run(tmp_path, capsys, BASE + "zzzz: 1\n")
     assert code == 2 and "unknown key 'zzzz'; allowed here:" in err and "did you mean" not in err

@@ -141,6 +141,7 @@ from ..suggest import did_you_mean
 from .run import open_log
 
 __all__ = [
+    "check_series_states",
     "DesignVariable",
     "SeriesPlot",
     "StudyConfig",
@@ -566,7 +567,14 @@ def default_study_dir(spec: Spec) -> str:
     return os.path.join("results", spec.name, "study")
 
 
-def _series_states(spec: Spec, chain: Chain, config: StudyConfig) -> None:
+def check_series_states(spec: Spec, chain: Chain, config: StudyConfig) -> None:
+    """Every state label of ``study.plots.series.states`` names a state of ``chain``.
+
+    Raises
+    ------
+    SpecError
+        At ``study.plots.series.states[i]``, with the closest labels.
+    """
     if config.series is None:
         return
     for i, label in enumerate(config.series.states):
@@ -718,7 +726,7 @@ def study(spec_or_path: Spec | str | os.PathLike, *, out: str | os.PathLike | No
     check_series_options(model, spec, config)
     chain = build_chain(spec)
     designs = study_designs(spec, config)
-    _series_states(spec, chain, config)
+    check_series_states(spec, chain, config)
     run_options = dict(executor=executor, workers=workers, scheduler=scheduler, cache=cache,
                        timeout_s=timeout_s, retry_failed=retry_failed, progress=progress)
     evaluations, series, runs = _evaluate_all(chain, config, designs, model.name, run_options,
