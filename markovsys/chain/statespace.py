@@ -65,9 +65,11 @@ and mapped back to the states by pattern; new states are found with a mark
 array over the codes (a sort when the code space is large), and each level's
 transitions are turned into indices as soon as the
 next level is known: through a direct code -> index table when the code space
-has at most 2**25 codes, an open-addressing hash table (vectorised linear
-probing) for larger ``int64`` code spaces, binary search for codes beyond
-2**62 (Python integers in ``object`` arrays, slower). The breadth-first
+has at most 2**25 codes; otherwise binary search in the sorted codes for the
+queries that are sorted (most are: a level's candidates, the targets of a mode
+without cascades) and, for the others, an open-addressing hash table
+(vectorised linear probing) of the ``int64`` codes (binary search again for
+codes beyond 2**62: Python integers in ``object`` arrays, slower). The breadth-first
 Python enumeration it replaces is kept as
 :func:`_enumerate_aggregated_reference` (``enumerate_states(spec,
 method="reference")``), the oracle of the tests.
@@ -681,12 +683,21 @@ class _HashIndex:
         return out
 
 
+def _is_sorted(codes: np.ndarray) -> bool:
+    """Whether ``codes`` never decreases."""
+    return bool((codes[1:] >= codes[:-1]).all())
+
+
 class _Index:
     """Code -> state index, grown level by level; -1 for codes of no state.
 
     A direct table (``int32``) when the code space is at most
-    :data:`_TABLE_MAX_CODES`; a hash table for larger ``int64`` code spaces;
-    binary search in the sorted codes for Python-integer codes.
+    :data:`_TABLE_MAX_CODES`; binary search in the sorted codes otherwise. For
+    ``int64`` codes a hash table serves the queries that are not sorted: a
+    sorted query (the unique candidates of a level, the targets of one mode
+    without cascades) costs far less by binary search, since numpy's
+    ``searchsorted`` starts each search where the previous one ended, and a
+    random one far less by hashing.
     """
 
     def __init__(self, codec: _Codec):
@@ -706,6 +717,10 @@ class _Index:
             return
         if self.hash is not None:
             self.hash.add(codes, idx)
+        if self.codes.size and codes.size and self.hash is not None:
+            # int64 codes, sorted within the batch (a level's new states): merge
+            pos = np.searchsorted(self.codes, codes)
+            self.codes, self.index = np.insert(self.codes, pos, codes), np.insert(self.index, pos, idx)
             return
         codes = np.concatenate([self.codes, codes])
         idx = np.concatenate([self.index, idx])
@@ -721,7 +736,7 @@ class _Index:
     def __call__(self, codes: np.ndarray) -> np.ndarray:
         if self.table is not None:
             return self.table[codes].astype(np.int64)
-        if self.hash is not None:
+        if self.hash is not None and not _is_sorted(codes):
             return self.hash(codes)
         if not self.codes.size:
             return np.full(codes.shape[0], -1, dtype=np.int64)
@@ -891,8 +906,8 @@ class _LevelByLevel:
             level = [(p[0][p[2] > 0], p[1][p[2] > 0], p[2][p[2] > 0], p[3], p[4])
                      for p in level]
         sizes = [p[2].size for p in level]
-        tcodes = np.concatenate([p[1] for p in level])
-        cols = self.index(tcodes)
+        # part by part: most parts' targets are sorted (see _Index)
+        cols = np.concatenate([self.index(p[1]) for p in level])
         kinds = np.repeat(np.array([p[3] for p in level], dtype=np.int8), sizes)
         lost = np.flatnonzero(cols < 0)
         if lost.size:
@@ -901,10 +916,11 @@ class _LevelByLevel:
             # still be found at a later level: look it up again at the end.
             repair = kinds[lost] == 1
             if repair.any():
+                tcodes = np.concatenate([p[1] for p in level])
                 self.unresolved.append((len(self.cols_parts), lost[repair], tcodes[lost[repair]]))
+                del tcodes
             if not repair.all():
                 self.to_truncated.append((len(self.cols_parts), lost[~repair]))
-        del tcodes
         rows = np.concatenate([p[0] for p in level]).astype(np.int64, copy=False)
         rows += self.offset
         self.rows_parts.append(rows)
