@@ -236,8 +236,10 @@ def test_a_result_is_stamped_with_the_time_it_was_stored(tmp_path):
 def test_a_non_finite_metric_is_not_stored(tmp_path):
     # the metrics column holds standard JSON (no NaN), which any JSON reader can parse
     with ResultCache(tmp_path / "c.sqlite") as cache:
-        with pytest.raises(ValueError):
-            cache.put(CachedResult("ok", {"g": float("nan")}, key="k", model="m", version="1"))
+        for bad in (float("nan"), float("inf")):
+            with pytest.raises(EvaluationError, match=r"metric 'g' is (nan|inf)"):
+                cache.put(CachedResult("ok", {"f": 1.0, "g": bad}, key="k", model="m",
+                                       version="1"))
         assert len(cache) == 0
 
 

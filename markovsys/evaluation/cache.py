@@ -310,7 +310,19 @@ class ResultCache:
         return out
 
     def put(self, result: CachedResult) -> None:
-        """Store ``result`` (replacing any result of the same key) and commit."""
+        """Store ``result`` (replacing any result of the same key) and commit.
+
+        Raises
+        ------
+        EvaluationError
+            If a metric is not a finite number (the column holds standard JSON).
+        """
+        bad = [k for k, v in result.metrics.items()
+               if isinstance(v, float) and not math.isfinite(v)]
+        if bad:
+            raise EvaluationError(f"result {result.key!r} of model {result.model!r}: metric "
+                                  f"{bad[0]!r} is {result.metrics[bad[0]]!r}; the cache stores "
+                                  "finite numbers only")
         created = result.created_utc or datetime.datetime.now(datetime.timezone.utc).isoformat(
             timespec="seconds")
         args = (result.key, result.model, result.version, result.status,
