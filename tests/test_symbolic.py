@@ -14,7 +14,8 @@ import sympy
 
 import markovsys as ms
 from markovsys.cli import main
-from markovsys.solvers.symbolic import SymbolicError, _convolution_terms, _ring, format_symbolic
+from markovsys.solvers.symbolic import (SymbolicError, _convolution_terms, _ring, _series_quotient,
+                                       _taylor, format_symbolic)
 
 KING_AIR = Path(__file__).resolve().parents[1] / "specs" / "king-air-200.yaml"
 RTOL = 1e-12
@@ -72,6 +73,16 @@ name: two
 components:
   - {name: a, modes: [{name: failed, rate: 1.0, repair_rate: 3.0}]}
   - {name: b, count: 2, modes: [{name: failed, rate: 1.0, repair_rate: 3.0}]}
+"""
+
+STATION = """
+markovsys: 1
+name: station
+components:
+  - {name: pump, count: 2, modes: [{name: failed, rate: 1.0}]}
+  - {name: bus, modes: [{name: failed, rate: 1.0, repair_rate: 3.0}]}
+  - {name: valve, modes: [{name: stuck, rate: 1.0}]}
+state_space: {max_events: 2}
 """
 
 REPAIR_TRUNCATED = """
@@ -159,8 +170,12 @@ class TestSolveSymbolic:
         assert sol.probability("ailerons.stuck+left_engine.failed+rudder.stuck").is_Mul
 
     @pytest.mark.parametrize("text,seed", [(KING_AIR, 1), (CASCADE, 2), (SEQUENCE, 3),
-                                           (TRUNCATED, 4), (TWO_REPAIRABLE, 5), (UNIT, 6)])
+                                           (TRUNCATED, 4), (TWO_REPAIRABLE, 5), (UNIT, 6),
+                                           (STATION, 7)])
     def test_agrees_with_numerical_solver(self, text, seed):
+        # STATION: repair with truncation, no product form; the Laplace solution of
+        # cycles of two states ({x, x + bus}) in one-way order (it took 28 s as one
+        # fraction-free solve of the 9 x 9 resolvent, now about 1 s)
         chain, sol = solved(text, seed)
         num = ms.solve(chain, times=TIMES).probabilities
         sym = np.array([sol.evaluate(list(sol.probabilities), t) for t in TIMES])
@@ -190,6 +205,7 @@ class TestSolveSymbolic:
         assert solved(CASCADE, 2)[1].method == "dag"
         assert solved(TWO_REPAIRABLE, 5)[1].method == "product/laplace"
         assert solved(KING_AIR, 1)[1].method == "product/dag"
+        assert solved(STATION, 7)[1].method == "laplace"
 
     def test_product_of_groups_linked_inside_by_cascades(self):
         # the numerical solver's split: a cascade links bus and pump, the valve is apart
@@ -246,6 +262,31 @@ class TestConvolution:
         assert set(out) == {(x, 1), (x, 0)}
         # 1/(y - x)^2 is kept as 1/(x - y)^2 over the monic factor x - y
         assert out[(x, 0)].num == -ring.one and out[(x, 0)].den == {x - y: 2}
+
+
+class TestResidues:
+    """The Taylor coefficients behind the residues of the Laplace solution, against
+    sympy's series expansion (the poles of order 2 and 3 no test chain has)."""
+
+    def test_taylor_and_quotient_at_a_repeated_root(self):
+        from sympy import QQ
+
+        s, a, b = sympy.symbols("s a b")
+        R, K = QQ[(s, a, b)], QQ.frac_field(a, b)
+        num = (s + 2 * b) * (s - a + 1)
+        den = (s + a) ** 3 * (s + b)  # a pole of order 3 at s = -a
+        rest = sympy.cancel(den / (s + a) ** 3)
+        top = _taylor(R.from_sympy(num), R.from_sympy(-a), 3, K)
+        bottom = _taylor(R.from_sympy(rest), R.from_sympy(-a), 3, K)
+        e = sympy.Symbol("e")
+        for poly, got in ((num, top), (rest, bottom)):
+            want = sympy.Poly(sympy.expand(poly.subs(s, -a + e)), e).all_coeffs()[::-1] + [0] * 3
+            assert [K.to_sympy(g) for g in got] == [sympy.expand(w) for w in want[:3]]
+        quotient = _series_quotient(top, bottom)
+        assert len(quotient) == 3
+        for i, g in enumerate(quotient):
+            c = sympy.diff(num / rest, s, i).subs(s, -a) / sympy.factorial(i)
+            assert sympy.simplify(K.to_sympy(g) - c) == 0
 
 
 class TestDerivatives:

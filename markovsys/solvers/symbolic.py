@@ -23,12 +23,15 @@ Assumptions and methods
   [Sahner1996]_); equal exponents ("resonance") give ``t^n e^{-q t}`` terms.
   Arithmetic is exact, in the field of rational functions of the rate symbols.
 * **With repair (cycles).** The Laplace transform ``p̂(s) = p(0) (sI - Q)^{-1}``
-  is solved fraction-free over ``QQ[s, rates]``; each ``p̂_k`` is expanded in
-  partial fractions by residues and transformed back. This needs every pole to
-  be a rational function of the rates (the denominator must split into factors
-  linear in ``s``), which holds for independent repairable components but not
-  in general (e.g. repair together with truncation); otherwise
-  :class:`SymbolicError` says so.
+  is solved over ``QQ[s, rates]`` block by block (the strongly connected
+  components of the transition graph in one-way order, each block fraction-free,
+  denominators kept as products of known factors); each ``p̂_k`` is expanded in
+  partial fractions by residues (Taylor coefficients by synthetic division) and
+  transformed back. This needs every pole to be a rational function of the rates
+  (the denominator must split into factors linear in ``s``), which holds for
+  independent repairable components and for many repairable modes beside
+  one-way ones, but not in general (e.g. a repairable component of two units
+  with truncation); otherwise :class:`SymbolicError` says so.
 * Closed forms are exact but, evaluated in floating point, a difference of
   nearly equal exponentials loses relative accuracy when ``λ t`` is tiny.
   :meth:`SymbolicSolution.evaluate` writes each factor ``1 - exp(x)`` as
@@ -758,33 +761,119 @@ def _solve_dag(order, n, edges, p0, ring):
     return terms
 
 
-def _eval_at_s(poly, r, kgens, K):
-    """``poly(s = r)`` for a polynomial in ``(s, rates...)`` and ``r`` in ``QQ(rates)``."""
-    total = K.zero
-    for monom, coeff in poly.terms():
-        term = K.convert_from(coeff, QQ)
-        if monom[0]:
-            term = term * r ** monom[0]
-        for g, e in zip(kgens, monom[1:]):
-            if e:
-                term = term * g ** e
-        total = total + term
-    return total
+def _resolvent(rows, edges, p0, R):
+    """``x = p(0) (sI - Q)^{-1}`` as ``(numerator, denominator)`` pairs in ``R``, and the
+    distinct irreducible factors (in ``s``) of the denominators.
+
+    ``rows`` is ``(sI - Q)^T`` over ``R``. The system is solved block by block: the
+    strongly connected components of the transition graph in topological order, each
+    from the inflow of the components before it. A block's denominator is its own
+    determinant, and every denominator is kept as a product of known irreducible
+    factors, so that fractions add without polynomial gcds: a chain whose cycles are
+    small (repair of a few modes, the rest one-way) never meets the expression swell
+    of one fraction-free solve of the whole matrix (a chain that is one component is
+    that one solve).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    n = len(rows)
+    ij = np.array(list(edges), dtype=np.int64).reshape(-1, 2)
+    n_comp, label = connected_components(
+        coo_matrix((np.ones(len(ij)), (ij[:, 0], ij[:, 1])), shape=(n, n)),
+        directed=True, connection="strong")
+    order = _topological_order(n_comp, {(label[i], label[j]) for i, j in ij
+                                        if label[i] != label[j]})
+    members: list[list[int]] = [[] for _ in range(n_comp)]
+    for k in range(n):
+        members[label[k]].append(k)
+    inflow: list[list] = [[] for _ in range(n)]
+    for (i, j), r in edges.items():
+        if label[i] != label[j]:
+            inflow[j].append((i, R.from_sympy(r)))
+    factors: list = []  # distinct monic irreducible factors; a denominator is {index: power}
+
+    def power_of(poly) -> dict:
+        coeff, found = poly.factor_list()
+        out = {}
+        for f, m in found:
+            f = f.monic()
+            if f not in factors:
+                factors.append(f)
+            out[factors.index(f)] = out.get(factors.index(f), 0) + m
+        return coeff, out
+
+    def times(e: dict):
+        out = R.one
+        for k, m in e.items():
+            out = out * factors[k] ** m
+        return out
+
+    def over(e: dict, common: dict):
+        return times({k: m - e.get(k, 0) for k, m in common.items() if m > e.get(k, 0)})
+
+    x: list = [None] * n
+    for c in order:
+        block = members[c]
+        terms = [[(R.from_sympy(p0[j]), {})] + [(r * x[i][0], x[i][1]) for i, r in inflow[j]]
+                 for j in block]
+        common: dict = {}
+        for t in terms:
+            for _, e in t:
+                for k, m in e.items():
+                    common[k] = max(common.get(k, 0), m)
+        rhs = [sum((num * over(e, common) for num, e in t), R.zero) for t in terms]
+        a = DomainMatrix([[rows[j][i] for i in block] for j in block], (len(block),) * 2, R)
+        num, den = a.solve_den(DomainMatrix([[v] for v in rhs], (len(block), 1), R))
+        coeff, e = power_of(den)
+        for k, m in common.items():
+            e[k] = e.get(k, 0) + m
+        for j, row in zip(block, num.to_list()):
+            x[j] = (row[0].quo_ground(coeff), e)
+    return ([(v, times(e)) for v, e in x],
+            [f for f in factors if f.degree(0) > 0])
+
+
+def _taylor(poly, root, m: int, K) -> list:
+    """The Taylor coefficients of orders ``0 ... m-1`` at ``s = root`` of ``poly`` (in
+    ``QQ[s, rates]``, ``s`` its first generator; ``root`` a polynomial of the rates), in
+    ``K = QQ(rates)``: ``m`` rounds of Horner's synthetic division by ``s - root``,
+    polynomial arithmetic only."""
+    coeffs = [poly.coeff_wrt(0, k) for k in range(max(poly.degree(0), 0) + 1)]
+    ring = K.field.ring
+    out = []
+    for _ in range(m):
+        acc, quotient = poly.ring.zero, []
+        for c in reversed(coeffs):
+            acc = acc * root + c
+            quotient.append(acc)
+        value = quotient.pop() if quotient else acc  # past the degree: 0
+        out.append(K.field.new(ring.from_dict({mon[1:]: c for mon, c in value.terms()})))
+        coeffs = quotient[::-1]
+    return out
+
+
+def _series_quotient(top: list, bottom: list) -> list:
+    """The first ``len(top)`` Taylor coefficients of ``top / bottom`` (``bottom[0] != 0``)."""
+    out: list = []
+    for i, t in enumerate(top):
+        for j in range(i):
+            t = t - out[j] * bottom[i - j]
+        out.append(t / bottom[0])
+    return out
 
 
 def _solve_laplace(n, edges, p0, syms, ring):
     """Exponential-polynomial terms by residues of ``p(0) (sI - Q)^{-1}`` (with repair).
 
-    The system ``(sI - Q)^T x = p(0)^T`` is solved fraction-free over ``QQ[s, rates]``;
-    for each state, ``x_k = N_k / D_k`` is expanded at each root ``r`` of ``D_k``
+    The system ``(sI - Q)^T x = p(0)^T`` is solved over ``QQ[s, rates]`` by
+    :func:`_resolvent`; for each state, ``x_k = N_k / D_k`` is expanded at each root ``r`` of ``D_k``
     (of multiplicity ``m``): with ``x_k = G / (s - r)^m``, the inverse transform is
     ``Σ_i G^{(i)}(r) / i! · t^{m-1-i} / (m-1-i)! · e^{r t}``.
     """
     s = sympy.Dummy("s")
     R = QQ[(s, *syms)]
-    L = QQ.frac_field(s, *syms)
     K = QQ.frac_field(*syms)
-    kgens = [K.from_sympy(x) for x in syms]
     exit_rate = [sympy.Integer(0)] * n
     for (i, _), r in edges.items():
         exit_rate[i] += r
@@ -793,11 +882,7 @@ def _solve_laplace(n, edges, p0, syms, ring):
         rows[k][k] = R.from_sympy(s + exit_rate[k])
     for (i, j), r in edges.items():
         rows[j][i] = rows[j][i] - R.from_sympy(r)
-    A = DomainMatrix(rows, (n, n), R)
-    b = DomainMatrix([[R.from_sympy(v)] for v in p0], (n, 1), R)
-    xnum, den = A.solve_den(b)
-    _, factors = den.factor_list()
-    s_factors = [f for f, _ in factors if f.degree(0) > 0]
+    fractions, s_factors = _resolvent(rows, edges, p0, R)
     for f in s_factors:
         if f.degree(0) > 1:
             raise SymbolicError(
@@ -806,11 +891,9 @@ def _solve_laplace(n, edges, p0, syms, ring):
                 "eigenvalues are not rational functions of the rates (typical when repair is "
                 "combined with truncation, cascades or an unrepaired mode of the same "
                 "component); use the numerical solver markovsys.solve")
-    sL = L.from_sympy(s)
     terms: list[dict] = []
-    column = [row[0] for row in xnum.to_list()]
     for k in range(n):
-        num, q = column[k].cancel(den)
+        num, q = fractions[k]
         acc: dict = {}
         rest = q
         for f in s_factors if num else ():
@@ -829,18 +912,15 @@ def _solve_laplace(n, edges, p0, syms, ring):
             if not root.denom.is_ground:
                 raise SymbolicError(f"internal: the pole {K.to_sympy(root)} is not a "
                                     "polynomial of the rates")
-            g = L.from_sympy(R.to_sympy(num)) / L.from_sympy(R.to_sympy(q.exquo(f ** m)))
             a = ring.from_dict(dict((-root).numer.terms())).quo_ground((-root).denom.LC)
-            for i in range(m):
-                numer = _eval_at_s(_as_ring(g.numer, R), root, kgens, K)
-                denom = _eval_at_s(_as_ring(g.denom, R), root, kgens, K)
-                coeff = numer / denom / alpha ** m / (math.factorial(i)
-                                                      * math.factorial(m - 1 - i))
+            # the Taylor coefficients at the root of num and of q / f^m
+            r = R.from_sympy(K.to_sympy(root))
+            top, bottom = _taylor(num, r, m, K), _taylor(q.exquo(f ** m), r, m, K)
+            for i, g_i in enumerate(_series_quotient(top, bottom)):
+                coeff = g_i / alpha ** m / math.factorial(m - 1 - i)
                 key = (a, m - 1 - i)
                 c = _Coef.from_fraction(coeff, ring)
                 acc[key] = (acc[key] + c).reduced() if key in acc else c
-                if i + 1 < m:
-                    g = g.diff(sL)
         if num and rest.degree(0) > 0:
             raise SymbolicError("internal: a pole of the resolvent was not found among the "
                                 "factors of its denominator")
