@@ -22,6 +22,7 @@ import sys
 import textwrap
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -248,7 +249,9 @@ class TestTheSystem:
         `ms.solve_symbolic` gives the spec as it is as a product of three parts (pumps, bus,
         valve) and refuses the variant with the dormant factor; the numerical solvers do
         not mind. The spec's own `max_events: 3` truncates the chain, and truncation couples
-        all the components anyway"."""
+        all the components: its closed form is one Laplace solution of the 13 states
+        (`markovsys solve station.yaml --symbolic`, a few seconds), as long as only the bus
+        is repaired"."""
         from markovsys.solvers.numeric import product_obstacle, product_parts
 
         m = claim(r"On the whole chain \(`(state_space: \{max_events: \d+\})`, nothing "
@@ -256,7 +259,9 @@ class TestTheSystem:
                   r"(\w+) parts \(pumps, bus, valve\) and refuses the variant with the "
                   r"dormant factor; the numerical solvers do not mind\. The spec's own "
                   r"`max_events: (\d+)` truncates the chain, and truncation couples all the "
-                  r"components anyway")
+                  r"components: its closed form is one Laplace solution of the (\d+) states "
+                  r"\(`markovsys solve station.yaml --symbolic`, a few seconds\), as long as "
+                  r"only the bus is repaired")
         whole = yaml.safe_load(m.group(1))["state_space"]
         dormant = yaml.safe_load(claim(r"would be `(\{[^`]*\})`").group(1))
         variants = {}
@@ -288,6 +293,15 @@ class TestTheSystem:
         own = ms.build_chain(ms.load_spec(SPEC))
         assert own.truncated is not None
         assert "truncat" in product_obstacle(own)
+        assert own.n_states == int(m.group(4))
+        repaired = [c["name"] for c in raw_spec()["components"]
+                    if any("repair_rate" in x or "mttr" in x for x in c["modes"])]
+        assert repaired == ["bus"]
+        sym = ms.solve_symbolic(own)
+        assert sym.method == "laplace"
+        times = [24.0, 8760.0]
+        closed = np.array([sym.evaluate(list(sym.probabilities), t) for t in times])
+        assert closed == pytest.approx(ms.solve(own, times).probabilities, abs=1e-13)
 
     def test_pumps_and_valve_are_not_repaired_and_the_valve_sticks_part_closed(self, model):
         """"Pumps and valve are not repaired during the year; the discharge valve can stick
