@@ -55,7 +55,8 @@ CORE = {
                     "tests/test_fastpaths.py::TestVectorizedEnumeration",
                     "tests/test_explain.py"]),    # + the traced cascade draws (outcomes(trace=True))
     "solver": (["markovsys/solvers/numeric.py", "markovsys/solvers/_kernel.py"],
-               ["tests/test_solver.py"]   # + the fast paths: product form, uniformization, threads
+               ["tests/test_solver.py", "tests/test_krylov_steps.py"]   # + the Krylov step control,
+               # the fast paths: product form, uniformization, threads
                + [f"tests/test_fastpaths.py::{c}" for c in
                   ("TestProductForm", "TestUniformization", "TestThreadedProduct", "TestMethodChoice")]
                + [f"tests/test_krylov.py::{t}" for t in   # + Krylov, its fast tests (~9 s of 37 s)

@@ -1,0 +1,250 @@
+"""The step control of the Krylov solver (``krylov_transient``) against a plain reference
+implementation of Sidje's algorithm [Sidje1998]_ written here from the paper's description:
+Arnoldi with the augmented Hessenberg matrix, the two-term local error estimate, the first
+step formula, and the rejection and growth rule (safety factor 0.9, step sizes rounded up to
+two significant digits), with the solver's documented Markov variant (each candidate clipped
+at 0 and rescaled to sum 1, the clipped mass counted as error; a rejected step at least halved).
+
+Every chain here meets the accuracy goal whatever the step sizes, so the output alone cannot
+tell a wrong error estimate or step rule from the right one; these tests watch the steps.
+The solver's trials are recorded by wrapping ``numeric._krylov_advance`` (one accepted step)
+and ``numeric._krylov_try`` (one trial of a step length). The comparison is step by step,
+each accepted step of the solver redone by the reference from the solver's own vector: the
+estimate is made of entries of ``exp(tau H)`` far below 1, which two Arnoldi implementations
+agree on to about 1e-5 relative (1e-3 near rounding), and the two-digit rounding of the next
+step turns such a difference into another step sequence within a few dozen steps.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from markovsys.solvers import numeric
+
+GAMMA = 0.9          # safety factor of the step rule
+ROUNDING_ERR = 1e-15  # a step's estimate at this level is accepted (the solver's documented floor)
+CLIP_ROUNDING = 1e-12  # clipped negative mass below this is not counted as error
+
+
+# ---------------------------------------------------------------- the reference (dense, plain)
+def round_up(x):
+    """``x > 0`` rounded up to two significant digits."""
+    unit = 10.0 ** (math.floor(math.log10(x)) - 1)
+    return math.ceil(x / unit) * unit
+
+
+def first_step(m, a_norm, beta, rate_tol):
+    """Sidje's first step: ``(1/||A||) ((m+1)/e)^(m+1) sqrt(2 pi (m+1)) eps / (4 beta ||A||))^(1/m)``
+    with ``eps`` the error allowed per unit of time, rounded up to two digits."""
+    fact = ((m + 1) / math.e) ** (m + 1) * math.sqrt(2.0 * math.pi * (m + 1))
+    return round_up((fact * rate_tol / (4.0 * beta * a_norm)) ** (1.0 / m) / a_norm)
+
+
+def arnoldi_mgs(a, u, m, breakdown):
+    """Modified Gram-Schmidt, every vector orthogonalised twice.
+
+    Returns ``(basis rows, hbar, invariant)``: after a breakdown (a residual ``<= breakdown``
+    at column ``j``) the ``j + 1`` basis vectors and the square ``H``; otherwise the
+    ``m + 1`` vectors and the ``(m + 2)``-square augmented matrix with ``hbar[m + 1, m] = 1``
+    (its last diagonal entry stays 0).
+    """
+    basis = [u]
+    hbar = np.zeros((m + 2, m + 2))
+    for j in range(m):
+        r = a @ basis[j]
+        for _ in range(2):
+            for i, b in enumerate(basis):
+                c = float(b @ r)
+                hbar[i, j] += c
+                r = r - c * b
+        s = float(np.linalg.norm(r))
+        if s <= breakdown:
+            return np.array(basis), hbar[:j + 1, :j + 1], True
+        hbar[j + 1, j] = s
+        basis.append(r / s)
+    hbar[m + 1, m] = 1.0
+    return np.array(basis), hbar, False
+
+
+def estimate(a, basis, hbar, invariant, beta, tau, rate_tol):
+    """One trial of step ``tau``: ``(candidate, err, r, p1 / p2)``; the step rule's exponent
+    is ``1 / r``. ``p1 = beta |e_{m+1}^T exp(tau hbar) e_1|`` and ``p2 = beta |e_{m+2}^T exp(tau
+    hbar) e_1| ||A v_{m+1}||``: err is ``p2`` when ``p1 > 10 p2``, ``p1 p2 / (p1 - p2)`` when
+    ``p2 < p1 <= 10 p2``, else ``p1`` (with ``r = m - 1``). After a breakdown err is the
+    breakdown level (``rate_tol``) and ``r`` the basis size."""
+    e = sla.expm(tau * hbar)
+    if invariant:
+        k = basis.shape[0]
+        cand, err, r, ratio = beta * (e[:, 0] @ basis), rate_tol, k, math.inf
+    else:
+        k = basis.shape[0] - 1
+        cand = beta * (e[:k + 1, 0] @ basis)
+        p1 = beta * abs(e[k, 0])
+        p2 = beta * abs(e[k + 1, 0]) * float(np.linalg.norm(a @ basis[k]))
+        ratio = p1 / p2
+        if p1 > 10.0 * p2:
+            err, r = p2, k
+        elif p1 > p2:
+            err, r = p1 * p2 / (p1 - p2), k
+        else:
+            err, r = p1, max(k - 1, 1)
+    lost = float(-cand[cand < 0].sum())
+    cand = np.clip(cand, 0.0, None)
+    cand = cand / cand.sum()
+    return cand, err + (lost if lost > CLIP_ROUNDING else 0.0), r, ratio
+
+
+def next_tau(tau, err, xm, rate_tol, rejected):
+    """The step rule: ``0.9 tau (tau eps / err)^xm``, after a rejection at most ``tau / 2``."""
+    tau_new = GAMMA * tau * (tau * rate_tol / max(err, 1e-300)) ** xm
+    return round_up(min(tau_new, 0.5 * tau) if rejected else min(tau_new, 1e300))
+
+
+# ---------------------------------------------------------------- the solver, watched
+def watched_solve(monkeypatch, q, times, tolerance, m):
+    """Solve from state 0 and return the solver's accepted steps: a list of dicts with the
+    vector and time before the step, the target time, the step length proposed, the trials
+    ``(tau, err, xm)`` and the result ``(vector, time, next step)``."""
+    steps = []
+    advance, trial = numeric._krylov_advance, numeric._krylov_try
+
+    def watched_advance(matvec, w, now, target, step, *rest):
+        steps.append(dict(w=w.copy(), now=now, target=target, step=step, trials=[]))
+        steps[-1]["out"] = advance(matvec, w, now, target, step, *rest)
+        return steps[-1]["out"]
+
+    def watched_trial(*args):
+        out = trial(*args)
+        steps[-1]["trials"].append((args[5], out[1], out[2]))
+        return out
+
+    monkeypatch.setattr(numeric, "_krylov_advance", watched_advance)
+    monkeypatch.setattr(numeric, "_krylov_try", watched_trial)
+    v0 = np.zeros(len(q))
+    v0[0] = 1.0
+    numeric.krylov_transient(sp.csr_matrix(q.T), v0, np.asarray(times, float), tolerance, m)
+    return steps
+
+
+def check_steps(monkeypatch, q, times, tolerance, m):
+    """Every step of the solver against the reference; returns counts of what was checked."""
+    a = q.T.copy()
+    n = len(q)
+    m = max(1, min(m, n))
+    rate_tol = tolerance / max(times)
+    steps = watched_solve(monkeypatch, q, times, tolerance, m)
+    seen = dict(rejections=0, halved_by_rule=0, p2=0, between=0, p1=0, invariant=0)
+    assert steps[0]["step"] == pytest.approx(
+        first_step(m, np.abs(a).sum(axis=0).max(), 1.0, rate_tol), rel=1e-12)
+    for i, s in enumerate(steps):
+        beta = float(np.linalg.norm(s["w"]))
+        basis, hbar, invariant = arnoldi_mgs(a, s["w"] / beta, m, rate_tol)
+        seen["invariant"] += invariant
+        left = s["target"] - s["now"]
+        tau0 = left if invariant else min(s["step"], left)
+        assert s["trials"][0][0] == pytest.approx(tau0, rel=1e-12)
+        for j, (tau, err, xm) in enumerate(s["trials"]):
+            cand, ref_err, r, ratio = estimate(a, basis, hbar, invariant, beta, tau, rate_tol)
+            near_edge = min(abs(ratio - 1.0), abs(ratio / 10.0 - 1.0)) < 0.05
+            if not near_edge:   # an estimate close to a branch edge may take the other branch
+                assert err == pytest.approx(ref_err, rel=1e-2, abs=ROUNDING_ERR), (i, j)
+                assert xm == pytest.approx(1.0 / r, rel=1e-12), (i, j)
+                seen["p2" if ratio > 10.0 else "between" if ratio > 1.0 else "p1"] += not invariant
+            accepted = invariant or err <= max(tau * rate_tol, ROUNDING_ERR)
+            last = j == len(s["trials"]) - 1
+            assert accepted == last, (i, j)
+            if not last:
+                seen["rejections"] += 1
+                seen["halved_by_rule"] += GAMMA * (tau * rate_tol / err) ** xm < 0.5
+                assert s["trials"][j + 1][0] == pytest.approx(
+                    next_tau(tau, err, xm, rate_tol, rejected=True), rel=1e-12), (i, j)
+        w, done, proposed = s["out"]
+        np.testing.assert_allclose(w, cand, rtol=0, atol=1e-12)
+        assert done == (s["target"] if tau >= left else s["now"] + tau)
+        assert proposed == pytest.approx(next_tau(tau, err, xm, rate_tol, rejected=False), rel=1e-12)
+        if i + 1 < len(steps):
+            assert steps[i + 1]["step"] == proposed and steps[i + 1]["now"] == done
+    assert steps[-1]["out"][1] == max(times)
+    return seen
+
+
+# ---------------------------------------------------------------- the chains
+def birth_death(n, birth, death):
+    """Births at a constant rate, deaths at ``death`` per individual (stiff for large n)."""
+    q = np.diag(np.full(n - 1, birth), 1) + np.diag(death * np.arange(1.0, n), -1)
+    return q - np.diag(q.sum(axis=1))
+
+
+def random_generator(n, seed, density=0.3):
+    """Rates 1e-3 .. 1e2 between about ``density`` of the pairs."""
+    rng = np.random.default_rng(seed)
+    q = np.where(rng.random((n, n)) < density, 10.0 ** rng.uniform(-3, 2, (n, n)), 0.0)
+    np.fill_diagonal(q, 0.0)
+    return q - np.diag(q.sum(axis=1))
+
+
+def slow_start(n, slow, fast, seed):
+    """State 0 leaks at rate ``slow`` into a cluster with rates about ``fast``: the error of
+    a step grows with the mass in the cluster, so the step predicted from the last one
+    overshoots and is rejected, often by far (the rule's shrink below one half)."""
+    rng = np.random.default_rng(seed)
+    q = np.where(rng.random((n, n)) < 0.4, fast * rng.uniform(0.5, 2.0, (n, n)), 0.0)
+    q[0, :], q[:, 0] = 0.0, 0.0
+    q[0, 1], q[n - 1, 0] = slow, slow
+    np.fill_diagonal(q, 0.0)
+    return q - np.diag(q.sum(axis=1))
+
+
+# ---------------------------------------------------------------- the tests
+def test_a_stiff_birth_death_chain_at_the_default_dimension(monkeypatch):
+    # ||Q|| t about 2,000 with the solver's defaults (m = 30, tolerance 1e-10)
+    seen = check_steps(monkeypatch, birth_death(60, 50.0, 3.0), [1.0, 5.0],
+                       numeric.KRYLOV_TOLERANCE, numeric.KRYLOV_DIMENSION)
+    assert seen["p2"] and seen["between"] and seen["p1"]   # every branch of the estimate
+
+
+def test_a_random_generator_with_rejected_steps(monkeypatch):
+    # a small dimension and a loose tolerance: the estimate's three branches and rejections
+    seen = check_steps(monkeypatch, random_generator(20, 4), [0.2, 1.0], 1e-6, 4)
+    assert seen["p2"] and seen["between"] and seen["p1"]
+    assert seen["rejections"] >= 5 and seen["halved_by_rule"]
+
+
+def test_a_chain_whose_predicted_steps_overshoot(monkeypatch):
+    seen = check_steps(monkeypatch, slow_start(12, 1e-3, 1e2, seed=0), [0.05, 0.3], 1e-6, 4)
+    assert seen["rejections"] >= 5 and seen["halved_by_rule"]
+
+
+def test_fewer_states_than_the_dimension(monkeypatch):
+    # m is cut to n: the first step is Sidje's formula for m = 10, every space is invariant
+    seen = check_steps(monkeypatch, random_generator(10, 5), [1.0, 3.0], numeric.KRYLOV_TOLERANCE,
+                       numeric.KRYLOV_DIMENSION)
+    assert seen["invariant"] == 2
+
+
+def test_the_reference_solves_the_chain():
+    # the reference itself, run to the end, against dense expm: it is a solver, not a copy
+    q, t, m = random_generator(20, 4), 1.0, 4
+    a, rate_tol = q.T.copy(), 1e-6 / t
+    w, now = np.eye(20)[0], 0.0
+    tau = first_step(m, np.abs(a).sum(axis=0).max(), 1.0, rate_tol)
+    while now < t:
+        basis, hbar, invariant = arnoldi_mgs(a, w / np.linalg.norm(w), m, rate_tol)
+        tau = t - now if invariant else min(tau, t - now)
+        for _ in range(20):
+            cand, err, r, _ = estimate(a, basis, hbar, invariant, np.linalg.norm(w), tau, rate_tol)
+            ok = invariant or err <= max(tau * rate_tol, ROUNDING_ERR)
+            step = next_tau(tau, err, 1.0 / r, rate_tol, rejected=not ok)
+            if ok:
+                break
+            tau = step
+        else:
+            pytest.fail(f"20 rejections at t = {now}")
+        w, now, tau = cand, (t if tau >= t - now else now + tau), step
+    exact = sla.expm(q * t)[0]
+    assert np.abs(w - exact).sum() < 1e-6   # the local estimates sum to at most the tolerance
