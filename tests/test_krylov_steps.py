@@ -134,11 +134,10 @@ def watched_solve(monkeypatch, q, times, tolerance, m):
 def check_steps(monkeypatch, q, times, tolerance, m):
     """Every step of the solver against the reference; returns counts of what was checked."""
     a = q.T.copy()
-    n = len(q)
-    m = max(1, min(m, n))
     rate_tol = tolerance / max(times)
     steps = watched_solve(monkeypatch, q, times, tolerance, m)
-    seen = dict(rejections=0, halved_by_rule=0, p2=0, between=0, p1=0, invariant=0)
+    m = max(1, min(m, len(q)))   # the reference's dimension: a basis has at most n vectors
+    seen = dict(rejections=0, shrunk_by_rule=0, p2=0, between=0, p1=0, invariant=0)
     assert steps[0]["step"] == pytest.approx(
         first_step(m, np.abs(a).sum(axis=0).max(), 1.0, rate_tol), rel=1e-12)
     for i, s in enumerate(steps):
@@ -160,7 +159,7 @@ def check_steps(monkeypatch, q, times, tolerance, m):
             assert accepted == last, (i, j)
             if not last:
                 seen["rejections"] += 1
-                seen["halved_by_rule"] += GAMMA * (tau * rate_tol / err) ** xm < 0.5
+                seen["shrunk_by_rule"] += GAMMA * (tau * rate_tol / err) ** xm < 0.5
                 assert s["trials"][j + 1][0] == pytest.approx(
                     next_tau(tau, err, xm, rate_tol, rejected=True), rel=1e-12), (i, j)
         w, done, proposed = s["out"]
@@ -212,12 +211,12 @@ def test_a_random_generator_with_rejected_steps(monkeypatch):
     # a small dimension and a loose tolerance: the estimate's three branches and rejections
     seen = check_steps(monkeypatch, random_generator(20, 4), [0.2, 1.0], 1e-6, 4)
     assert seen["p2"] and seen["between"] and seen["p1"]
-    assert seen["rejections"] >= 5 and seen["halved_by_rule"]
+    assert seen["rejections"] >= 5 and seen["shrunk_by_rule"]
 
 
 def test_a_chain_whose_predicted_steps_overshoot(monkeypatch):
     seen = check_steps(monkeypatch, slow_start(12, 1e-3, 1e2, seed=0), [0.05, 0.3], 1e-6, 4)
-    assert seen["rejections"] >= 5 and seen["halved_by_rule"]
+    assert seen["rejections"] >= 5 and seen["shrunk_by_rule"]
 
 
 def test_fewer_states_than_the_dimension(monkeypatch):
