@@ -11,8 +11,14 @@ The solver's trials are recorded by wrapping ``numeric._krylov_advance`` (one ac
 and ``numeric._krylov_try`` (one trial of a step length). The comparison is step by step,
 each accepted step of the solver redone by the reference from the solver's own vector: the
 estimate is made of entries of ``exp(tau H)`` far below 1, which two Arnoldi implementations
-agree on to about 1e-5 relative (1e-3 near rounding), and the two-digit rounding of the next
-step turns such a difference into another step sequence within a few dozen steps.
+agree on to about 1e-5 relative (a few per cent where the estimate nears rounding), and the
+two-digit rounding of the next step turns such a difference into another step sequence within
+a few dozen steps.
+
+References
+----------
+.. [Sidje1998] R. B. Sidje, "Expokit: a software package for computing matrix exponentials",
+   ACM Transactions on Mathematical Software 24(1), 130-156, 1998.
 """
 
 from __future__ import annotations
@@ -39,7 +45,7 @@ def round_up(x):
 
 
 def first_step(m, a_norm, beta, rate_tol):
-    """Sidje's first step: ``(1/||A||) ((m+1)/e)^(m+1) sqrt(2 pi (m+1)) eps / (4 beta ||A||))^(1/m)``
+    """Sidje's first step, ``(1/||A||) (((m+1)/e)^(m+1) sqrt(2 pi (m+1)) eps / (4 beta ||A||))^(1/m)``
     with ``eps`` the error allowed per unit of time, rounded up to two digits."""
     fact = ((m + 1) / math.e) ** (m + 1) * math.sqrt(2.0 * math.pi * (m + 1))
     return round_up((fact * rate_tol / (4.0 * beta * a_norm)) ** (1.0 / m) / a_norm)
@@ -86,7 +92,7 @@ def estimate(a, basis, hbar, invariant, beta, tau, rate_tol):
         cand = beta * (e[:k + 1, 0] @ basis)
         p1 = beta * abs(e[k, 0])
         p2 = beta * abs(e[k + 1, 0]) * float(np.linalg.norm(a @ basis[k]))
-        ratio = p1 / p2
+        ratio = p1 / p2 if p2 > 0 else math.inf
         if p1 > 10.0 * p2:
             err, r = p2, k
         elif p1 > p2:
