@@ -45,8 +45,8 @@ def round_up(x):
 
 
 def first_step(m, a_norm, beta, rate_tol):
-    """Sidje's first step, ``(1/||A||) (((m+1)/e)^(m+1) sqrt(2 pi (m+1)) eps / (4 beta ||A||))^(1/m)``
-    with ``eps`` the error allowed per unit of time, rounded up to two digits."""
+    """Sidje's first step, rounded up to two digits: with ``eps`` the error allowed per unit
+    of time, ``(1/||A||) (((m+1)/e)^(m+1) sqrt(2 pi (m+1)) eps / (4 beta ||A||))^(1/m)``."""
     fact = ((m + 1) / math.e) ** (m + 1) * math.sqrt(2.0 * math.pi * (m + 1))
     return round_up((fact * rate_tol / (4.0 * beta * a_norm)) ** (1.0 / m) / a_norm)
 
@@ -78,11 +78,11 @@ def arnoldi_mgs(a, u, m, breakdown):
 
 
 def estimate(a, basis, hbar, invariant, beta, tau, rate_tol):
-    """One trial of step ``tau``: ``(candidate, err, r, p1 / p2)``; the step rule's exponent
-    is ``1 / r``. ``p1 = beta |e_{m+1}^T exp(tau hbar) e_1|`` and ``p2 = beta |e_{m+2}^T exp(tau
-    hbar) e_1| ||A v_{m+1}||``: err is ``p2`` when ``p1 > 10 p2``, ``p1 p2 / (p1 - p2)`` when
-    ``p2 < p1 <= 10 p2``, else ``p1`` (with ``r = m - 1``). After a breakdown err is the
-    breakdown level (``rate_tol``) and ``r`` the basis size."""
+    """One trial of step ``tau``: ``(candidate, err, r, p1 / p2, clipped mass)``; the step
+    rule's exponent is ``1 / r``. With ``f = exp(tau hbar)``, ``p1 = beta |f[m, 0]|`` and
+    ``p2 = beta |f[m + 1, 0]| ||A v_{m+1}||``: err is ``p2`` when ``p1 > 10 p2``,
+    ``p1 p2 / (p1 - p2)`` when ``p2 < p1 <= 10 p2``, else ``p1`` (with ``r = m - 1``, at least
+    1). After a breakdown err is the breakdown level (``rate_tol``) and ``r`` the basis size."""
     e = sla.expm(tau * hbar)
     if invariant:
         k = basis.shape[0]
@@ -102,7 +102,7 @@ def estimate(a, basis, hbar, invariant, beta, tau, rate_tol):
     lost = float(-cand[cand < 0].sum())
     cand = np.clip(cand, 0.0, None)
     cand = cand / cand.sum()
-    return cand, err + (lost if lost > CLIP_ROUNDING else 0.0), r, ratio
+    return cand, err + (lost if lost > CLIP_ROUNDING else 0.0), r, ratio, lost
 
 
 def next_tau(tau, err, xm, rate_tol, rejected):
@@ -154,7 +154,7 @@ def check_steps(monkeypatch, q, times, tolerance, m):
         tau0 = left if invariant else min(s["step"], left)
         assert s["trials"][0][0] == pytest.approx(tau0, rel=1e-12)
         for j, (tau, err, xm) in enumerate(s["trials"]):
-            cand, ref_err, r, ratio = estimate(a, basis, hbar, invariant, beta, tau, rate_tol)
+            cand, ref_err, r, ratio, _ = estimate(a, basis, hbar, invariant, beta, tau, rate_tol)
             near_edge = min(abs(ratio - 1.0), abs(ratio / 10.0 - 1.0)) < 0.05
             if not near_edge:   # an estimate close to a branch edge may take the other branch
                 assert err == pytest.approx(ref_err, rel=1e-2, abs=ROUNDING_ERR), (i, j)
@@ -171,7 +171,8 @@ def check_steps(monkeypatch, q, times, tolerance, m):
         w, done, proposed = s["out"]
         np.testing.assert_allclose(w, cand, rtol=0, atol=1e-12)
         assert done == (s["target"] if tau >= left else s["now"] + tau)
-        assert proposed == pytest.approx(next_tau(tau, err, xm, rate_tol, rejected=False), rel=1e-12)
+        assert proposed == pytest.approx(next_tau(tau, err, xm, rate_tol, rejected=False),
+                                         rel=1e-12)
         if i + 1 < len(steps):
             assert steps[i + 1]["step"] == proposed and steps[i + 1]["now"] == done
     assert steps[-1]["out"][1] == max(times)
@@ -232,6 +233,31 @@ def test_fewer_states_than_the_dimension(monkeypatch):
     assert seen["invariant"] == 2
 
 
+@pytest.mark.parametrize("m", [1, 2, 3, 4])
+def test_one_trial_of_any_length(m):
+    # one trial from the first vector, steps from 0.1 to 100 / ||A||: far beyond any step
+    # the solver accepts, so the candidate goes negative (the clipped mass enters the
+    # estimate) and at m = 1 the estimate's third branch has exponent 1 / max(m - 1, 1)
+    q = random_generator(20, 4)
+    a = q.T.copy()
+    a_sparse = sp.csr_matrix(a)
+    w, rate_tol = np.eye(20)[0], 1e-8
+    v, h, k, happy = numeric._arnoldi(a_sparse.__matmul__, w, 1.0, m, rate_tol)
+    basis, hbar, invariant = arnoldi_mgs(a, w, m, rate_tol)
+    assert (k, happy) == (m, invariant)
+    clipped, third = 0, 0
+    for x in np.logspace(-1, 2, 7):
+        tau = x / np.abs(a).sum(axis=0).max()
+        got, err, xm = numeric._krylov_try(v, h, k, happy, 1.0, tau, rate_tol, rate_tol)
+        cand, ref_err, r, ratio, lost = estimate(a, basis, hbar, invariant, 1.0, tau, rate_tol)
+        np.testing.assert_allclose(got, cand, rtol=0, atol=1e-12)
+        assert err == pytest.approx(ref_err, rel=1e-9)
+        assert xm == 1.0 / r
+        clipped += lost > 0.1 * ref_err
+        third += ratio <= 1.0
+    assert third and (clipped or m < 3)
+
+
 def test_the_reference_solves_the_chain():
     # the reference itself, run to the end, against dense expm: it is a solver, not a copy
     q, t, m = random_generator(20, 4), 1.0, 4
@@ -239,10 +265,11 @@ def test_the_reference_solves_the_chain():
     w, now = np.eye(20)[0], 0.0
     tau = first_step(m, np.abs(a).sum(axis=0).max(), 1.0, rate_tol)
     while now < t:
-        basis, hbar, invariant = arnoldi_mgs(a, w / np.linalg.norm(w), m, rate_tol)
+        beta = np.linalg.norm(w)
+        basis, hbar, invariant = arnoldi_mgs(a, w / beta, m, rate_tol)
         tau = t - now if invariant else min(tau, t - now)
         for _ in range(20):
-            cand, err, r, _ = estimate(a, basis, hbar, invariant, np.linalg.norm(w), tau, rate_tol)
+            cand, err, r, _, _ = estimate(a, basis, hbar, invariant, beta, tau, rate_tol)
             ok = invariant or err <= max(tau * rate_tol, ROUNDING_ERR)
             step = next_tau(tau, err, 1.0 / r, rate_tol, rejected=not ok)
             if ok:
