@@ -24,6 +24,7 @@ References
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -256,6 +257,20 @@ def test_one_trial_of_any_length(m):
         clipped += lost > 0.1 * ref_err
         third += ratio <= 1.0
     assert third and (clipped or m < 3)
+
+
+def test_a_trial_that_overflows_gives_no_candidate():
+    # a Ritz value in the right half-plane (Q is not normal): exp(tau H) overflows at
+    # tau ||A|| = 1e5, the candidate is NaN, and the trial says so by an infinite estimate
+    q = slow_start(12, 1e-3, 1e2, seed=0)
+    a = sp.csr_matrix(q.T)
+    v, h, k, happy = numeric._arnoldi(a.__matmul__, np.eye(12)[0], 1.0, 8, 1e-12)
+    assert np.linalg.eigvals(h[:k, :k]).real.max() > 0.0 and not happy
+    tau = 1e5 / abs(a).sum(axis=0).max()
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        got, err, _ = numeric._krylov_try(v, h, k, happy, 1.0, tau, 1e-12, 1e-12)
+    assert got is None and err == math.inf
 
 
 def test_the_reference_solves_the_chain():
