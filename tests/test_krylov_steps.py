@@ -113,8 +113,8 @@ def next_tau(tau, err, xm, rate_tol, rejected):
 
 
 # ---------------------------------------------------------------- the solver, watched
-def watched_solve(monkeypatch, q, times, tolerance, m):
-    """Solve from state 0 and return the solver's accepted steps: a list of dicts with the
+def watched_solve(monkeypatch, q, times, tolerance, m, v0):
+    """Solve from ``v0`` and return the solver's accepted steps: a list of dicts with the
     vector and time before the step, the target time, the step length proposed, the trials
     ``(tau, err, xm)`` and the result ``(vector, time, next step)``."""
     steps = []
@@ -132,21 +132,21 @@ def watched_solve(monkeypatch, q, times, tolerance, m):
 
     monkeypatch.setattr(numeric, "_krylov_advance", watched_advance)
     monkeypatch.setattr(numeric, "_krylov_try", watched_trial)
-    v0 = np.zeros(len(q))
-    v0[0] = 1.0
     numeric.krylov_transient(sp.csr_matrix(q.T), v0, np.asarray(times, float), tolerance, m)
     return steps
 
 
-def check_steps(monkeypatch, q, times, tolerance, m):
-    """Every step of the solver against the reference; returns counts of what was checked."""
+def check_steps(monkeypatch, q, times, tolerance, m, v0=None):
+    """Every step of the solver from ``v0`` (default: state 0) against the reference;
+    returns counts of what was checked."""
     a = q.T.copy()
     rate_tol = tolerance / max(times)
-    steps = watched_solve(monkeypatch, q, times, tolerance, m)
+    v0 = np.eye(len(q))[0] if v0 is None else v0
+    steps = watched_solve(monkeypatch, q, times, tolerance, m, v0)
     m = max(1, min(m, len(q)))   # the reference's dimension: a basis has at most n vectors
     seen = dict(rejections=0, shrunk_by_rule=0, p2=0, between=0, p1=0, invariant=0)
     assert steps[0]["step"] == pytest.approx(
-        first_step(m, np.abs(a).sum(axis=0).max(), 1.0, rate_tol), rel=1e-12)
+        first_step(m, np.abs(a).sum(axis=0).max(), np.linalg.norm(v0), rate_tol), rel=1e-12)
     for i, s in enumerate(steps):
         beta = float(np.linalg.norm(s["w"]))
         basis, hbar, invariant = arnoldi_mgs(a, s["w"] / beta, m, rate_tol)
@@ -228,9 +228,10 @@ def test_a_chain_whose_predicted_steps_overshoot(monkeypatch):
 
 
 def test_fewer_states_than_the_dimension(monkeypatch):
-    # m is cut to n: the first step is Sidje's formula for m = 10, every space is invariant
+    # m is cut to n: the first step is Sidje's formula for m = 10, every space is invariant;
+    # from the uniform distribution, so beta = 1 / sqrt(10) enters the formula
     seen = check_steps(monkeypatch, random_generator(10, 5), [1.0, 3.0], numeric.KRYLOV_TOLERANCE,
-                       numeric.KRYLOV_DIMENSION)
+                       numeric.KRYLOV_DIMENSION, v0=np.full(10, 0.1))
     assert seen["invariant"] == 2
 
 
