@@ -274,6 +274,17 @@ def test_a_trial_that_overflows_gives_no_candidate():
     assert got is None and err == math.inf
 
 
+def test_the_last_step_lands_on_the_target():
+    # now + (target - now) is not the target here; the step that reaches it must end on it
+    # (else the solver takes one more step of about 1e-17)
+    now, target = 0.034252167971854014, 0.3
+    assert now + (target - now) != target
+    a = sp.csr_matrix(random_generator(10, 5).T)
+    w, done, _ = numeric._krylov_advance(a.__matmul__, np.full(10, 0.1), now, target, 1.0, 10,
+                                         1e-10, 1e-10)
+    assert done == target
+
+
 def test_the_reference_solves_the_chain():
     # the reference itself, run to the end, against dense expm: it is a solver, not a copy
     q, t, m = random_generator(20, 4), 1.0, 4
