@@ -274,6 +274,35 @@ def test_a_trial_that_overflows_gives_no_candidate():
     assert got is None and err == math.inf
 
 
+def test_a_step_after_an_overflowing_trial_is_halved():
+    # the same chain from the step that overflows: the solver shrinks it (at least by
+    # half, as any rejection) and goes on, instead of failing on the rule's 0 x tau
+    q = slow_start(12, 1e-3, 1e2, seed=0)
+    a = sp.csr_matrix(q.T)
+    tau = 1e5 / abs(a).sum(axis=0).max()
+    tries = []
+    real_try = numeric._krylov_try
+
+    def watch(v, h, k, happy, beta, step, rate_tol, breakdown):
+        out = real_try(v, h, k, happy, beta, step, rate_tol, breakdown)
+        tries.append((step, out[1]))
+        return out
+
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        numeric._krylov_try = watch
+        try:
+            w, done, _ = numeric._krylov_advance(a.__matmul__, np.eye(12)[0], 0.0, 10 * tau,
+                                                 tau, 8, 1e-12, 1e-12)
+        finally:
+            numeric._krylov_try = real_try
+    assert tries[0] == (tau, math.inf)
+    assert tries[1][0] == numeric._round_up_2_digits(0.5 * tau)  # halved, two digits up
+    assert 0.0 < done < tau and w.sum() == pytest.approx(1.0, abs=1e-12)
+    ref = sla.expm(q * done)[0]
+    assert np.abs(w - ref).sum() < 1e-6
+
+
 def test_the_last_step_lands_on_the_target():
     # now + (target - now) is not the target here; the step that reaches it must end on it
     # (else the solver takes one more step of about 1e-17)

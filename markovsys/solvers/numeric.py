@@ -814,8 +814,9 @@ def _krylov_advance(matvec, w, now, target, step, m, rate_tol, breakdown):
             done = target if tau >= target - now else now + tau
             return cand, done, _round_up_2_digits(min(grow, 1e300))
         # the rule assumes err ~ tau^(m + 1); near rounding it falls far slower, so
-        # a rejected step is at least halved
-        tau = _round_up_2_digits(min(_KRYLOV_GAMMA * tau * (tau * rate_tol / err) ** xm,
+        # a rejected step is at least halved (and exactly halved after an overflow)
+        tau = _round_up_2_digits(0.5 * tau if not math.isfinite(err) else
+                                 min(_KRYLOV_GAMMA * tau * (tau * rate_tol / err) ** xm,
                                      0.5 * tau))
     raise SolverError(f"the Krylov solver rejected {_KRYLOV_MAX_REJECTIONS} steps in a row at "
                       f"t = {now:.6g} (error estimate {err:.3g}); use method='uniformization'")
