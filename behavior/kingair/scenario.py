@@ -120,6 +120,7 @@ __all__ = [
     "trim_aircraft",
     "run_scenario",
     "LOST_PS_FT_MIN",
+    "INTEGRATORS",
 ]
 
 PAPER_MODES = ("left_engine.failed", "rudder.stuck", "ailerons.stuck")
@@ -155,6 +156,18 @@ FAILURE_MODES = tuple(FAILURE_MODE_MEANINGS)
 
 LOST_PS_FT_MIN = -1000.0
 """Filtered Ps reported for a lost aircraft [ft/min] [Agte2010]_."""
+
+INTEGRATORS = {"none": 0, "rect-euler": 1, "trapezoidal": 2, "ab2": 3, "ab3": 4, "ab4": 5,
+               "buss1": 6, "buss2": 7, "local-linearisation": 8, "ab5": 9}
+"""JSBSim's integration methods by name, with the number its properties take
+(FGPropagate's ``eIntegrateType``: rectangular Euler, trapezoidal, Adams-Bashforth
+2 to 5; Buss 1 and 2 and local linearisation are for the attitude only)."""
+
+INTEGRATOR_PROPERTIES = ("simulation/integrator/rate/rotational",
+                         "simulation/integrator/rate/translational",
+                         "simulation/integrator/position/rotational",
+                         "simulation/integrator/position/translational")
+"""The JSBSim properties of :attr:`ScenarioSettings.integrators`, in its order."""
 
 _G_FT_S2 = 32.174
 _FLOOR_FT = 500.0  # a lost aircraft's run ends here (terrain is not modelled)
@@ -195,6 +208,12 @@ class ScenarioSettings:
     terrain_elevation_ft : float
         Ground elevation (JSBSim ``ic/terrain-elevation-ft``); below zero for
         runs at sea-level density clear of the ground (the validation climbs).
+    integrators : tuple of str
+        JSBSim's integration methods (FGPropagate) for the rotational rates,
+        the translational rates, the attitude and the position, in that
+        order; names from :data:`INTEGRATORS`. The default is JSBSim's own
+        default, written out (``benchmarks/kingair_timestep.py`` compares it
+        with others).
     """
 
     altitude_ft: float = 5000.0
@@ -209,6 +228,7 @@ class ScenarioSettings:
     max_sideslip_deg: float = 25.0
     stall_margin_deg: float = 5.0
     terrain_elevation_ft: float = 0.0
+    integrators: tuple[str, str, str, str] = ("rect-euler", "ab2", "rect-euler", "ab3")
 
 
 DEFAULT_SETTINGS = ScenarioSettings()
@@ -362,13 +382,16 @@ class _Sim:
         _silence_jsbsim_logger()
         self.fdm = jsbsim.FGFDMExec(str(aircraft_dir))
         self.fdm.set_debug_level(0)
+        # before load_model: each flight-control component (PID, actuator, lag
+        # filter) copies the time step when it is built, so a set_dt after the
+        # load would leave the controllers at JSBSim's default 120 Hz step
+        self.fdm.set_dt(1.0 / rate_hz)
         try:
             ok = self.fdm.load_model(AIRCRAFT_NAME)
         except jsbsim.BaseError as exc:
             raise ScenarioError(f"JSBSim cannot load {aircraft_dir}: {exc}") from exc
         if not ok:
             raise ScenarioError(f"JSBSim cannot load the aircraft in {aircraft_dir}")
-        self.fdm.set_dt(1.0 / rate_hz)
         self.rate_hz = rate_hz
         self.root = Path(aircraft_dir)
         self.pm = self.fdm.get_property_manager()
@@ -389,6 +412,24 @@ class _Sim:
 
     def get(self, name: str) -> float:
         return self.node(name).get_double_value()
+
+
+def _set_integrators(sim: _Sim, s: ScenarioSettings) -> None:
+    """Select JSBSim's integrators (:attr:`ScenarioSettings.integrators`) and read
+    them back: JSBSim ignores a number it does not know without a word."""
+    names = tuple(s.integrators)
+    if len(names) != len(INTEGRATOR_PROPERTIES):
+        raise ScenarioError(f"integrators needs {len(INTEGRATOR_PROPERTIES)} names "
+                            f"({', '.join(INTEGRATOR_PROPERTIES)}), got {names!r}")
+    for prop, name in zip(INTEGRATOR_PROPERTIES, names):
+        code = INTEGRATORS.get(name)
+        if code is None or (code in (6, 7, 8) and prop != INTEGRATOR_PROPERTIES[2]):
+            raise ScenarioError(f"integrator {name!r} cannot be used for {prop}; known: "
+                                f"{', '.join(INTEGRATORS)} (buss1, buss2 and "
+                                "local-linearisation for the attitude only)")
+        sim.set(prop, code)
+        if sim.get(prop) != code:
+            raise ScenarioError(f"JSBSim did not take {prop} = {code} ({name})")
 
 
 _LOGGER_SET = False
@@ -620,6 +661,7 @@ def trim_aircraft(
     if hit is not None:
         return hit
     sim = _Sim(folder, settings.rate_hz)
+    _set_integrators(sim, settings)
     trim = _solve_trim(sim, settings)
     _TRIM_CACHE[key] = trim
     return trim
@@ -817,6 +859,7 @@ def run_scenario(
     trim = trim_aircraft(folder, settings)
     s = settings
     sim = _Sim(folder, s.rate_hz)
+    _set_integrators(sim, s)
     _start_trimmed(sim, s, trim)
     _set_failed_modes(sim, modes)
     data, lost_reason, loss_time = _fly(sim, s, _loss_limits(manifest, s))

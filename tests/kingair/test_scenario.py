@@ -148,6 +148,57 @@ class TestPropertyWrites:
             sim.set("fcs/kingair/rudder-faild", 1.0)
 
 
+def _rudder_travel_one_step_rad(folder, rate_hz: float) -> float:
+    """Rudder travel in one step after a full-rudder command from neutral: the
+    actuator is rate-limited, so it moves its rate limit times the step its
+    flight-control components use."""
+    sim = sc._Sim(folder, rate_hz)
+    sim.set("ic/h-sl-ft", 5000.0)
+    sim.set("ic/vc-kts", 140.0)
+    sim.fdm.run_ic()
+    p0 = sim.get("fcs/rudder-pos-rad")
+    sim.set("fcs/rudder-cmd-norm", 1.0)
+    sim.fdm.run()
+    return sim.get("fcs/rudder-pos-rad") - p0
+
+
+class TestIntegrationRate:
+    """The scenario's rate and integrators reach every part of JSBSim."""
+
+    def test_controllers_step_at_the_scenario_rate(self, reference_aircraft):
+        # JSBSim's flight-control components copy the time step when the model
+        # is loaded: a rate set after the load left them at 120 Hz, so at 60 Hz
+        # the actuators moved at half their rate limit (and the PID integrals
+        # ran at half speed)
+        travel = {r: _rudder_travel_one_step_rad(reference_aircraft, r)
+                  for r in (60.0, 120.0, 240.0)}
+        assert travel[120.0] > 0.0
+        for r, x in travel.items():
+            # rad/s, the same at every rate (the actuator's rate limit)
+            assert x * r == pytest.approx(travel[120.0] * 120.0, rel=1e-9), r
+
+    def test_integrators_are_set_and_read_back(self, reference_aircraft):
+        s = sc.ScenarioSettings(integrators=("ab4", "ab3", "buss2", "ab2"))
+        sim = sc._Sim(reference_aircraft, s.rate_hz)
+        sc._set_integrators(sim, s)
+        got = tuple(sim.get(p) for p in sc.INTEGRATOR_PROPERTIES)
+        assert got == tuple(float(sc.INTEGRATORS[n]) for n in s.integrators)
+
+    def test_default_integrators_are_jsbsims_own(self, reference_aircraft):
+        sim = sc._Sim(reference_aircraft, 120.0)
+        untouched = tuple(sim.get(p) for p in sc.INTEGRATOR_PROPERTIES)
+        assert untouched == tuple(float(sc.INTEGRATORS[n])
+                                  for n in sc.DEFAULT_SETTINGS.integrators)
+
+    @pytest.mark.parametrize("names", [("rk4", "ab2", "rect-euler", "ab3"),
+                                       ("buss2", "ab2", "rect-euler", "ab3"),
+                                       ("ab2", "ab2", "ab2")])
+    def test_bad_integrators_raise(self, reference_aircraft, names):
+        sim = sc._Sim(reference_aircraft, 120.0)
+        with pytest.raises(sc.ScenarioError, match="integrator"):
+            sc._set_integrators(sim, sc.ScenarioSettings(integrators=names))
+
+
 class TestTrim:
     def test_reference_trims(self, reference_aircraft):
         t = sc.trim_aircraft(reference_aircraft)
