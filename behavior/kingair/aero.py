@@ -497,12 +497,37 @@ def _finite(name: str, v: float) -> float:
     return v
 
 
-def _run_avl(design: Design, geom: Geometry, ref_ft: tuple[float, float, float],
-             cl_trim: float) -> dict:
+def _ovl_solver_class():
+    """optvl's ``OVLSolver``, imported without optvl's OpenMDAO wrapper.
+
+    optvl's package ``__init__`` also imports its OpenMDAO wrapper whenever
+    OpenMDAO is installed, and with it OpenMDAO and matplotlib's pyplot: about
+    1.3 CPU-s of the start of every worker process, for a wrapper the model
+    never uses. optvl skips the wrapper when that import fails, so OpenMDAO is
+    hidden (``sys.modules["openmdao"] = None``) while optvl loads, unless it is
+    loaded already; the solver itself is the same code either way.
+
+    Raises
+    ------
+    AeroError
+        If optvl is not installed.
+    """
+    hide = "optvl" not in sys.modules and "openmdao" not in sys.modules
+    if hide:
+        sys.modules["openmdao"] = None  # type: ignore[assignment]
     try:
         from optvl import OVLSolver
     except ImportError as exc:  # pragma: no cover - dependency missing
         raise AeroError("optvl (AVL) is not installed; pip install optvl") from exc
+    finally:
+        if hide and sys.modules.get("openmdao", False) is None:
+            del sys.modules["openmdao"]
+    return OVLSolver
+
+
+def _run_avl(design: Design, geom: Geometry, ref_ft: tuple[float, float, float],
+             cl_trim: float) -> dict:
+    OVLSolver = _ovl_solver_class()
     mach, _, _ = _flight_condition()
     inp = avl_input(design, geom, ref_ft, mach)
     out: dict = {"mach": mach}

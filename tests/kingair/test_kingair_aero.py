@@ -206,3 +206,18 @@ class TestInputs:
         xl, zl = x[n:], z[n:]
         zc = 0.5 * (np.interp(0.15, xu, zu) + np.interp(0.15, xl, zl))
         assert 0.015 < zc < 0.021
+
+
+def test_avl_loads_without_openmdao():
+    # optvl's __init__ pulls in its OpenMDAO wrapper (OpenMDAO, matplotlib's pyplot:
+    # ~1.3 CPU-s per worker); the model's import of the solver skips it and leaves
+    # OpenMDAO importable afterwards
+    import subprocess
+    import sys
+
+    code = ("import sys; from behavior.kingair import aero; C = aero._ovl_solver_class(); "
+            "print(C.__name__, 'openmdao' in sys.modules, 'matplotlib.pyplot' in sys.modules, "
+            "sys.modules.get('openmdao', 0) is None)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert out == ["OVLSolver", "False", "False", "False"]
