@@ -103,8 +103,10 @@ itself:
 * left-engine failure at ``engine-failure-time-s`` on the scenario clock
   (the scenario resets JSBSim's clock to 0 at its start): throttle 0, power
   factor 0 (the engine file multiplies its power by it), feather command 1,
-  and the aerodynamic feathered-propeller drag term fades in with the
-  feathering time constant (2.5 s). The channels are those of the state from
+  the blades driven to the feather stop with a 2.5 s time constant (by the
+  FCS, in seconds: JSBSim's own feathering moves per step, see
+  :func:`_feathering_xml`), and the aerodynamic feathered-propeller drag
+  term fades in with the same time constant. The channels are those of the state from
   t = 0 (the failed surfaces are failed from the start).
 
 Sign conventions follow :class:`behavior.kingair.data.AeroData`: positive
@@ -588,7 +590,8 @@ def _engine_failure_xml() -> str:
     """The engine failures of both engines at ``engine-failure-time-s``.
 
     ``{side}-engine-failed-now`` (shut down: power factor 0, feather command
-    1) and ``{side}-engine-partial-now`` (power factor ``1 -
+    1, blades feathered in seconds by :func:`_feathering_xml`) and
+    ``{side}-engine-partial-now`` (power factor ``1 -
     partial-power-loss-frac``, propeller still governing) switch on in the
     step whose clock reads the failure time; the feathered-propeller drag
     fades in with the feathering time constant, once per feathered engine.
@@ -617,6 +620,8 @@ def _engine_failure_xml() -> str:
         out.append(_fn(f"fcs/kingair/feather-{side}-norm",
                        f"        <property>fcs/kingair/{side}-engine-failed-now</property>",
                        output=f"fcs/feather-cmd-norm[{i}]"))
+    for i, side in _SIDES:
+        out.append(_feathering_xml(i, side))
     out.append(_fn("fcs/kingair/engines-feathered",
                    "        <sum><property>fcs/kingair/left-engine-failed-now</property>"
                    "<property>fcs/kingair/right-engine-failed-now</property></sum>"))
@@ -624,6 +629,51 @@ def _engine_failure_xml() -> str:
                "      <input>fcs/kingair/engines-feathered</input>\n"
                "      <c1>0.4</c1>\n    </lag_filter>")
     return "\n".join(out)
+
+
+FEATHER_FRACTION_PER_120HZ_STEP = 1.0 / 300.0
+"""Fraction of the way to the feather stop the blades move per 1/120 s: the
+rate of JSBSim's own feathering (FGPropeller) at its default 120 Hz step."""
+
+
+def _feathering_xml(i: int, side: str) -> str:
+    """The blades of a shut-down engine driven to the feather stop, in seconds.
+
+    JSBSim's FGPropeller feathers by moving the blade 1/300 of the remaining
+    way *per step* (a time constant of 2.5 s at 120 Hz, 5 s at 60 Hz). So
+    that the scenario's physics do not depend on its integration rate, the
+    flight control system feathers the blades itself: from the step of the
+    failure the propeller is in manual pitch (``constant-speed-mode`` 0) and
+    the blade angle moves the fraction ``1 - (1 -``
+    :data:`FEATHER_FRACTION_PER_120HZ_STEP` ``)^(120 dt)`` of the remaining way
+    each step of ``dt`` seconds: JSBSim's own rate at 120 Hz, the same
+    exponential approach (time constant 2.5 s) at any rate. Before the failure
+    both switches write back the value they read, so the governor and the
+    scenario's spin-up keep the propeller.
+    """
+    from behavior.kingair.propulsion import HARTZELL_3_BLADE
+
+    blade = f"propulsion/engine[{i}]/blade-angle"
+    mode = f"propulsion/engine[{i}]/constant-speed-mode"
+    failed = f"fcs/kingair/{side}-engine-failed-now GE 0.5"
+    keep = 1.0 - FEATHER_FRACTION_PER_120HZ_STEP
+    step = _fn(f"fcs/kingair/{side}-feathering-blade-deg",
+               f"        <sum><property>{blade}</property><product><difference>"
+               f"<value>{HARTZELL_3_BLADE.feather_pitch_deg:.6g}</value><property>{blade}"
+               "</property></difference><difference><value>1</value><pow>"
+               f"<value>{keep!r}</value><product><value>120</value>"
+               "<property>simulation/dt</property></product></pow></difference></product></sum>")
+    return "\n".join([
+        step,
+        f'    <switch name="fcs/kingair/{side}-blade-angle-deg">',
+        f'      <default value="{blade}"/>',
+        f'      <test logic="AND" value="fcs/kingair/{side}-feathering-blade-deg">',
+        f"        {failed}", "      </test>", f"      <output>{blade}</output>", "    </switch>",
+        f'    <switch name="fcs/kingair/{side}-constant-speed-mode">',
+        f'      <default value="{mode}"/>',
+        '      <test logic="AND" value="0">', f"        {failed}", "      </test>",
+        f"      <output>{mode}</output>", "    </switch>",
+    ])
 
 
 def _throttles_xml() -> str:

@@ -90,9 +90,11 @@ Assumptions (all numbers say where they come from)
   spinner and nacelle blockage.
 * Engine failure: the engine file's ``EnginePowerVC`` function multiplies the
   power by ``fcs/kingair/engine-power-factor[n]`` (1 running, 0 failed), so
-  the flight control system can cut an engine without Python work; the
-  feather command drives the blades to ``maxpitch`` (FGPropeller moves pitch
-  1/300 of the remaining way per step, about 2.5 s at 120 Hz).
+  the flight control system can cut an engine without Python work; it also
+  drives the blades to ``maxpitch`` itself, in manual pitch, at 1/300 of the
+  remaining way per 1/120 s at any rate (FGPropeller's own feathering moves
+  1/300 per *step*: 2.5 s at 120 Hz but 5 s at 60 Hz;
+  :func:`behavior.kingair.fcs._feathering_xml`).
 
 References
 ----------

@@ -27,6 +27,12 @@ the step that ends at 10 s: the sample at t = 10 s is the first with the
 left throttle at 0 and the feather command at 1 (the switch allows half a
 step of rounding, see :func:`behavior.kingair.fcs.flight_control_xml`).
 
+The rate and JSBSim's integration methods are :class:`ScenarioSettings`
+fields; ``behavior/kingair/TIMESTEP.md`` has the convergence study behind
+the defaults (``benchmarks/kingair_timestep.py``). JSBSim's time step is set
+before the model is loaded, because its flight-control components copy it
+when they are built.
+
 Airspeed is **calibrated** airspeed (KCAS, JSBSim ``velocities/vc-kts``),
 held by the elevator loop; the paper's "140 kt, close to best cruise-climb
 speed" is an indicated speed.

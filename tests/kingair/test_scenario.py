@@ -190,6 +190,30 @@ class TestIntegrationRate:
         assert untouched == tuple(float(sc.INTEGRATORS[n])
                                   for n in sc.DEFAULT_SETTINGS.integrators)
 
+    def test_feathering_takes_the_same_time_at_every_rate(self, reference_aircraft):
+        # JSBSim's own feathering moves 1/300 of the way per step (2.5 s at
+        # 120 Hz, 5 s at 60 Hz); the FCS feathers in seconds instead
+        from behavior.kingair.fcs import FEATHER_FRACTION_PER_120HZ_STEP as frac
+        from behavior.kingair.propulsion import HARTZELL_3_BLADE
+
+        done = {}
+        for rate in (60.0, 120.0):
+            s = sc.ScenarioSettings(rate_hz=rate)
+            sim = sc._Sim(reference_aircraft, rate)
+            sc._start_trimmed(sim, s, sc.trim_aircraft(reference_aircraft, s))
+            sc._set_failed_modes(sim, ("left_engine.failed",))
+            blade = sim.node("propulsion/engine[0]/blade-angle")
+            for _ in range(int(round(10.0 * rate)) - 1):  # to the step before the failure
+                sim.fdm.run()
+            start = blade.get_double_value()
+            for _ in range(int(round(2.5 * rate))):  # 2.5 s of feathering
+                sim.fdm.run()
+            done[rate] = ((blade.get_double_value() - start)
+                          / (HARTZELL_3_BLADE.feather_pitch_deg - start))
+        expected = 1.0 - (1.0 - frac) ** (120.0 * 2.5)  # about 1 - 1/e
+        for rate, x in done.items():
+            assert x == pytest.approx(expected, rel=1e-6), rate
+
     @pytest.mark.parametrize("names", [("rk4", "ab2", "rect-euler", "ab3"),
                                        ("buss2", "ab2", "rect-euler", "ab3"),
                                        ("ab2", "ab2", "ab2")])
