@@ -55,6 +55,7 @@ def _bare_job(args):
 def bare(folder: Path, workers: int) -> float:
     """Seconds for the 184 pairs through ``simulate`` in a plain process pool."""
     import itertools
+    import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
     from behavior.kingair.design import table1_designs
@@ -64,15 +65,29 @@ def bare(folder: Path, workers: int) -> float:
     os.environ["MARKOVSYS_KINGAIR_CACHE"] = str(folder)
     jobs = [(d, m) for d in table1_designs().values() for m in states]  # design-major
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    # new interpreters, as the study's workers are: a pool forked from this
+    # process after the study ran took 771 s for the same pairs (2026-12-17)
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
         list(pool.map(_bare_job, jobs, chunksize=8))
     return time.perf_counter() - t0
+
+
+def _cpu_s() -> float:
+    """CPU seconds of this process and of its children that have ended (the
+    study's workers end with it): a figure the other jobs on a shared machine
+    do not inflate as much as the wall time."""
+    import resource
+
+    return sum(resource.getrusage(who).ru_utime + resource.getrusage(who).ru_stime
+               for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
     ap.add_argument("--keep", metavar="DIR", help="keep caches and report in DIR")
+    ap.add_argument("--no-bare", action="store_true", help="skip the bare process pool")
     args = ap.parse_args(argv)
 
     work = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="study-bench-"))
@@ -86,12 +101,14 @@ def main(argv=None) -> int:
     times, results = [], []
     try:
         for label in ("cold", "warm"):
-            t0 = time.perf_counter()
+            t0, cpu0 = time.perf_counter(), _cpu_s()
             r = study(SPEC, out=work / f"report-{label}", cache=cache, workers=args.jobs,
                       progress=False)
             times.append(time.perf_counter() - t0)
             results.append(r)
-            print(f"{label}: {times[-1]:6.2f} s   {r.runs.n_evaluated} behavioural runs now, "
+            print(f"{label}: {times[-1]:6.2f} s, {_cpu_s() - cpu0:6.2f} CPU-s (this process "
+                  f"and its finished workers), load {os.getloadavg()[0]:.1f}")
+            print(f"   {r.runs.n_evaluated} behavioural runs now, "
                   f"{r.runs.n_cached} from the cache, {r.runs.n_failed} failed "
                   f"({len(r.designs)} designs x {r.chain.n_states} states = {r.runs.n_pairs} "
                   f"pairs; {r.runs.n_jobs} unique runs incl. time series; evaluation "
@@ -102,7 +119,8 @@ def main(argv=None) -> int:
         subprocess.run(cmd, check=True, env=dict(os.environ))
         fresh = time.perf_counter() - t0
         print(f"warm, new process (markovsys study): {fresh:6.2f} s")
-        t_bare = bare(work / "aircraft-bare", args.jobs or os.cpu_count() or 1)
+        t_bare = (float("nan") if args.no_bare else
+                  bare(work / "aircraft-bare", args.jobs or os.cpu_count() or 1))
     finally:
         if not args.keep:
             shutil.rmtree(work, ignore_errors=True)
