@@ -59,14 +59,15 @@ def bare(folder: Path, workers: int) -> float:
     from concurrent.futures import ProcessPoolExecutor
 
     from behavior.kingair.design import table1_designs
-    from behavior.kingair.scenario import FAILURE_MODES
+    from behavior.kingair.scenario import PAPER_MODES
 
-    states = [c for k in range(4) for c in itertools.combinations(FAILURE_MODES, k)]
+    # the spec's three modes (FAILURE_MODES also holds the extended model's ten,
+    # which made this 4,048 pairs instead of 184)
+    states = [c for k in range(4) for c in itertools.combinations(PAPER_MODES, k)]
     os.environ["MARKOVSYS_KINGAIR_CACHE"] = str(folder)
     jobs = [(d, m) for d in table1_designs().values() for m in states]  # design-major
     t0 = time.perf_counter()
-    # new interpreters, as the study's workers are: a pool forked from this
-    # process after the study ran took 771 s for the same pairs (2026-12-17)
+    # new interpreters, as the study's workers are
     ctx = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
         list(pool.map(_bare_job, jobs, chunksize=8))

@@ -422,7 +422,15 @@ class _Sim:
 
 def _set_integrators(sim: _Sim, s: ScenarioSettings) -> None:
     """Select JSBSim's integrators (:attr:`ScenarioSettings.integrators`) and read
-    them back: JSBSim ignores a number it does not know without a word."""
+    each property back, so a setting JSBSim did not take cannot pass unseen.
+
+    Raises
+    ------
+    ScenarioError
+        For a wrong number of names, an unknown name, a Buss or local
+        linearisation method for anything but the attitude, or a property
+        that reads back otherwise.
+    """
     names = tuple(s.integrators)
     if len(names) != len(INTEGRATOR_PROPERTIES):
         raise ScenarioError(f"integrators needs {len(INTEGRATOR_PROPERTIES)} names "
