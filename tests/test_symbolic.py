@@ -14,8 +14,8 @@ import sympy
 
 import markovsys as ms
 from markovsys.cli import main
-from markovsys.solvers.symbolic import (SymbolicError, _convolution_terms, _ring, _series_quotient,
-                                       _taylor, format_symbolic)
+from markovsys.solvers.symbolic import (SymbolicError, _convolution_terms, _monic_factors, _ring,
+                                       _series_quotient, _taylor, format_symbolic)
 
 KING_AIR = Path(__file__).resolve().parents[1] / "specs" / "king-air-200.yaml"
 RTOL = 1e-12
@@ -267,6 +267,22 @@ class TestConvolution:
 class TestResidues:
     """The Taylor coefficients behind the residues of the Laplace solution, against
     sympy's series expansion (the poles of order 2 and 3 no test chain has)."""
+
+    def test_factors_keep_their_constant(self):
+        # factor_list's factors need not be monic (2a + b): the constant takes their
+        # leading coefficients, so that the product is the polynomial again
+        from sympy import QQ
+
+        s, a, b = sympy.symbols("s a b")
+        R = QQ[(s, a, b)]
+        poly = R.from_sympy(6 * (2 * a + b) * (s + a) ** 2 * (3 * s + a))
+        factors = [R.from_sympy(s + a)]
+        coeff, powers = _monic_factors(poly, factors)
+        assert powers[0] == 2 and len(factors) == 3 and all(f.LC == 1 for f in factors)
+        back = R.one * coeff
+        for k, m in powers.items():
+            back = back * factors[k] ** m
+        assert back == poly
 
     def test_taylor_and_quotient_at_a_repeated_root(self):
         from sympy import QQ

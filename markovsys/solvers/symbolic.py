@@ -761,6 +761,20 @@ def _solve_dag(order, n, edges, p0, ring):
     return terms
 
 
+def _monic_factors(poly, factors: list) -> tuple:
+    """``poly = constant * prod(factors[k] ** power)``: ``(constant, {k: power})``, every
+    factor made monic and added to ``factors`` if it is new there."""
+    coeff, found = poly.factor_list()
+    out: dict = {}
+    for f, m in found:
+        coeff = coeff * f.LC ** m
+        f = f.monic()
+        if f not in factors:
+            factors.append(f)
+        out[factors.index(f)] = out.get(factors.index(f), 0) + m
+    return coeff, out
+
+
 def _resolvent(rows, edges, p0, R):
     """``x = p(0) (sI - Q)^{-1}`` as ``(numerator, denominator)`` pairs in ``R``, and the
     distinct irreducible factors (in ``s``) of the denominators.
@@ -793,16 +807,6 @@ def _resolvent(rows, edges, p0, R):
             inflow[j].append((i, R.from_sympy(r)))
     factors: list = []  # distinct monic irreducible factors; a denominator is {index: power}
 
-    def power_of(poly) -> dict:
-        coeff, found = poly.factor_list()
-        out = {}
-        for f, m in found:
-            f = f.monic()
-            if f not in factors:
-                factors.append(f)
-            out[factors.index(f)] = out.get(factors.index(f), 0) + m
-        return coeff, out
-
     def times(e: dict):
         out = R.one
         for k, m in e.items():
@@ -825,7 +829,7 @@ def _resolvent(rows, edges, p0, R):
         rhs = [sum((num * over(e, common) for num, e in t), R.zero) for t in terms]
         a = DomainMatrix([[rows[j][i] for i in block] for j in block], (len(block),) * 2, R)
         num, den = a.solve_den(DomainMatrix([[v] for v in rhs], (len(block), 1), R))
-        coeff, e = power_of(den)
+        coeff, e = _monic_factors(den, factors)
         for k, m in common.items():
             e[k] = e.get(k, 0) + m
         for j, row in zip(block, num.to_list()):
