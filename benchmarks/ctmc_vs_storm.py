@@ -69,6 +69,8 @@ MODELS = ["indep-12", "indep-16", "indep-18", "indep-20", "cascade30-3", "cascad
           "indep-20:uniformization"]
 RATES = (1e-4, 2e-4, 5e-5)
 TOLERANCE = 1e-9
+RATIO_TARGET = 0.5  # issue 6, from 65,536 states
+RATIO_GOAL = 0.2  # issue 15, from 65,536 states
 
 
 def independent_spec(n: int):
@@ -159,6 +161,10 @@ def _peak_rss_mb() -> float:
 
 def worker_ours(name: str, out: str) -> None:
     import markovsys as ms
+    # imported before the clock starts, as Storm's side imports stormpy first:
+    # ``ms.build_chain`` and ``ms.solve`` are lazy and would time scipy's import
+    import markovsys.chain.generator  # noqa: F401
+    import markovsys.solvers.numeric  # noqa: F401
 
     spec, times = model_spec(name)
     t0 = time.perf_counter()
@@ -216,7 +222,7 @@ def main(argv=None) -> int:
 
     head = (f"{'model':<12} {'states':>9} {'trans':>10} {'method':<14} {'build':>7} {'solve':>7} "
             f"{'ours':>7} {'peakMB':>7} | {'S.build':>7} {'S.check':>8} {'Storm':>8} | "
-            f"{'ratio':>6} {'max|dp|':>9} {'ok':>3}")
+            f"{'ratio':>6} {'max|dp|':>9} {'ok':>3} {'0.2':>4}")
     print(head)
     print("-" * len(head))
     failed = []
@@ -235,18 +241,20 @@ def main(argv=None) -> int:
             s_total = storm["build"] + storm["check"]
             diff = float(np.abs(ours["p"] - storm["p"]).max())
             ratio = total / s_total
-            ok = diff <= TOLERANCE and (ours["states"] < 65536 or ratio <= 0.5)
+            ok = diff <= TOLERANCE and (ours["states"] < 65536 or ratio <= RATIO_TARGET)
+            goal = "" if ours["states"] < 65536 else ("yes" if ratio <= RATIO_GOAL else "no")
             if name == "indep-20":
                 ok = ok and total <= 60 and ours["peak_mb"] <= 4096
             if not ok:
                 failed.append(name)
             print(line + f" {storm['build']:>7.2f} {storm['check']:>8.2f} {s_total:>8.2f} | "
-                  f"{ratio:>6.3f} {diff:>9.1e} {'yes' if ok else 'NO':>3}", flush=True)
+                  f"{ratio:>6.3f} {diff:>9.1e} {'yes' if ok else 'NO':>3} {goal:>4}", flush=True)
     print()
     print("times in s; ours = build + solve, Storm = build + check, ratio = ours / Storm;")
     print("max|dp| over every state and time (all states compared, no sampling);")
-    print("peakMB = peak RSS of our side's process. Targets: max|dp| <= 1e-9; ratio <= 0.5 "
-          "from 65,536 states; indep-20 <= 60 s and <= 4096 MB.")
+    print("peakMB = peak RSS of our side's process. Targets (ok): max|dp| <= 1e-9; ratio <= "
+          f"{RATIO_TARGET} from 65,536 states; indep-20 <= 60 s and <= 4096 MB.")
+    print(f"0.2: issue 15's goal, ratio <= {RATIO_GOAL} from 65,536 states (not part of ok).")
     if failed:
         print(f"targets missed: {', '.join(failed)}")
     return 1 if failed else 0

@@ -308,6 +308,26 @@ class TestUniformization:
                ("nominal", "u.failed", "u.failed*2", "u.failed*3")]
         np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
 
+    def test_steady_state_detection_stops_a_large_chain_early(self, monkeypatch):
+        # 65,536 repairable states, Λ t = 1,600: the iterate settles (repair 0.1 per h) after
+        # about 450 steps, and the test of every fourth step must see it although it works
+        # near rounding level (with an unprojected vector in it: 965 steps)
+        chain = chain_of(independent_text(16))
+        calls = []
+
+        class Count(_MatVec):
+            def __call__(self, x):
+                calls.append(1)
+                return super().__call__(x)
+
+        monkeypatch.setattr(numeric, "_MatVec", Count)
+        sol = ms.solve(chain, [1000.0], method="uniformization")
+        lam = float(-chain.generator.diagonal().min())
+        left, w = numeric.poisson_weights(lam * 1000.0)
+        assert len(calls) < 0.5 * left  # stopped before the Poisson window even starts
+        exact = ms.solve(chain, [1000.0], method="product").probabilities
+        assert np.abs(sol.probabilities - exact).max() <= 1e-12
+
     def test_agrees_with_product_form_on_2_to_the_12_states(self):
         chain = chain_of(independent_text(12))
         a = ms.solve(chain, [300.0], method="uniformization").probabilities

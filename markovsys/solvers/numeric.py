@@ -25,7 +25,8 @@ is the one entry point and picks a method (``method="auto"``):
     steady-state detection (once ``||p P^{k+1} - p P^k||_1`` times the
     remaining number of steps is below :data:`STEADY_STATE_TOLERANCE`, the
     remaining Poisson weight goes to the current vector; Malhotra, Muppala &
-    Trivedi 1994). Each iterate is projected back onto sum 1, and the CSR
+    Trivedi 1994), tested every fourth step, when the iterate is also
+    projected back onto sum 1. The CSR
     matrix-vector product runs in row blocks on threads (scipy's kernel
     releases the GIL). All terms are non-negative, so it is accurate for
     stiff chains too; its cost grows with ``Λ t`` unless the chain settles.
@@ -544,6 +545,13 @@ class _MatVec:
             self.pool.shutdown()
 
 
+# uniformization projects its iterate onto sum 1 and tests for the steady state
+# every this many steps (the test bounds every later iterate, so a later test only
+# stops at most this many steps later; the rounding drift between two projections
+# is a few 1e-16)
+_CHECK_EVERY = 4
+
+
 def _solve_uniformization(chain: Chain, t: np.ndarray,
                           tolerance: float = UNIFORMIZATION_TOLERANCE,
                           nnz_per_block: int = PARALLEL_NNZ_PER_BLOCK) -> np.ndarray:
@@ -569,12 +577,20 @@ def _solve_uniformization(chain: Chain, t: np.ndarray,
                     out[j] += w[k - left] * v
             if k == last:
                 break
+            if k % _CHECK_EVERY:
+                v = matvec(v)
+                continue
+            # every _CHECK_EVERY steps (each is a few passes over the vectors, a
+            # quarter of a product's time on sparse rows): P is stochastic, so every
+            # iterate sums to 1, and projecting back removes the drift of rounding
+            # (as in expm_generator); steady-state detection: ||v_{k+1} - v_k||_1
+            # never grows, so every later iterate is within (steps) * delta of v_{k+1}.
+            # Both vectors are projected first: the test works near rounding level
+            # (delta ~ 1e-16 times the remaining steps), where the drift of an
+            # unprojected sum would hide the steady state
+            v *= 1.0 / v.sum()
             nxt = matvec(v)
-            # P is stochastic, so every iterate sums to 1: projecting back removes the
-            # drift of rounding over many steps (as in expm_generator)
             nxt *= 1.0 / nxt.sum()
-            # steady-state detection: ||v_{k+1} - v_k||_1 never grows, so every later
-            # iterate is within (steps) * delta of v_{k+1} in 1-norm
             np.subtract(nxt, v, out=scratch)
             np.abs(scratch, out=scratch)
             delta = float(scratch.sum())
