@@ -960,10 +960,15 @@ class _LevelByLevel:
         rates = joined(self.rate_parts, np.float64)
         kinds = joined(self.kind_parts, np.int8)
         mode_of = joined(self.mode_parts, np.int64)
-        counts = np.concatenate(self.level_counts).astype(np.int64)
+        # one int64 array for every level (and the truncated row): no intermediate copy
+        counts = np.empty((n + (truncated is not None), nm), dtype=np.int64)
+        at = 0
+        for part in self.level_counts:
+            counts[at:at + part.shape[0]] = part
+            at += part.shape[0]
         events = np.concatenate(self.level_events)
         if truncated is not None:
-            counts = np.vstack([counts, -np.ones((1, nm), dtype=np.int64)])
+            counts[n] = -1
             events = np.append(events, -1)
         return StateSpace(counts, None, events, rows, cols, rates, kinds, mode_of, truncated)
 
