@@ -38,9 +38,12 @@ cascades (no product form), at 1,000 h (``Λ t`` of 3e5 and more), which ``auto`
 solves with ``krylov``. They are not in the default list (run them with
 ``--models``): Storm's uniformization needs ``Λ t`` steps on them.
 
-Targets: max |p_ours - p_storm| <= 1e-9 on every state; ours (build + solve)
-<= 0.5 x Storm's (build + check) for chains of 65,536 states or more; n = 20
-in <= 60 s and <= 4 GB peak.
+Targets (the ``ok`` column, issue 6): max |p_ours - p_storm| <= 1e-9 on every
+state; ours (build + solve) <= 0.5 x Storm's (build + check) for chains of
+65,536 states or more; n = 20 in <= 60 s and <= 4 GB peak. Issue 15's goal,
+<= 0.2 x Storm from 65,536 states, is the ``0.2`` column. Both sides import
+their libraries before the clock starts (markovsys' ``build_chain`` and
+``solve`` are lazy and would otherwise time scipy's import, about 0.7 s).
 
 Usage::
 

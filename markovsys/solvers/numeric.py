@@ -506,8 +506,14 @@ def _uniformized_transpose(q: sp.csr_matrix) -> tuple[sp.csr_matrix, float]:
         return sp.identity(q.shape[0], format="csr"), 0.0
     qt = q.T.tocsr()
     qt.data = qt.data / lam
-    pt = (qt + sp.diags(np.ones(q.shape[0]), format="csr")).tocsr()
     # the diagonal as 1 - e_i / Λ, which is >= 0 exactly (instead of 1 + (-e_i / Λ))
+    rows = np.repeat(np.arange(qt.shape[0], dtype=qt.indices.dtype), np.diff(qt.indptr))
+    on = np.flatnonzero(qt.indices == rows)
+    if on.size == qt.shape[0]:  # every state leaves: each row holds its diagonal already
+        qt.data[on] = 1.0 - exit_rates[rows[on]] / lam
+        qt.sort_indices()
+        return qt, lam
+    pt = (qt + sp.diags(np.ones(q.shape[0]), format="csr")).tocsr()
     pt.setdiag(1.0 - exit_rates / lam)
     pt.sort_indices()
     return pt, lam
