@@ -9,11 +9,13 @@ Imports only :mod:`markovsys.errors` and :mod:`markovsys.labels`.
 from .load import (BehaviorSpec, Cascade, CascadeTarget, ClassSpec, Component, Interval, Mission,
                    Mode, Spec, StateSpaceOptions, load_spec, loads_spec, spec_from_mapping,
                    spec_schema)
-from .study import (BASELINE, DesignVariable, SeriesPlot, StudyConfig, design_names,
+from .study import (BASELINE, DesignVariable, SectionContext, SeriesPlot, StudyConfig,
+                    design_names,
                     study_config, study_from_mapping)
 
 __all__ = ["BehaviorSpec", "Cascade", "CascadeTarget", "ClassSpec", "Component", "Interval",
            "Mission", "Mode", "Spec", "StateSpaceOptions", "load_spec", "loads_spec",
            "spec_from_mapping", "spec_schema",
-           "BASELINE", "DesignVariable", "SeriesPlot", "StudyConfig", "design_names",
+           "BASELINE", "DesignVariable", "SectionContext", "SeriesPlot", "StudyConfig",
+           "design_names",
            "study_config", "study_from_mapping"]

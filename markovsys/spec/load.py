@@ -38,7 +38,7 @@ from ..suggest import did_you_mean
 from .optimize import OptimizeConfig, optimize_from_mapping
 from .schema_check import check_schema, spec_schema
 from .source import _SpecLoader, parent_path, parse, read_text  # noqa: F401 (tests)
-from .study import StudyConfig, study_from_mapping
+from .study import SectionContext, StudyConfig, study_from_mapping
 
 __all__ = [
     "RateDistribution",
@@ -398,6 +398,17 @@ class Spec:
         line, column = self.locate(key_path)
         return SpecError(message, file=self.source, line=line, column=column, key_path=key_path)
 
+    def section_context(self) -> SectionContext:
+        """What the ``study:`` and ``optimize:`` sections need of this spec
+        (:class:`~markovsys.spec.study.SectionContext`)."""
+        return SectionContext(
+            self.error, self.time_unit,
+            tuple(m.key for m in self.modes) + tuple(m.key + ":repair" for m in self.modes
+                                                     if m.repair_rate_per_time_unit),
+            tuple(c.name for c in self.classes), bool(self.mission.intervals),
+            dict(self.behavior.design) if self.behavior is not None else {},
+            self.study.variables if self.study is not None else ())
+
 
 def load_spec(path: str | os.PathLike) -> Spec:
     """Load and validate a spec file.
@@ -508,9 +519,10 @@ def spec_from_mapping(data: Any, source: str = "<mapping>", _marks=None) -> Spec
         _marks=marks,
     )
     if "study" in data:  # last: it refers to the modes and the classes
-        spec = replace(spec, study=study_from_mapping(data["study"], spec))
+        spec = replace(spec, study=study_from_mapping(data["study"], spec.section_context()))
     if "optimize" in data:  # after the study: it may name study variables
-        spec = replace(spec, optimize=optimize_from_mapping(data["optimize"], spec))
+        spec = replace(spec, optimize=optimize_from_mapping(data["optimize"],
+                                                            spec.section_context()))
     return spec
 
 

@@ -43,13 +43,10 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Mapping
+from typing import Any, Mapping
 
 from ..suggest import did_you_mean
-from .study import DesignVariable
-
-if TYPE_CHECKING:  # the spec layer's loader imports this module, not the reverse
-    from .load import Spec
+from .study import DesignVariable, SectionContext
 
 __all__ = ["MEASURES", "FEASIBILITY_TOLERANCE", "Measure", "Constraint", "OptimizeConfig", "optimize_from_mapping"]
 
@@ -121,7 +118,9 @@ class Constraint:
 
     def bound(self, baseline: float) -> float:
         """The bound, given the measure at the baseline design."""
-        return float(self.value) if self.factor is None else self.factor * baseline
+        if self.factor is not None:
+            return self.factor * baseline
+        return math.nan if self.value is None else float(self.value)
 
     def margin(self, value: float, bound: float) -> float:
         """``>= 0`` when the constraint holds (``nan`` counts as violated).
@@ -209,8 +208,11 @@ class OptimizeConfig:
         return tuple(sorted({m.period for m in self.measures if m.period is not None}))
 
 
-def optimize_from_mapping(raw: Mapping[str, Any], spec: "Spec") -> OptimizeConfig:
+def optimize_from_mapping(raw: Mapping[str, Any], spec: SectionContext) -> OptimizeConfig:
     """Build the :class:`OptimizeConfig` of a schema-valid ``optimize:`` mapping.
+
+    ``spec`` holds what the section needs of the rest of the spec
+    (:meth:`markovsys.spec.Spec.section_context`, with ``study.variables``).
 
     Raises
     ------
@@ -234,17 +236,17 @@ def optimize_from_mapping(raw: Mapping[str, Any], spec: "Spec") -> OptimizeConfi
               f"optimize.variables.{v.name}" for i, v in enumerate(variables)))
 
 
-def _finite(spec, path, value) -> float:
+def _finite(spec: SectionContext, path: str, value: Any) -> float:
     v = float(value)
     if not math.isfinite(v):
         raise spec.error(path, f"expected a finite number, got {value!r}")
     return v
 
 
-def _variables(spec, raw) -> tuple[DesignVariable, ...]:
-    study = {v.name: v for v in (spec.study.variables if spec.study is not None else ())}
+def _variables(spec: SectionContext, raw: Any) -> tuple[DesignVariable, ...]:
+    study = {v.name: v for v in spec.study_variables}
     if isinstance(raw, list):
-        out = []
+        out: list[DesignVariable] = []
         for i, name in enumerate(raw):
             if name not in study:
                 known = ", ".join(study) or "none (the spec has no study.variables)"
@@ -256,8 +258,8 @@ def _variables(spec, raw) -> tuple[DesignVariable, ...]:
                 raise spec.error(f"optimize.variables[{i}]", f"{name!r} is listed twice")
             out.append(study[name])
         return tuple(out)
-    design = spec.behavior.design if spec.behavior is not None else {}
-    out = []
+    design = spec.design
+    mapped: list[DesignVariable] = []
     for name, v in raw.items():
         path = f"optimize.variables.{name}"
         lo, hi = (_finite(spec, f"{path}.{k}", v[k]) for k in ("low", "high"))
@@ -269,11 +271,11 @@ def _variables(spec, raw) -> tuple[DesignVariable, ...]:
         if not math.isnan(base) and not lo <= base <= hi:
             raise spec.error(where, f"the baseline ({base:g}) must lie between low ({lo:g}) "
                                     f"and high ({hi:g})")
-        out.append(DesignVariable(name, lo, base, hi, v.get("label", "")))
-    return tuple(out)
+        mapped.append(DesignVariable(name, lo, base, hi, v.get("label", "")))
+    return tuple(mapped)
 
 
-def _objective(spec, raw) -> Measure:
+def _objective(spec: SectionContext, raw: Any) -> Measure:
     path = "optimize.objective"
     key = "maximize" if "maximize" in raw else "minimize"
     if ("maximize" in raw) == ("minimize" in raw):
@@ -299,7 +301,7 @@ def _objective(spec, raw) -> Measure:
     return _measure(spec, mapping, path)
 
 
-def _measure(spec, raw, path) -> Measure:
+def _measure(spec: SectionContext, raw: Any, path: str) -> Measure:
     kinds = [k for k in MEASURES if k in raw]
     if len(kinds) != 1:
         raise spec.error(path, f"name exactly one measure of {', '.join(MEASURES)}; got "
@@ -314,17 +316,18 @@ def _measure(spec, raw, path) -> Measure:
         raise spec.error(f"{path}.period", f"a '{kind}' measure has no period; remove it")
     name = None if kind == "availability" else raw[kind]
     if kind == "class":
-        names = [c.name for c in spec.classes]
+        name = str(name)
+        names = list(spec.classes)
         if name not in names:
             raise spec.error(f"{path}.class" if "class" in raw else path,
                              f"no class {name!r}{did_you_mean(name, names)}; classes: "
                              f"{', '.join(names) or 'none (add classes:)'}")
-    if kind == "availability" and not spec.mission.intervals:
+    if kind == "availability" and not spec.has_intervals:
         raise spec.error(path, "EA needs mission.intervals; the spec has none")
     return Measure(kind, name, period)
 
 
-def _constraint(spec, raw, path) -> Constraint:
+def _constraint(spec: SectionContext, raw: Any, path: str) -> Constraint:
     senses = [k for k in ("at_most", "at_least") if k in raw]
     if len(senses) != 1:
         raise spec.error(path, "give exactly one of 'at_most' and 'at_least'")
@@ -334,8 +337,9 @@ def _constraint(spec, raw, path) -> Constraint:
     if isinstance(value, str):
         m = _RELATIVE.match(value)
         try:
-            factor = 1.0 if m.group("f") is None else float(m.group("f"))
-        except (AttributeError, ValueError):
+            factor = math.nan if m is None else 1.0 if m.group("f") is None else float(
+                m.group("f"))
+        except ValueError:
             factor = math.nan
         if not math.isfinite(factor):
             raise spec.error(f"{path}.{sense}", f"expected a number, 'baseline' or 'F * "

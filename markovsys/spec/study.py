@@ -40,16 +40,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Mapping
+from typing import Any, Callable, Mapping, Protocol
 
 from ..errors import SpecError
 from ..suggest import did_you_mean
 
-if TYPE_CHECKING:  # the spec layer's loader imports this module, not the reverse
-    from .load import Spec
-
-__all__ = ["BASELINE", "DesignVariable", "SeriesPlot", "StudyConfig", "study_config",
-           "study_from_mapping", "design_names", "design_name"]
+__all__ = ["BASELINE", "DesignVariable", "SeriesPlot", "StudyConfig", "SectionContext",
+           "study_config", "study_from_mapping", "design_names", "design_name"]
 
 #: The name of the design that has every variable at its baseline value.
 BASELINE = "baseline"
@@ -151,7 +148,53 @@ class StudyConfig:
     series: SeriesPlot | None = None
 
 
-def study_config(spec: "Spec") -> StudyConfig:
+@dataclass(frozen=True)
+class SectionContext:
+    """What the ``study:`` and ``optimize:`` sections need of the rest of a spec.
+
+    The loader (:meth:`markovsys.spec.Spec.section_context`) hands these pieces down, so
+    that this module and :mod:`markovsys.spec.optimize` never import the loader (which
+    imports them).
+
+    Attributes
+    ----------
+    error : callable
+        ``error(key_path, message)``: a :class:`~markovsys.errors.SpecError` at the file,
+        line and column of ``key_path``.
+    time_unit : str
+    rates : tuple of str
+        The rates a study may name: every mode key, and ``<key>:repair`` of a mode with a
+        repair rate.
+    classes : tuple of str
+        The spec's class names, in order.
+    has_intervals : bool
+        Whether the spec has ``mission.intervals``.
+    design : mapping of str to Any
+        ``behavior.design`` (empty without a ``behavior`` section).
+    study_variables : tuple of DesignVariable
+        ``study.variables`` (empty without a study).
+    """
+
+    error: Callable[[str, str], SpecError]
+    time_unit: str = "h"
+    rates: tuple[str, ...] = ()
+    classes: tuple[str, ...] = ()
+    has_intervals: bool = False
+    design: Mapping[str, Any] = field(default_factory=dict)
+    study_variables: tuple[DesignVariable, ...] = ()
+
+
+class _HasStudy(Protocol):
+    """What :func:`study_config` reads of a spec."""
+
+    @property
+    def study(self) -> StudyConfig | None: ...
+
+    @property
+    def source(self) -> str: ...
+
+
+def study_config(spec: _HasStudy) -> StudyConfig:
     """The validated ``study:`` section of ``spec``, which a study needs.
 
     Parameters
@@ -210,7 +253,7 @@ def design_name(variable: str, level: str) -> str:
     return f"{variable}-{level}"
 
 
-def study_from_mapping(raw: Mapping[str, Any], spec: "Spec") -> StudyConfig:
+def study_from_mapping(raw: Mapping[str, Any], spec: SectionContext) -> StudyConfig:
     """Build the :class:`StudyConfig` of a schema-valid ``study:`` mapping.
 
     Parameters
@@ -218,9 +261,9 @@ def study_from_mapping(raw: Mapping[str, Any], spec: "Spec") -> StudyConfig:
     raw : mapping
         The ``study`` section as parsed, already checked against the JSON
         Schema (``$defs/study``): the keys and types are right.
-    spec : Spec
-        The rest of the spec (its modes and classes are referred to, its
-        source positions locate the errors).
+    spec : SectionContext
+        What the section needs of the rest of the spec (its rates and classes are
+        referred to, its source positions locate the errors).
 
     Returns
     -------
@@ -240,10 +283,11 @@ def study_from_mapping(raw: Mapping[str, Any], spec: "Spec") -> StudyConfig:
     ... name: s
     ... components: [{name: a, modes: [{name: failed, rate: 0.01, repair_rate: 1}]}]
     ... ''')
+    >>> context = spec.section_context()
     >>> study_from_mapping({"metric": "g", "periods": [1], "rates": "a.failed:repair"},
-    ...                    spec).rates
+    ...                    context).rates
     ('a.failed:repair',)
-    >>> study_from_mapping({"metric": "g", "periods": [1, 1.0]}, spec)
+    >>> study_from_mapping({"metric": "g", "periods": [1, 1.0]}, context)
     Traceback (most recent call last):
     ...
     markovsys.errors.SpecError: <string>:2:1: study.periods: periods must be distinct, got [1, 1.0]
@@ -265,7 +309,7 @@ def study_from_mapping(raw: Mapping[str, Any], spec: "Spec") -> StudyConfig:
                        plots.get("scatter_x"), series)
 
 
-def _finite(spec, path, value) -> float:
+def _finite(spec: SectionContext, path: str, value: Any) -> float:
     try:
         v = float(value)
     except OverflowError:  # an integer beyond the float range
@@ -280,17 +324,16 @@ def _names(value) -> tuple[str, ...]:
     return (value,) if isinstance(value, str) else tuple(value)
 
 
-def _periods(spec, raw) -> tuple[float, ...]:
+def _periods(spec: SectionContext, raw: Any) -> tuple[float, ...]:
     periods = tuple(_finite(spec, f"study.periods[{i}]", t) for i, t in enumerate(raw))
     if len(set(periods)) != len(periods):
         raise spec.error("study.periods", f"periods must be distinct, got {raw!r}")
     return periods
 
 
-def _rates(spec, raw) -> tuple[str, ...]:
+def _rates(spec: SectionContext, raw: Any) -> tuple[str, ...]:
     rates = _names(raw)
-    valid = [m.key for m in spec.modes] + [m.key + ":repair" for m in spec.modes
-                                             if m.repair_rate_per_time_unit]
+    valid = list(spec.rates)
     for i, r in enumerate(rates):
         if r not in valid:
             path = "study.rates" if isinstance(raw, str) else f"study.rates[{i}]"
@@ -299,8 +342,8 @@ def _rates(spec, raw) -> tuple[str, ...]:
     return rates
 
 
-def _loss_class(spec, loss) -> str | None:
-    names = [c.name for c in spec.classes]
+def _loss_class(spec: SectionContext, loss: Any) -> str | None:
+    names = list(spec.classes)
     if loss is not None:
         if loss not in names:
             raise spec.error("study.loss_class", f"no class {loss!r}{did_you_mean(loss, names)}; "
@@ -312,7 +355,7 @@ def _loss_class(spec, loss) -> str | None:
     return names[0] if names else None
 
 
-def _variable(spec, name, raw) -> DesignVariable:
+def _variable(spec: SectionContext, name: str, raw: Any) -> DesignVariable:
     path = f"study.variables.{name}"
     lo, mid, hi = (_finite(spec, f"{path}.{k}", raw[k]) for k in ("low", "baseline", "high"))
     if not lo < hi:
@@ -323,7 +366,7 @@ def _variable(spec, name, raw) -> DesignVariable:
     return DesignVariable(name, lo, mid, hi, raw.get("label", ""))
 
 
-def _series(spec, raw, known) -> SeriesPlot:
+def _series(spec: SectionContext, raw: Any, known: tuple[str, ...]) -> SeriesPlot:
     path = "study.plots.series"
     designs = _names(raw.get("designs", [BASELINE]))
     for i, d in enumerate(designs):
