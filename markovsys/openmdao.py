@@ -53,22 +53,22 @@ import contextlib
 import math
 import os
 from dataclasses import dataclass
-from typing import Mapping, Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
-from .assessment.assess import assess, mission_averages
 from .assessment.classify import class_names
 from .chain.generator import build_chain
-from .errors import BehaviorError, MarkovsysError, SolverError, SpecError
+from .errors import BehaviorError, MarkovsysError, SpecError
 from .evaluation.cache import default_cache_path
 from .evaluation.contract import model_contract
 from .evaluation.execution import Execution
-from .evaluation.runner import check_inputs, evaluate, spec_model
-from .solvers.numeric import check_times, period_probabilities
-from .solvers.sensitivity import interval_average_sensitivity, probability_sensitivity
+from .evaluation.runner import check_inputs, spec_model
+from .solvers.numeric import check_times
 from .spec.load import Spec, load_spec
 from .suggest import did_you_mean
+from .workflows.problem import (DesignProblem, OutputMeasure, Solved, design_mapping,
+                                forward_differences, stencil)
 
 __all__ = ["MarkovsysComponent", "DesignMeasures", "InputVariable", "OutputMeasure",
            "openmdao_units", "rate_input_name"]
@@ -172,30 +172,6 @@ class InputVariable:
     mode: str = ""
 
 
-@dataclass(frozen=True)
-class OutputMeasure:
-    """An output of the component.
-
-    Attributes
-    ----------
-    name : str
-        ``EG:<metric>``, ``P:<class>`` or ``EA``.
-    kind : {"expected", "class", "availability"}
-    key : str
-        The metric or the class (``""`` for EA).
-    size : int
-        The number of periods (1 for EA).
-    unit : str
-        As the model declares it (OpenMDAO's spelling: :func:`openmdao_units`).
-    """
-
-    name: str
-    kind: str
-    key: str
-    size: int
-    unit: str = ""
-
-
 def _ranges(spec: Spec) -> dict:
     """``{name: DesignVariable}`` of ``study.variables`` and then ``optimize.variables``."""
     out = {v.name: v for v in (spec.study.variables if spec.study is not None else ())}
@@ -233,9 +209,10 @@ def _refusal(option: str, name, known, listed, what: str) -> str | None:
 def _design_inputs(spec: Spec, model, declared, names) -> tuple[InputVariable, ...]:
     """The design-variable inputs (see :class:`InputVariable`), checked against the model."""
     names = _default_names(spec, declared, model) if names is None else _names(names)
-    ranges, design = _ranges(spec), dict(spec.behavior.design)
+    ranges = _ranges(spec)
+    design = dict(spec.behavior.design) if spec.behavior is not None else {}
     known = list(declared) if declared is not None else list(dict.fromkeys([*ranges, *design]))
-    out = []
+    out: list[InputVariable] = []
     for name in names:
         why = _refusal("variables", name, known, [v.name for v in out],
                        f"a design variable of model {model.name!r}")
@@ -261,7 +238,7 @@ def _design_inputs(spec: Spec, model, declared, names) -> tuple[InputVariable, .
 
 def _rate_inputs(spec: Spec, rates) -> tuple[InputVariable, ...]:
     modes = {m.key: m for m in spec.modes}
-    out = []
+    out: list[InputVariable] = []
     for key in _names(rates):
         why = _refusal("rates", key, list(modes), [r.mode for r in out],
                        f"a failure mode of {spec.name!r}")
@@ -271,30 +248,6 @@ def _rate_inputs(spec: Spec, rates) -> tuple[InputVariable, ...]:
         out.append(InputVariable(rate_input_name(key), float(modes[key].rate_per_time_unit),
                                  unit, 0.0, None, None, key))
     return tuple(out)
-
-
-#: Designs whose evaluations, and sets of rates whose solutions, are held in memory (the
-#: latest; a design evicted is read from the cache again).
-HELD_DESIGNS = 1024
-HELD_RATES = 4
-
-
-def _hold(memo: dict, key, value, limit: int):
-    """``memo[key] = value``, the oldest entries dropped beyond ``limit``; ``value``."""
-    memo[key] = value
-    while len(memo) > limit:
-        del memo[next(iter(memo))]
-    return value
-
-
-@dataclass(frozen=True, eq=False)
-class _Solved:
-    """The chain at one set of rates, its probabilities and (on demand) their derivatives."""
-
-    chain: object
-    solution: object
-    averages: object
-    sensitivity: dict
 
 
 class DesignMeasures:
@@ -369,7 +322,7 @@ class DesignMeasures:
 
     def __init__(self, spec: Spec | str | os.PathLike, variables: Sequence[str] | None = None,
                  periods: Sequence[float] | None = None, rates: Sequence[str] = (), *,
-                 execution: Execution | str | None = None, fd_step: float = FD_STEP):
+                 execution: Execution | str | None = None, fd_step: float = FD_STEP) -> None:
         spec = spec if isinstance(spec, Spec) else load_spec(spec)
         if spec.behavior is None:
             raise SpecError("MarkovsysComponent needs a 'behavior' section naming the behavioural "
@@ -379,7 +332,8 @@ class DesignMeasures:
         contract = model_contract(self.model, spec.behavior.options)
         self.variables = _design_inputs(spec, self.model, contract.design_variables, variables)
         self.rates = _rate_inputs(spec, rates)
-        check_inputs(self.model, spec, designs=[self.design([v.value for v in self.variables])])
+        check_inputs(self.model, spec, designs=[design_mapping(
+            spec, [v.name for v in self.variables], self._x0())])
         self.periods = tuple(float(t) for t in check_times(
             spec.mission.times if periods is None else periods, "periods"))
         if not self.periods and not spec.mission.intervals:
@@ -391,13 +345,11 @@ class DesignMeasures:
         execution = Execution(cache=default_cache_path(spec)) if execution is None \
             else Execution.of(execution)
         self._opened = contextlib.ExitStack()
-        self.execution = self._opened.enter_context(execution.open())
         self.cache = execution.cache
-        self.chain = build_chain(spec)
-        self._solved: dict[tuple, _Solved] = {}
-        self._evaluations: dict[tuple, object] = {}
-        self.jobs: set[str] = set()
-        self.runs_made = 0
+        self.problem = DesignProblem(build_chain(spec), [v.name for v in self.variables],
+                                     self._opened.enter_context(execution.open()),
+                                     periods=self.periods)
+        self.chain = self.problem.chain
         declared = contract.metrics
         self.metric_units = {m: d.unit for m, d in declared.items()} if declared is not None \
             else {m: "" for m in self._evaluate([self._x0()])[0].metric_names}
@@ -407,11 +359,9 @@ class DesignMeasures:
     def _x0(self) -> tuple[float, ...]:
         return tuple(v.value for v in self.variables)
 
-    def design(self, values) -> dict[str, float]:
+    def design(self, values: Sequence[float]) -> dict[str, float]:
         """The design mapping of the model: ``behavior.design`` with the variables set."""
-        d = dict(self.spec.behavior.design)
-        d.update({v.name: float(x) for v, x in zip(self.variables, values)})
-        return d
+        return self.problem.design(values)
 
     def _outputs(self) -> tuple[OutputMeasure, ...]:
         n = len(self.periods)
@@ -425,9 +375,14 @@ class DesignMeasures:
         return tuple(out)
 
     @property
+    def runs_made(self) -> int:
+        """Behavioural runs made (not found in the cache) so far."""
+        return self.problem.runs_made
+
+    @property
     def evaluations(self) -> int:
         """Behavioural runs the designs asked for so far needed (cached or not)."""
-        return len(self.jobs)
+        return self.problem.ledger.n_jobs
 
     # ---------------------------------------------------------------- runs
     def close(self) -> None:
@@ -436,49 +391,15 @@ class DesignMeasures:
 
     def _evaluate(self, points: Sequence[tuple[float, ...]]) -> list:
         """The evaluations of designs (values), the ones not yet held flown in one batch."""
-        found = {p: self._evaluations[p] for p in points if p in self._evaluations}
-        new = list(dict.fromkeys(p for p in points if p not in found))
-        if new:
-            evs = evaluate(self.chain, designs=[self.design(p) for p in new],
-                           execution=self.execution, label=f"openmdao: {len(new)} design(s)")
-            for p, ev in zip(new, evs):
-                jobs = {s.job for s in ev.states if s.job is not None}
-                self.runs_made += len({s.job for s in ev.states
-                                       if s.job is not None and not s.cached} - self.jobs)
-                self.jobs |= jobs
-                found[p] = _hold(self._evaluations, p, ev, HELD_DESIGNS)
-        return [found[p] for p in points]
+        return self.problem.evaluate(points, lambda n: f"openmdao: {n} design(s)")
 
-    def _solve(self, rates: tuple[float, ...]) -> _Solved:
-        """The chain at ``rates`` (kept): the spec's chain at other rates, never enumerated
-        again (:meth:`~markovsys.chain.generator.Chain.at_rates`)."""
-        if rates not in self._solved:
-            bad = [f"{r.mode} = {x!r}" for r, x in zip(self.rates, rates)
-                   if not (math.isfinite(x) and x > 0)]
-            if bad:
-                raise SolverError(f"a failure rate input must be finite and > 0: {', '.join(bad)}")
-            chain = self.chain.at_rates({r.mode: x for r, x in zip(self.rates, rates)})
-            solution = period_probabilities(chain, self.periods or (0.0,))
-            return _hold(self._solved, rates, _Solved(chain, solution, mission_averages(chain),
-                                                      {}), HELD_RATES)
-        return self._solved[rates]
+    def _solve(self, rates: tuple[float, ...]) -> Solved:
+        """The chain at ``rates`` (in :attr:`rates`' order), solved."""
+        return self.problem.at_rates({r.mode: x for r, x in zip(self.rates, rates)})
 
     # ---------------------------------------------------------------- measures
-    def _assess(self, ev, solved: _Solved):
-        return assess(solved.chain, solved.solution, ev, averages=solved.averages,
-                      metrics=[m for m in self.metric_units if m in ev.metric_names])
-
-    def _vector(self, a) -> dict[str, np.ndarray]:
-        out = {}
-        for o in self.outputs:
-            if o.kind == "expected":
-                v = a.expected_performance.get(o.key)
-                out[o.name] = np.full(o.size, np.nan) if v is None else np.asarray(v, float)
-            elif o.kind == "class":
-                out[o.name] = np.asarray(a.class_probabilities[o.key], dtype=float)
-            else:
-                out[o.name] = np.array([a.expected_availability], dtype=float)
-        return out
+    def _assess(self, ev, solved: Solved):
+        return self.problem.assess(ev, solved, metrics=list(self.metric_units))
 
     def measures(self, x: Sequence[float], rates: Sequence[float] = ()) -> dict[str, np.ndarray]:
         """Every output at design ``x`` (variables' order) and ``rates`` (``self.rates``' order).
@@ -490,7 +411,7 @@ class DesignMeasures:
         """
         x, r = self._keys(x, rates)
         (ev,) = self._evaluate([x])
-        return self._vector(self._assess(ev, self._solve(r)))
+        return self.problem.outputs(self._assess(ev, self._solve(r)), ev, self.outputs)
 
     def _keys(self, x, rates) -> tuple[tuple[float, ...], tuple[float, ...]]:
         x = tuple(float(v) for v in np.ravel(x))
@@ -524,64 +445,20 @@ class DesignMeasures:
         """
         x, r = self._keys(x, rates)
         h = self.steps(x)
-        points = [x] + [tuple(v + (h[i] if j == i else 0.0) for j, v in enumerate(x))
-                        for i in range(len(x))]
         solved = self._solve(r)
-        evs = self._evaluate(points)
+        evs = self._evaluate([tuple(p) for p in stencil(x, h)])
         assessed = [self._assess(ev, solved) for ev in evs]
-        vectors = [self._vector(a) for a in assessed]
+        vectors = [self.problem.outputs(a, ev, self.outputs) for a, ev in zip(assessed, evs)]
         out = {}
-        for i, v in enumerate(self.variables):
-            for o in self.outputs:
-                out[o.name, v.name] = ((vectors[i + 1][o.name] - vectors[0][o.name])
-                                       / h[i])[:, None]
+        for o in self.outputs:
+            d = forward_differences(vectors[0][o.name], [f[o.name] for f in vectors[1:]], h)
+            for i, v in enumerate(self.variables):
+                out[o.name, v.name] = d[:, i][:, None]
         if self.rates:
-            out.update(self._rate_partials(evs[0], assessed[0], solved))
-        return out
-
-    def _rate_partials(self, ev, a, solved: _Solved) -> dict[tuple[str, str], np.ndarray]:
-        """``d output / d rate``: the exact ``dp/dlambda`` (:mod:`markovsys.solvers.sensitivity`)
-        times the state metrics (EG, eq. 2) or the class indicators; for EA (eq. 1), the
-        derivative of the interval averages over the states that meet each requirement."""
-        keys = [r.mode for r in self.rates]
-        classes = np.asarray(a.state_classes, dtype=object)
-        out = {}
-        if self.periods:
-            if "point" not in solved.sensitivity:
-                solved.sensitivity["point"] = probability_sensitivity(
-                    solved.chain, self.periods, keys).derivatives
-            dp = solved.sensitivity["point"]  # (n_rates, n_periods, n_states)
-        dea = self._availability_derivative(ev, solved, keys) if \
-            self.spec.mission.intervals else None
-        for k, r in enumerate(self.rates):
-            for o in self.outputs:
-                if o.kind == "expected":
-                    g = ev.performance(o.key)
-                    known = ~np.isnan(g)
-                    d = dp[k][:, known] @ g[known] if o.key in ev.metric_names else \
-                        np.full(o.size, np.nan)
-                elif o.kind == "class":
-                    d = dp[k][:, classes == o.key].sum(axis=1)
-                else:
-                    d = np.array([dea[k]])
-                out[o.name, r.name] = np.asarray(d, dtype=float)[:, None]
-        return out
-
-    def _availability_derivative(self, ev, solved: _Solved, keys) -> np.ndarray:
-        """``dEA/dlambda`` of every rate (eq. 1 differentiated; the classes of the states do
-        not depend on the rates)."""
-        ivs = self.spec.mission.intervals
-        if "average" not in solved.sensitivity:
-            solved.sensitivity["average"] = interval_average_sensitivity(
-                solved.chain, [iv.duration for iv in ivs], keys).derivatives
-        d = solved.sensitivity["average"]  # (n_rates, n_intervals, n_states)
-        total = sum(iv.duration for iv in ivs)
-        out = np.zeros(len(keys))
-        for m, iv in enumerate(ivs):
-            g = ev.performance(iv.metric)
-            up = np.zeros(g.shape, dtype=bool)
-            np.greater_equal(g, iv.at_least, out=up, where=~np.isnan(g))
-            out += iv.duration / total * d[:, m][:, up].sum(axis=1)
+            rows = self.problem.rate_partials(evs[0], assessed[0], solved,
+                                              [rate.mode for rate in self.rates], self.outputs)
+            for rate, row in zip(self.rates, rows):
+                out.update({(name, rate.name): d[:, None] for name, d in row.items()})
         return out
 
 
@@ -591,7 +468,7 @@ def _component_class():
     imports OpenMDAO)."""
     om = _openmdao().api
 
-    class MarkovsysComponent(om.ExplicitComponent):
+    class MarkovsysComponent(om.ExplicitComponent):  # type: ignore[name-defined]
         """A markovsys spec as an OpenMDAO ``ExplicitComponent`` (see :mod:`markovsys.openmdao`).
 
         Options (keyword arguments) are those of :class:`DesignMeasures`: ``spec``,
@@ -612,7 +489,7 @@ def _component_class():
                     desc="an Execution, an executor name or an Executor (default: worker "
                          "processes and the spec's cache)")
             declare("fd_step", default=FD_STEP, desc="relative step of the design variables")
-            self.measures = None
+            self.measures: DesignMeasures | None = None
 
         def setup(self):
             if self.measures is not None:
@@ -630,17 +507,22 @@ def _component_class():
                                 desc=desc)
             self.declare_partials("*", "*")
 
+        def _engine(self) -> DesignMeasures:
+            if self.measures is None:
+                raise MarkovsysError("MarkovsysComponent: setup() has not run")
+            return self.measures
+
         def _point(self, inputs):
-            m = self.measures
+            m = self._engine()
             return ([float(inputs[v.name][0]) for v in m.variables],
                     [float(inputs[r.name][0]) for r in m.rates])
 
         def compute(self, inputs, outputs):
-            for name, value in self.measures.measures(*self._point(inputs)).items():
+            for name, value in self._engine().measures(*self._point(inputs)).items():
                 outputs[name] = value
 
         def compute_partials(self, inputs, partials):
-            for key, value in self.measures.partials(*self._point(inputs)).items():
+            for key, value in self._engine().partials(*self._point(inputs)).items():
                 partials[key] = value
 
         def cleanup(self):
@@ -653,7 +535,7 @@ def _component_class():
     return MarkovsysComponent
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> Any:
     # PEP 562: OpenMDAO is imported on the first use of the component, not with markovsys
     if name == "MarkovsysComponent":
         cls = _component_class()

@@ -169,16 +169,16 @@ def test_a_step_goes_backwards_at_the_top_of_the_valid_range(tmp_path):
 
 
 def test_the_design_and_its_steps_are_one_batch(tmp_path, monkeypatch):
-    import markovsys.openmdao as mo
+    import markovsys.workflows.problem as problem
 
     calls = []
-    real = mo.evaluate
+    real = problem.evaluate
 
     def counting(chain, **kw):
         calls.append(len(kw["designs"]))
         return real(chain, **kw)
 
-    monkeypatch.setattr(mo, "evaluate", counting)
+    monkeypatch.setattr(problem, "evaluate", counting)
     m = DesignMeasures(project(tmp_path),
                        execution=Execution(executor="inprocess", progress=False))
     m.measures((1.1, 0.9))
