@@ -41,8 +41,8 @@ from ..assessment.globalsens import (DEFAULT_SAMPLES, GlobalSensitivityError, So
                                      check_samples, disagreements, require_salib,
                                      sobol_indices)
 from ..assessment.surrogate import DesignSurrogate
-from ..evaluation.runner import evaluate
 from ..spec.study import StudyConfig
+from .problem import DesignProblem
 
 __all__ = ["DEFAULT_SAMPLES", "GlobalRow", "GlobalSensitivity", "check_global", "latin_designs",
            "global_sensitivity"]
@@ -175,14 +175,6 @@ def latin_designs(config: StudyConfig, n: int, seed: int = 0) -> tuple[tuple[flo
     return tuple(tuple(float(f"{x:.12g}") for x in lo + row * (hi - lo)) for row in u)
 
 
-def _evaluate_latin(chain, config, base, latin, execution):
-    """The Latin-hypercube designs, in one evaluate() call through the study's open
-    execution (worker output to its log)."""
-    designs = [{**base, **{v.name: x for v, x in zip(config.variables, values)}}
-               for values in latin]
-    return evaluate(chain, designs=designs, label="study global designs", execution=execution)
-
-
 def _surrogate(chain, config, designs, evaluations, latin, latin_evs) -> DesignSurrogate:
     """The surrogate of the classes and the study metric over every simulated design."""
     spec, names = chain.spec, [v.name for v in config.variables]
@@ -221,7 +213,7 @@ def _rows(config, outputs, analysis, dsens) -> tuple[GlobalRow, ...]:
 
 
 def global_sensitivity(chain, config: StudyConfig, designs: Sequence, evaluations: Mapping,
-                       solution, dsens: Sequence, execution, *,
+                       solution, dsens: Sequence, problem: DesignProblem, *,
                        samples: int = DEFAULT_SAMPLES, n_designs: int, seed: int = 0
                        ) -> GlobalSensitivity:
     """Sobol indices of EG and P(loss) at every period, on a surrogate of the designs.
@@ -238,8 +230,9 @@ def global_sensitivity(chain, config: StudyConfig, designs: Sequence, evaluation
         The study's state probabilities at the periods.
     dsens : sequence of DesignSensitivity
         The study's one-at-a-time changes.
-    execution : Execution
-        The study's open execution (:meth:`~markovsys.evaluation.execution.Execution.open`).
+    problem : DesignProblem
+        The study's design problem: the Latin-hypercube designs are simulated through it
+        (one batch, its open execution), as the study's own designs were.
     samples : int
         Base samples of the Saltelli scheme (a power of two >= 16).
     n_designs : int
@@ -252,7 +245,7 @@ def global_sensitivity(chain, config: StudyConfig, designs: Sequence, evaluation
     GlobalSensitivity
     """
     latin = latin_designs(config, n_designs, seed)
-    latin_evs = _evaluate_latin(chain, config, dict(designs[0].design), latin, execution)
+    latin_evs = problem.evaluate(latin, "study global designs")
     surrogate = _surrogate(chain, config, designs, evaluations, latin, latin_evs)
     outputs = _outputs(config, config.loss_class)
     p = np.asarray(solution.probabilities, dtype=float)

@@ -125,37 +125,29 @@ References
 
 from __future__ import annotations
 
-import math
 import os
 import time
-from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING, Any, Mapping, Sequence
+from dataclasses import replace
 
 import numpy as np
 
 from ..assessment.accuracy import expectation_accuracy
-from ..assessment.assess import Assessment, Bounds, assess, mission_averages
-from ..assessment.sensitivity import (AvailabilitySensitivity, ModeImportance, RateSensitivity,
-                                     availability_sensitivities, importance_ranking,
+from ..assessment.sensitivity import (availability_sensitivities, importance_ranking,
                                      rate_sensitivities)
 from ..chain.generator import Chain, build_chain
 from ..errors import DesignPropertiesError, EvaluationError, SpecError
 from ..evaluation.execution import Execution
 from ..evaluation.plugins import DesignProperties, describe_designs
-from ..evaluation.runner import (UNEVALUATED, EvaluationResult, check_inputs, evaluate,
-                                evaluate_within, spec_model)
-from ..reports.protocol import Reported
-from ..solvers.numeric import Solution, period_probabilities
+from ..evaluation.runner import EvaluationResult, check_inputs, evaluate, spec_model
 from ..solvers.sensitivity import rate_parameters
 from ..spec.load import Spec, load_spec
-from ..spec.study import (BASELINE, DesignVariable, SeriesPlot, StudyConfig, design_name,
-                          study_config)
+from ..spec.study import BASELINE, DesignVariable, SeriesPlot, StudyConfig, study_config
 from ..spec.uses import check_named_metrics
-from ..suggest import did_you_mean
+from .problem import DesignProblem, class_probabilities, measure
 from .run import open_log
-
-if TYPE_CHECKING:
-    from .globalstudy import GlobalSensitivity
+from .studyresult import (DesignPoint, DesignSensitivity, LostState, RunCounts, SeriesRun,
+                          StudyResult, design_sensitivities, design_vector, lost_states,
+                          study_designs)
 
 __all__ = [
     "check_series_states",
@@ -176,465 +168,6 @@ __all__ = [
     "study",
     "default_study_dir",
 ]
-
-
-# ------------------------------------------------------------------ designs
-@dataclass(frozen=True)
-class DesignPoint:
-    """One design of the study.
-
-    Attributes
-    ----------
-    name : str
-        ``baseline``, ``<variable>-low`` or ``<variable>-high``.
-    variable : str or None
-        The changed variable (``None`` for the baseline).
-    level : {"baseline", "low", "high"}
-    value : float or None
-        The changed variable's value.
-    design : mapping of str to float
-        The design mapping of the study (``behavior.design`` with the study
-        variables' values); :func:`markovsys.evaluate` fills in the model's declared
-        defaults before the model sees it.
-    """
-
-    name: str
-    variable: str | None
-    level: str
-    value: float | None
-    design: Mapping[str, Any]
-
-
-def study_designs(spec: Spec, config: StudyConfig) -> tuple[DesignPoint, ...]:
-    """The baseline and the low and high design of each variable, in that order.
-
-    Parameters
-    ----------
-    spec : Spec
-        Its ``behavior.design`` is the starting point of every design.
-    config : StudyConfig
-
-    Returns
-    -------
-    tuple of DesignPoint
-        ``baseline``, then ``<variable>-low`` and ``<variable>-high`` per variable; each
-        design holds the baseline value of every study variable except the changed one.
-    """
-    base = dict(spec.behavior.design) if spec.behavior is not None else {}
-    base.update({v.name: v.baseline for v in config.variables})
-    out = [DesignPoint(BASELINE, None, BASELINE, None, dict(base))]
-    for v in config.variables:
-        for level, value in (("low", v.low), ("high", v.high)):
-            d = dict(base)
-            d[v.name] = value
-            out.append(DesignPoint(design_name(v.name, level), v.name, level, value, d))
-    return tuple(out)
-
-
-# ------------------------------------------------------------------ results
-@dataclass(frozen=True)
-class DesignSensitivity:
-    """Central-difference sensitivity of EG to one design variable over one period.
-
-    Attributes
-    ----------
-    variable : str
-    period : float
-    x_low, x_baseline, x_high : float
-    eg_low, eg_baseline, eg_high : float
-        EG (eq. 2) of the three designs.
-    deg_dx : float
-        ``(eg_high - eg_low) / (x_high - x_low)``, per unit of ``x``.
-    deg_per_10pct : float
-        ``deg_dx * 0.1 * |x_baseline|``: change of EG for +10 % of the baseline.
-    deg_range : float
-        ``eg_high - eg_low``.
-    gn_low, gn_baseline, gn_high : float
-        The metric of the nominal state (``nan`` if its evaluation failed).
-    dgn_dx, dgn_per_10pct, dgn_range : float
-        The same for the nominal state only (the classic design sensitivity).
-    dclass_dx, dclass_range : mapping of str to float
-        The same for each class probability.
-    unknown_probability : float
-        Largest probability, over the three designs, of states left out of EG.
-    deg_range_lower, deg_range_upper : float
-        With a tolerance: the interval of ``deg_range`` over the states the low and high
-        designs left unevaluated (``nan`` without one; ``deg_range`` is then the
-        difference of the two EG midpoints).
-    """
-
-    variable: str
-    period: float
-    x_low: float
-    x_baseline: float
-    x_high: float
-    eg_low: float
-    eg_baseline: float
-    eg_high: float
-    deg_dx: float
-    deg_per_10pct: float
-    deg_range: float
-    gn_low: float
-    gn_baseline: float
-    gn_high: float
-    dgn_dx: float
-    dgn_per_10pct: float
-    dgn_range: float
-    dclass_dx: Mapping[str, float]
-    dclass_range: Mapping[str, float]
-    unknown_probability: float = 0.0
-    deg_range_lower: float = math.nan
-    deg_range_upper: float = math.nan
-
-    @property
-    def expectation_ratio(self) -> float:
-        """``|deg_range| / |dgn_range|``: how much more the variable matters in expectation
-        than nominally (``inf`` when it does not matter nominally at all)."""
-        if self.dgn_range == 0:
-            return math.inf if self.deg_range != 0 else math.nan
-        return abs(self.deg_range) / abs(self.dgn_range)
-
-
-def design_sensitivities(variables: Sequence[DesignVariable], periods: Sequence[float],
-                         eg: Mapping[str, np.ndarray], nominal: Mapping[str, float],
-                         classes: Mapping[str, Mapping[str, np.ndarray]] | None = None,
-                         unknown: Mapping[str, np.ndarray] | None = None,
-                         eg_bounds: Mapping[str, tuple[np.ndarray, np.ndarray]] | None = None
-                         ) -> tuple[DesignSensitivity, ...]:
-    """Central differences of EG, the nominal metric and the class probabilities.
-
-    Parameters
-    ----------
-    variables : sequence of DesignVariable
-    periods : sequence of float
-    eg : mapping of design name to array
-        EG of each design at each period.
-    nominal : mapping of design name to float
-        The metric of the nominal state of each design.
-    classes : mapping of design name to {class: array}, optional
-        Class probabilities of each design at each period.
-    unknown : mapping of design name to array, optional
-        Probability left out of EG, per period.
-    eg_bounds : mapping of design name to (lower, upper) arrays, optional
-        With a tolerance: the bounds of each design's EG at each period.
-
-    Returns
-    -------
-    tuple of DesignSensitivity
-        Variable-major.
-
-    Examples
-    --------
-    >>> v = DesignVariable("x", 1.0, 2.0, 4.0)
-    >>> (s,) = design_sensitivities([v], [8.0], {"baseline": [10.0], "x-low": [9.0],
-    ...                                          "x-high": [15.0]},
-    ...                             {"baseline": 10.0, "x-low": 10.0, "x-high": 10.0})
-    >>> s.deg_dx, s.deg_per_10pct, s.deg_range, s.dgn_range, s.expectation_ratio
-    (2.0, 0.4, 6.0, 0.0, inf)
-    """
-    out = []
-    for v in variables:
-        lo, hi = design_name(v.name, "low"), design_name(v.name, "high")
-        dx = v.high - v.low
-        for i, t in enumerate(periods):
-            el, eb, eh = (float(np.asarray(eg[n], dtype=float)[i]) for n in (lo, BASELINE, hi))
-            gl, gb, gh = (float(nominal[n]) for n in (lo, BASELINE, hi))
-            dcx, dcr = {}, {}
-            if classes is not None:
-                for c in classes[BASELINE]:
-                    r = float(classes[hi][c][i] - classes[lo][c][i])
-                    dcx[c], dcr[c] = r / dx, r
-            unk = 0.0
-            if unknown is not None:
-                unk = max(float(unknown[n][i]) for n in (lo, BASELINE, hi))
-            scale = 0.1 * abs(v.baseline)
-            rl = ru = math.nan
-            if eg_bounds is not None:
-                (ll, lu), (hl, hu) = eg_bounds[lo], eg_bounds[hi]
-                rl, ru = float(hl[i] - lu[i]), float(hu[i] - ll[i])
-            out.append(DesignSensitivity(
-                v.name, float(t), v.low, v.baseline, v.high, el, eb, eh, (eh - el) / dx,
-                (eh - el) / dx * scale, eh - el, gl, gb, gh, (gh - gl) / dx,
-                (gh - gl) / dx * scale, gh - gl, dcx, dcr, unk, rl, ru))
-    return tuple(out)
-
-
-@dataclass(frozen=True)
-class SeriesRun:
-    """The behavioural time series of one state of one design (for the plots)."""
-
-    design: str
-    state: str
-    status: str
-    series: Mapping[str, list] | None
-    message: str = ""
-
-
-@dataclass(frozen=True)
-class LostState:
-    """One design in one state that is not in the up class, and what the model said of it.
-
-    Attributes
-    ----------
-    state : str
-        The state's label.
-    index : int
-        The state's index.
-    design : str
-        The design's name.
-    state_class : str
-        The state's class in that design's assessment: a class worse than the last,
-        ``unknown`` or ``unclassified``.
-    value : float
-        The study metric of the state (``nan`` where unknown).
-    note : str or None
-        The model's note of the run (``None``: it gave none).
-    """
-
-    state: str
-    index: int
-    design: str
-    state_class: str
-    value: float
-    note: str | None = None
-
-
-def lost_states(chain: Chain, designs: Sequence[DesignPoint],
-                evaluations: Mapping[str, EvaluationResult],
-                assessments: Mapping[str, Assessment], metric: str) -> tuple[LostState, ...]:
-    """Every (state, design) whose class is not the up class, state-major, designs in order.
-
-    The up class is the last of the spec's ``classes`` (a spec without classes loses
-    nothing); ``unknown`` and ``unclassified`` states count as not up (as the
-    reliability measures count them), the never-evaluated ``truncated`` state is left out.
-
-    Parameters
-    ----------
-    chain : Chain
-    designs : sequence of DesignPoint
-    evaluations, assessments : mapping of design name to EvaluationResult, Assessment
-    metric : str
-        The metric shown (the study's).
-
-    Returns
-    -------
-    tuple of LostState
-    """
-    classes = chain.spec.classes
-    if not classes:
-        return ()
-    up = classes[-1].name
-    values = {d.name: evaluations[d.name].performance(metric) for d in designs}
-    out = []
-    for k, label in enumerate(chain.labels):
-        if k == chain.truncated:
-            continue
-        for d in designs:
-            name = assessments[d.name].state_classes[k]
-            if name not in (up, UNEVALUATED):  # a skipped state is not known to be lost
-                out.append(LostState(label, k, d.name, name, float(values[d.name][k]),
-                                     evaluations[d.name].states[k].note))
-    return tuple(out)
-
-
-@dataclass(frozen=True)
-class RunCounts:
-    """What the evaluation of a study cost.
-
-    Attributes
-    ----------
-    n_pairs : int
-        Design x state pairs (``truncated`` not counted).
-    n_jobs : int
-        Unique behavioural runs they need (plus the series runs).
-    n_evaluated : int
-        Runs made now.
-    n_cached : int
-        Runs found in the cache.
-    n_failed : int
-        Runs that failed (now or in the cache).
-    elapsed_s : float
-        Wall time of the evaluation step.
-    executor : str
-    cache_path : str or None
-    """
-
-    n_pairs: int
-    n_jobs: int
-    n_evaluated: int
-    n_cached: int
-    n_failed: int
-    elapsed_s: float
-    executor: str = ""
-    cache_path: str | None = None
-
-
-@dataclass(frozen=True, eq=False)
-class StudyResult(Reported):
-    """Everything a study computed.
-
-    Attributes
-    ----------
-    spec : Spec
-    config : StudyConfig
-    chain : Chain
-    designs : tuple of DesignPoint
-    evaluations : mapping of design name to EvaluationResult
-    assessments : mapping of design name to Assessment
-        Classes, class probabilities, EG and EA of each design at the periods
-        (also read through the properties ``state_classes``,
-        ``class_probabilities``, ``expected_performance``, ...).
-    solution : Solution
-        ``p(T)`` at the periods, or the period averages (``config.probabilities``).
-    design_sensitivities : tuple of DesignSensitivity
-    rate_sensitivities : tuple of RateSensitivity
-        At the baseline design.
-    availability_sensitivities : tuple of AvailabilitySensitivity
-    importance : mapping of period to tuple of ModeImportance
-    series : tuple of SeriesRun
-    runs : RunCounts
-    design_properties : DesignProperties or None
-        What the model's ``describe_design`` says of every design, in design order
-        (``None``: the model has no ``describe_design``).
-    lost_states : tuple of LostState
-        Every design in every state not in the up class, with the model's note
-        (:func:`lost_states`).
-    global_sensitivity : GlobalSensitivity or None
-        The Sobol indices on a surrogate (``study(..., global_samples=N)``,
-        :mod:`markovsys.workflows.globalstudy`); ``None`` without.
-    warnings : tuple of str
-    files : mapping of str to str
-    elapsed_s : float
-    tolerance : float or None
-        With a tolerance, every design but the baseline was evaluated in probability order
-        (:func:`~markovsys.evaluation.runner.evaluate_within`); its EG, class probabilities
-        and EA are then the midpoints of its bounds (:attr:`bounds`).
-    """
-
-    spec: Spec
-    config: StudyConfig
-    chain: Chain
-    designs: tuple[DesignPoint, ...]
-    evaluations: Mapping[str, EvaluationResult]
-    assessments: Mapping[str, Assessment]
-    solution: Solution
-    design_sensitivities: tuple[DesignSensitivity, ...]
-    rate_sensitivities: tuple[RateSensitivity, ...]
-    availability_sensitivities: tuple[AvailabilitySensitivity, ...]
-    importance: Mapping[float, tuple[ModeImportance, ...]]
-    series: tuple[SeriesRun, ...]
-    runs: RunCounts
-    design_properties: DesignProperties | None = None
-    lost_states: tuple[LostState, ...] = ()
-    warnings: tuple[str, ...] = ()
-    global_sensitivity: GlobalSensitivity | None = None
-    files: Mapping[str, str] = field(default_factory=dict)
-    elapsed_s: float = 0.0
-    tolerance: float | None = None
-
-    report_class = (".study_report", "StudyReport")
-
-    @property
-    def bounds(self) -> dict[str, Bounds | None]:
-        """The bounds of every design's measures (``None`` for a design evaluated in every
-        state: always the baseline)."""
-        return {d: a.bounds for d, a in self.assessments.items()}
-
-    @property
-    def periods(self) -> tuple[float, ...]:
-        """The periods analysed."""
-        return self.config.periods
-
-    @property
-    def has_notes(self) -> bool:
-        """Whether the model gave a note for some state of some design."""
-        return any(ev.has_notes for ev in self.evaluations.values())
-
-    @property
-    def probabilities(self) -> np.ndarray:
-        """``p(T)`` or the period averages, shape (n_periods, n_states)."""
-        return self.solution.probabilities
-
-    @property
-    def class_names(self) -> tuple[str, ...]:
-        """Classes in report order."""
-        return self.assessments[BASELINE].class_names
-
-    @property
-    def state_classes(self) -> dict[str, tuple[str, ...]]:
-        """Class of every state, per design."""
-        return {d: a.state_classes for d, a in self.assessments.items()}
-
-    @property
-    def performance(self) -> dict[str, np.ndarray]:
-        """The study metric of every state (``nan`` where unknown), per design."""
-        return {d: ev.performance(self.config.metric) for d, ev in self.evaluations.items()}
-
-    @property
-    def expected_performance(self) -> dict[str, np.ndarray]:
-        """EG of the study metric at each period, per design (with a tolerance, the
-        midpoint of the bounds)."""
-        return {d: _eg(a, self.config.metric) for d, a in self.assessments.items()}
-
-    @property
-    def unknown_probability(self) -> dict[str, np.ndarray]:
-        """Probability left out of EG at each period, per design."""
-        return {d: a.performance_unknown_probability[self.config.metric]
-                for d, a in self.assessments.items()}
-
-    @property
-    def class_probabilities(self) -> dict[str, Mapping[str, np.ndarray]]:
-        """Class probabilities at each period, per design (with a tolerance, the midpoints
-        of the bounds)."""
-        return {d: _class_probabilities(a) for d, a in self.assessments.items()}
-
-    @property
-    def expected_availability(self) -> dict[str, float] | None:
-        """EA (eq. 1) over ``mission.intervals`` per design, or ``None`` without intervals."""
-        if not self.spec.mission.intervals:
-            return None
-        return {d: _availability(a) for d, a in self.assessments.items()}
-
-    def design(self, name: str) -> DesignPoint:
-        """The design called ``name``."""
-        for d in self.designs:
-            if d.name == name:
-                return d
-        names = [d.name for d in self.designs]
-        raise KeyError(f"no design {name!r}{did_you_mean(name, names)}; designs: "
-                       f"{', '.join(names)}")
-
-    def metric(self, design: str, metric: str) -> np.ndarray:
-        """Any metric of every state of one design (``nan`` where unknown)."""
-        return self.evaluations[design].performance(metric)
-
-
-def _eg(a: Assessment, metric: str) -> np.ndarray:
-    """EG of one design: with a tolerance, the midpoint of its bounds."""
-    if a.bounds is not None and metric in a.bounds.expected_performance:
-        return np.asarray(a.bounds.expected_performance[metric].value, dtype=float)
-    return a.expected_performance[metric]
-
-
-def _eg_bounds(a: Assessment, metric: str) -> tuple[np.ndarray, np.ndarray]:
-    """The bounds of EG of one design (equal for a design evaluated in every state)."""
-    if a.bounds is not None and metric in a.bounds.expected_performance:
-        b = a.bounds.expected_performance[metric]
-        return np.asarray(b.lower, dtype=float), np.asarray(b.upper, dtype=float)
-    eg = np.asarray(a.expected_performance[metric], dtype=float)
-    return eg, eg
-
-
-def _class_probabilities(a: Assessment) -> Mapping[str, np.ndarray]:
-    if a.bounds is None:
-        return a.class_probabilities
-    return {c: np.asarray(b.value, dtype=float) for c, b in a.bounds.classes.items()}
-
-
-def _availability(a: Assessment) -> float | None:
-    if a.bounds is not None and a.bounds.expected_availability is not None:
-        return float(a.bounds.expected_availability.value)
-    return a.expected_availability
 
 
 # ------------------------------------------------------------------ running
@@ -685,18 +218,12 @@ def _evaluate_series(chain, config, designs, execution) -> tuple[tuple[SeriesRun
     return runs, evs
 
 
-def _run_counts(chain, designs, evaluations, elapsed_s) -> RunCounts:
-    jobs: dict[str, tuple[bool, bool]] = {}
-    for ev in evaluations:
-        for s in ev.states:
-            if s.job is not None and s.status != UNEVALUATED:  # skipped: no run
-                jobs[s.job] = (s.ok, s.cached)
-    described = next((ev.executor for ev in evaluations if ev.executor), "")
+def _run_counts(problem: DesignProblem, designs, elapsed_s: float) -> RunCounts:
+    """What the evaluations cost so far (:class:`~markovsys.workflows.problem.JobLedger`)."""
+    chain, ledger = problem.chain, problem.ledger
     n_pairs = len(designs) * (chain.n_states - (chain.truncated is not None))
-    cache_path = next((ev.cache_path for ev in evaluations if ev.cache_path), None)
-    return RunCounts(n_pairs, len(jobs), sum(not c for _, c in jobs.values()),
-                     sum(c for _, c in jobs.values()), sum(not ok for ok, _ in jobs.values()),
-                     elapsed_s, described, cache_path)
+    return RunCounts(n_pairs, ledger.n_jobs, ledger.runs_made, ledger.n_cached,
+                     ledger.n_failed, elapsed_s, ledger.executor, ledger.cache_path)
 
 
 def _check_returned(spec, config, model_name, designs, evaluations) -> None:
@@ -806,28 +333,28 @@ def study(spec_or_path: Spec | str | os.PathLike, *, out: str | os.PathLike | No
     designs = study_designs(spec, config)
     check_series_states(spec, chain, config)
     execution = Execution.of(execution)
-    solution = period_probabilities(chain, config.periods, config.probabilities == "average")
-    averages = mission_averages(chain)
     log = open_log(out)
     try:
         with execution.open(log) as ex:
-            evaluations, series, runs = _evaluate_all(
-                chain, config, designs, model.name, ex,
-                None if tolerance is None else (_weights(solution, averages), tolerance))
+            problem = DesignProblem(chain, [v.name for v in config.variables], ex,
+                                    periods=config.periods,
+                                    averaged=config.probabilities == "average",
+                                    tolerance=tolerance)
+            evaluations, series, runs = _evaluate_all(problem, config, designs, model.name)
             _check_returned(spec, config, model.name, designs, evaluations)
             # the baseline also gets the reliability and importance measures of a run
             # (issue 13)
-            assessments = {name: assess(chain, solution, ev, averages=averages,
-                                        reliability=name == BASELINE,
-                                        importance=name == BASELINE)
+            assessments = {name: problem.assess(ev, reliability=name == BASELINE,
+                                                importance=name == BASELINE)
                            for name, ev in evaluations.items()}
             dsens, rsens, asens, ranking = _sensitivities(chain, config, evaluations,
                                                           assessments)
-            gsens = _global(chain, config, designs, evaluations, solution, dsens, ex,
-                            global_samples, global_designs)
+            gsens = _global(problem, config, designs, evaluations, dsens, global_samples,
+                            global_designs)
     finally:
         if log is not None:
             log.close()
+    solution = problem.nominal.solution
     properties, failure = _properties(model, designs, execution.progress,
                                       spec.behavior.options)
     result = StudyResult(spec, config, chain, designs, evaluations, assessments, solution, dsens,
@@ -849,13 +376,6 @@ def _written(result: StudyResult, out, start: float) -> StudyResult:
 
         files = write(result, out)
     return replace(result, files=files, elapsed_s=time.monotonic() - start)
-
-
-def _weights(solution, averages) -> np.ndarray:
-    """What orders the states for a tolerance: the probabilities assessed and, for EA,
-    the interval averages."""
-    p = solution.probabilities
-    return p if averages is None else np.vstack([p, averages.probabilities])
 
 
 def _study_tolerance(spec, config, model, tolerance, global_samples) -> float | None:
@@ -898,34 +418,34 @@ def _check_global(spec, config, samples, designs):
     return check_global(spec, config, samples, designs)
 
 
-def _global(chain, config, designs, evaluations, solution, dsens, execution, samples,
-            n_designs):
+def _global(problem: DesignProblem, config, designs, evaluations, dsens, samples, n_designs):
     """The global sensitivity (:mod:`markovsys.workflows.globalstudy`), or ``None``."""
     if samples is None:
         return None
     from .globalstudy import global_sensitivity
 
-    return global_sensitivity(chain, config, designs, evaluations, solution, dsens,
-                              execution, samples=samples, n_designs=n_designs)
+    return global_sensitivity(problem.chain, config, designs, evaluations,
+                              problem.nominal.solution, dsens, problem, samples=samples,
+                              n_designs=n_designs)
 
 
-def _evaluate_all(chain, config, designs, model_name, execution, within=None):
-    """Every design's evaluation in one pass, then the series runs, through the open
-    ``execution``. ``within = (weights, tolerance)``: the baseline in every state, each
-    other design in probability order within the tolerance."""
+def _evaluate_all(problem: DesignProblem, config, designs, model_name):
+    """Every design's evaluation in one pass, then the series runs, through the problem's
+    open execution. With a tolerance: the baseline in every state, each other design in
+    probability order within the tolerance."""
     eval_start = time.monotonic()
-    if within is None:
-        evs = evaluate(chain, designs=[d.design for d in designs],
-                       label=f"study {model_name}", execution=execution)
+    points = [design_vector(config, d) for d in designs]
+    if problem.tolerance is None:
+        evs = problem.evaluate(points, f"study {model_name}")
     else:
-        evs = (evaluate(chain, design=designs[0].design, label=f"study {model_name}: "
-                        f"baseline", execution=execution),) + tuple(
-            evaluate_within(chain, *within, design=d.design,
-                            label=f"study {model_name}: {d.name}", execution=execution)
-            for d in designs[1:])
-    series, series_evs = _evaluate_series(chain, config, designs, execution)
+        evs = problem.evaluate(points[:1], f"study {model_name}: baseline", exact=True) + [
+            problem.evaluate([p], f"study {model_name}: {d.name}")[0]
+            for p, d in zip(points[1:], designs[1:])]
+    series, series_evs = _evaluate_series(problem.chain, config, designs, problem.execution)
+    for ev in series_evs:
+        problem.ledger.record(ev)
     evaluations = {d.name: ev for d, ev in zip(designs, evs)}
-    runs = _run_counts(chain, designs, evs + series_evs, time.monotonic() - eval_start)
+    runs = _run_counts(problem, designs, time.monotonic() - eval_start)
     return evaluations, series, runs
 
 
@@ -934,14 +454,18 @@ def _sensitivities(chain, config, evaluations, assessments):
     importance ranking (modes whose changes of EG tie within its accuracy, over every
     design, share a rank)."""
     base = assessments[BASELINE]
-    nominal = {name: float(ev.performance(config.metric)[0]) for name, ev in evaluations.items()}
+    pairs = {n: (a, evaluations[n]) for n, a in assessments.items()}
+    nominal = {n: float(measure(a, ev, "nominal", config.metric)[0])
+               for n, (a, ev) in pairs.items()}
     bounded = any(a.bounds is not None for a in assessments.values())
     dsens = design_sensitivities(
         config.variables, config.periods,
-        {n: _eg(a, config.metric) for n, a in assessments.items()}, nominal,
-        {n: _class_probabilities(a) for n, a in assessments.items()},
+        {n: measure(a, ev, "expected", config.metric) for n, (a, ev) in pairs.items()}, nominal,
+        {n: class_probabilities(a) for n, a in assessments.items()},
         {n: a.performance_unknown_probability[config.metric] for n, a in assessments.items()},
-        {n: _eg_bounds(a, config.metric) for n, a in assessments.items()} if bounded else None)
+        {n: (measure(a, ev, "expected", config.metric, "lower"),
+             measure(a, ev, "expected", config.metric, "upper"))
+         for n, (a, ev) in pairs.items()} if bounded else None)
     rsens, asens = _rate_sensitivities(chain, config, evaluations[BASELINE], base.state_classes,
                                        base.class_names)
     eg_acc = expectation_accuracy(np.concatenate(
