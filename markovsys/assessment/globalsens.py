@@ -68,7 +68,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -179,7 +179,7 @@ class SobolAnalysis:
     outputs: tuple[SobolIndices, ...]
 
 
-def check_samples(samples, what: str = "samples") -> int:
+def check_samples(samples: Any, what: str = "samples") -> int:
     """``samples`` as an int if it is a power of two of at least 16.
 
     Raises
@@ -201,7 +201,7 @@ def check_samples(samples, what: str = "samples") -> int:
     return int(samples)
 
 
-def require_salib():
+def require_salib() -> tuple[Any, Any]:
     """SALib's ``sample.sobol`` and ``analyze.sobol`` modules.
 
     Raises

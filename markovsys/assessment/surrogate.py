@@ -38,6 +38,7 @@ Examples
 A one-variable system whose only failure state is lost above ``x = 0.6``:
 
 >>> import numpy as np
+from numpy.typing import ArrayLike
 >>> x = np.linspace(0, 1, 9)[:, None]
 >>> classes = np.array([["ok", "ok" if v < 0.6 else "loss"] for v in x[:, 0]])
 >>> g = np.column_stack([1 + x[:, 0], np.where(x[:, 0] < 0.6, x[:, 0], -10.0)])
@@ -62,6 +63,7 @@ import warnings
 from typing import Mapping, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import MarkovsysError
 
@@ -170,8 +172,9 @@ class DesignSurrogate:
         without scikit-learn.
     """
 
-    def __init__(self, designs, classes, metrics: Mapping[str, np.ndarray], lower, upper,
-                 kind: str = "rbf"):
+    def __init__(self, designs: ArrayLike, classes: ArrayLike,
+                 metrics: Mapping[str, np.ndarray], lower: ArrayLike, upper: ArrayLike,
+                 kind: str = "rbf") -> None:
         if kind not in _FITS:
             raise SurrogateError(f"unknown surrogate {kind!r}; choose one of "
                                  f"{', '.join(SURROGATE_KINDS)}")
@@ -199,7 +202,7 @@ class DesignSurrogate:
                                                   regress) for s in range(self.n_states)]
                              for m, v in metrics.items()}
 
-    def unit(self, x) -> np.ndarray:
+    def unit(self, x: ArrayLike) -> np.ndarray:
         """Designs mapped to the unit cube of the ranges."""
         return (np.atleast_2d(np.asarray(x, dtype=float)) - self.lower) / (self.upper - self.lower)
 
@@ -226,7 +229,7 @@ class DesignSurrogate:
         """The metrics the surrogate predicts."""
         return tuple(self._regressions)
 
-    def predict(self, x) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    def predict(self, x: ArrayLike) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """The class and every metric of every state at the designs ``x``.
 
         Parameters
@@ -254,13 +257,14 @@ class DesignSurrogate:
         return classes, values
 
     @staticmethod
-    def expected(values: np.ndarray, probabilities) -> np.ndarray:
+    def expected(values: np.ndarray, probabilities: ArrayLike) -> np.ndarray:
         """EG of predicted metrics: ``values @ p`` (shape (m, n_states) by (n_states,) or
         (n_states, k)); exact over the states, like eq. 2 of [Agte2010]_."""
         return np.asarray(values, dtype=float) @ np.asarray(probabilities, dtype=float)
 
     @staticmethod
-    def class_probability(classes: np.ndarray, name: str, probabilities) -> np.ndarray:
+    def class_probability(classes: np.ndarray, name: str, probabilities: ArrayLike
+                          ) -> np.ndarray:
         """The probability of class ``name`` for predicted classes (shape (m, n_states))."""
         return (np.asarray(classes) == name).astype(float) @ np.asarray(probabilities,
                                                                          dtype=float)

@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Protocol
+from typing import Any, Callable, Mapping, Protocol, Sequence
 
 from ..errors import SpecError
 from ..suggest import did_you_mean
@@ -232,7 +232,7 @@ def study_config(spec: _HasStudy) -> StudyConfig:
     return spec.study
 
 
-def design_names(variables) -> tuple[str, ...]:
+def design_names(variables: Sequence[DesignVariable]) -> tuple[str, ...]:
     """The names of the designs of a study: ``baseline``, then ``<name>-low``, ``<name>-high``.
 
     Examples

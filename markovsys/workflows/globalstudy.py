@@ -212,27 +212,25 @@ def _rows(config, outputs, analysis, dsens) -> tuple[GlobalRow, ...]:
     return tuple(rows)
 
 
-def global_sensitivity(chain, config: StudyConfig, designs: Sequence, evaluations: Mapping,
-                       solution, dsens: Sequence, problem: DesignProblem, *,
+def global_sensitivity(problem: DesignProblem, config: StudyConfig, designs: Sequence,
+                       evaluations: Mapping, dsens: Sequence, *,
                        samples: int = DEFAULT_SAMPLES, n_designs: int, seed: int = 0
                        ) -> GlobalSensitivity:
     """Sobol indices of EG and P(loss) at every period, on a surrogate of the designs.
 
     Parameters
     ----------
-    chain : Chain
+    problem : DesignProblem
+        The study's design problem: its chain, its state probabilities at the periods
+        (which do not depend on the design); the Latin-hypercube designs are simulated
+        through it in one batch, as the study's own designs were.
     config : StudyConfig
         With at least one variable.
     designs : sequence of DesignPoint
         The study's designs (the baseline first), already simulated.
     evaluations : mapping of design name to EvaluationResult
-    solution : Solution
-        The study's state probabilities at the periods.
     dsens : sequence of DesignSensitivity
         The study's one-at-a-time changes.
-    problem : DesignProblem
-        The study's design problem: the Latin-hypercube designs are simulated through it
-        (one batch, its open execution), as the study's own designs were.
     samples : int
         Base samples of the Saltelli scheme (a power of two >= 16).
     n_designs : int
@@ -246,15 +244,13 @@ def global_sensitivity(chain, config: StudyConfig, designs: Sequence, evaluation
     """
     latin = latin_designs(config, n_designs, seed)
     latin_evs = problem.evaluate(latin, "study global designs")
-    surrogate = _surrogate(chain, config, designs, evaluations, latin, latin_evs)
+    surrogate = _surrogate(problem.chain, config, designs, evaluations, latin, latin_evs)
     outputs = _outputs(config, config.loss_class)
-    p = np.asarray(solution.probabilities, dtype=float)
 
-    def measures(x):
+    def measures(x):  # unknown states are left out of EG
         classes, values = surrogate.predict(x)
-        g = np.nan_to_num(values[config.metric], nan=0.0)  # unknown states left out of EG
-        cols = [DesignSurrogate.expected(g, p[i]) if measure == EG
-                else DesignSurrogate.class_probability(classes, config.loss_class, p[i])
+        cols = [problem.predicted("expected", config.metric, classes, values, i) if measure == EG
+                else problem.predicted("class", config.loss_class, classes, values, i)
                 for measure, _, i in outputs]
         return np.column_stack(cols)
 

@@ -70,12 +70,14 @@ from ..chain.generator import Chain, build_chain
 from ..errors import EvaluationError, SpecError
 from ..evaluation.contract import model_contract
 from ..evaluation.execution import Execution
+from ..evaluation.plugins import BehaviorModel
 from ..evaluation.runner import check_inputs, metric_ranges, spec_model
 from ..reports.protocol import Reported
 from ..spec.load import Spec, load_spec
 from ..spec.optimize import OptimizeConfig
 from ..spec.study import DesignVariable
 from ..spec.uses import check_named_metrics
+from .problem import design_mapping
 from .optimizers import (DesignEvaluator, DesignOutcome, HistoryEntry, Objective, direct_method,
                          surrogate_method)
 from .run import checked_tolerance, open_log
@@ -189,7 +191,7 @@ def _resolved_variables(spec, config, model) -> tuple[DesignVariable, ...]:
     return tuple(out)
 
 
-def check_optimize(spec: Spec, model) -> tuple[DesignVariable, ...]:
+def check_optimize(spec: Spec, model: BehaviorModel) -> tuple[DesignVariable, ...]:
     """Check the ``optimize`` section against the model before anything runs: every
     variable is one of its design variables with a baseline, and the model accepts the
     lowest and the highest corner of the box (as ``markovsys validate`` does).
@@ -205,8 +207,8 @@ def check_optimize(spec: Spec, model) -> tuple[DesignVariable, ...]:
     """
     config = optimize_config(spec)
     variables = _resolved_variables(spec, config, model)
-    base = dict(spec.behavior.design)
-    corners = [{**base, **{v.name: getattr(v, side) for v in variables}}
+    names = [v.name for v in variables]
+    corners = [design_mapping(spec, names, [getattr(v, side) for v in variables])
                for side in ("low", "high")]
     check_inputs(model, spec, designs=corners)
     return variables
@@ -284,9 +286,10 @@ def optimize(spec_or_path: Spec | str | os.PathLike, *, out: str | os.PathLike |
 def _check_bounded(spec, config: OptimizeConfig, model) -> None:
     """With a tolerance, every EG measure's metric has declared bounds (else its bounds are
     infinite and no design could be judged)."""
+    assert spec.behavior is not None  # optimize_config refuses a spec without one
     _, ranges = metric_ranges(model, spec.behavior.options)
     for i, m in enumerate(config.measures):
-        if m.kind == "expected" and ranges.get(m.name) is None:
+        if m.kind == "expected" and ranges.get(m.name or "") is None:
             where = "optimize.objective" if i == 0 else f"optimize.constraints[{i - 1}]"
             raise spec.error(where, f"with a tolerance, EG of {m.name!r} is bounded by the "
                                     f"metric's declared range, and model {model.name!r} "

@@ -252,42 +252,22 @@ class DesignEvaluator:
         tolerance, on the same conservative side as the simulated designs' (a state
         predicted ``unevaluated`` adds its probability times the metric's declared low or
         high, or to an ``at_most`` class probability its probability)."""
-        p = self.solution.probabilities
-        skipped = classes == "unevaluated"
         out = []
         for m, lower in zip(self.config.measures, self.lower_sides):
-            if m.kind == "nominal":
-                out.append(values[m.name][:, 0])
-            elif m.kind == "class":
-                pk = p[self.periods.index(m.period)]
-                out.append(DesignSurrogate.class_probability(classes, m.name, pk)
-                           + (0.0 if lower else skipped.astype(float) @ pk))
-            elif m.kind == "expected":  # over the known states, as eq. 2 is (truncated: nan)
-                g = np.nan_to_num(values[m.name], nan=0.0)
-                if skipped.any():
-                    g = np.where(skipped, self.metric_bounds[m.name][0 if lower else 1], g)
-                out.append(DesignSurrogate.expected(g, p[self.periods.index(m.period)]))
-            else:
-                out.append(self._predicted_ea(values))
+            fill = None
+            if m.kind == "expected" and m.name in self.metric_bounds:
+                fill = self.metric_bounds[m.name][0 if lower else 1]
+            period = 0 if m.period is None else self.periods.index(m.period)
+            out.append(self.problem.predicted(m.kind, m.name, classes, values, period,
+                                              "lower" if lower else "upper", fill))
         return np.vstack(out)
-
-    def _predicted_ea(self, values) -> np.ndarray:
-        """EA (eq. 1) of predicted metrics: the interval averages of the states that meet
-        each interval's threshold, weighted by the durations."""
-        ivs = self.spec.mission.intervals
-        total = sum(iv.duration for iv in ivs)
-        ea = 0.0
-        for k, iv in enumerate(ivs):
-            up = np.nan_to_num(values[iv.metric], nan=-np.inf) >= iv.at_least
-            ea = ea + iv.duration * (up.astype(float) @ self.averages.probabilities[k])
-        return ea / total
 
 
 # ------------------------------------------------------------------ the problem
 class Objective:
     """The objective and constraints of the section, scaled, for either method."""
 
-    def __init__(self, evaluator: DesignEvaluator, baseline: DesignOutcome):
+    def __init__(self, evaluator: DesignEvaluator, baseline: DesignOutcome) -> None:
         cfg = evaluator.config
         self.ev, self.cfg = evaluator, cfg
         self.sign = -1.0 if cfg.maximize else 1.0  # minimise sign * objective
@@ -302,7 +282,8 @@ class Objective:
             return False
         return not b.feasible or self.sign * a.objective < self.sign * b.objective
 
-    def record(self, outcomes, iteration, role, predicted=None) -> None:
+    def record(self, outcomes: Sequence[DesignOutcome], iteration: int, role: str,
+               predicted: Sequence[float] | None = None) -> None:
         """Add the designs not yet in the history (and keep the best feasible)."""
         seen = {h.values for h in self.history}
         for i, o in enumerate(outcomes):
@@ -433,7 +414,7 @@ def _farthest(evaluator: DesignEvaluator, seed: int) -> np.ndarray:
 def surrogate_method(problem: Objective, config: OptimizeConfig) -> tuple[str, str]:
     ev = problem.ev
     points = _doe(ev, config)
-    need = len(ev.jobs) + len(set(points) - set(ev.outcomes)) * ev.jobs_per_design
+    need = len(ev.jobs) + len(set(points) - set(ev.outcomes)) * (ev.jobs_per_design or 0)
     if need > config.budget_evaluations:
         raise ev.spec.error("optimize.budget.evaluations",
                             f"the baseline and the design of experiments ({len(points)} designs)"
@@ -441,7 +422,8 @@ def surrogate_method(problem: Objective, config: OptimizeConfig) -> tuple[str, s
                             f"({config.budget_evaluations}); raise it or lower doe.samples")
     try:
         problem.record(ev.simulate(points, "optimize: design of experiments"), 0, "doe")
-        last = None  # the objective of the last candidate that agreed with its prediction
+        last: float | None = None  # the objective of the last candidate that agreed with its
+        pred: np.ndarray | None    # prediction; pred: the surrogate's measures of the design
         for rnd in range(1, 10_000):
             surrogate = _fit(ev, config.surrogate)
             u, pred = _search(problem, surrogate, config.seed + rnd)
@@ -456,7 +438,7 @@ def surrogate_method(problem: Objective, config: OptimizeConfig) -> tuple[str, s
                 values, role, pred = ev.values(_farthest(ev, config.seed + rnd)), "explore", None
             (o,) = ev.simulate([values], f"optimize: round {rnd}")
             problem.record([o], rnd, role, None if pred is None else [pred[0]])
-            if role != "candidate" or not _agrees(problem, o, pred):
+            if role != "candidate" or pred is None or not _agrees(problem, o, pred):
                 last = None
                 continue
             if o is problem.best and last is not None and abs(
@@ -525,7 +507,8 @@ def direct_method(problem: Objective, config: OptimizeConfig) -> tuple[str, str]
     cons = [{"type": "ineq", "fun": (lambda u, k=k: values(u)[k + 1]),
              **({"jac": (lambda u, k=k: jac(u)[k + 1])} if config.algorithm == "slsqp" else {})}
             for k in range(len(config.constraints))]
-    kw = dict(method=config.algorithm.upper(), bounds=[(0.0, 1.0)] * d, constraints=cons)
+    kw: dict[str, Any] = dict(method=config.algorithm.upper(), bounds=[(0.0, 1.0)] * d,
+                              constraints=cons)
     if config.algorithm == "slsqp":
         kw.update(jac=lambda u: jac(u)[0], options={"maxiter": 200, "ftol": config.tolerance})
     else:

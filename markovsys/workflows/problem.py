@@ -41,6 +41,7 @@ from typing import Any, Callable, Mapping, Sequence, TypeVar
 import numpy as np
 
 from ..assessment.assess import Assessment, assess, mission_averages
+from ..assessment.surrogate import DesignSurrogate
 from ..chain.generator import Chain
 from ..errors import SolverError
 from ..evaluation.execution import Execution
@@ -415,6 +416,60 @@ class DesignProblem:
         s = self.nominal if solved is None else solved
         names = None if metrics is None else [m for m in metrics if m in ev.metric_names]
         return assess(s.chain, s.solution, ev, averages=s.averages, metrics=names, **kwargs)
+
+    def predicted(self, kind: str, name: str | None, classes: np.ndarray,
+                  values: Mapping[str, np.ndarray], period: int = 0, side: str = "value",
+                  fill: float | None = None) -> np.ndarray:
+        """One measure of designs whose state classes and metrics are predicted (by a
+        :class:`~markovsys.assessment.surrogate.DesignSurrogate`): :func:`measure` of
+        predicted states.
+
+        Parameters
+        ----------
+        kind, name
+            As for :func:`measure`.
+        classes : ndarray of str, shape (m, n_states)
+        values : mapping of metric to ndarray, shape (m, n_states)
+        period : int
+            The index of the period in :attr:`periods`.
+        side : {"lower", "upper", "value"}
+            A state predicted ``unevaluated`` adds its probability to a class probability
+            on the upper side; its metric is ``fill`` (a declared low or high) in EG.
+        fill : float, optional
+
+        Returns
+        -------
+        ndarray, shape (m,)
+            EG leaves out the states whose metric is unknown (``nan``), as eq. 2 does.
+        """
+        key = name or ""
+        p = self.nominal.solution.probabilities
+        skipped = classes == UNEVALUATED
+        if kind == "nominal":
+            return values[key][:, 0]
+        if kind == "class":
+            pk = p[period]
+            return DesignSurrogate.class_probability(classes, key, pk) + (
+                skipped.astype(float) @ pk if side == "upper" else 0.0)
+        if kind == "expected":
+            g = np.nan_to_num(values[key], nan=0.0)
+            if fill is not None and skipped.any():
+                g = np.where(skipped, fill, g)
+            return DesignSurrogate.expected(g, p[period])
+        return self._predicted_ea(values)
+
+    def _predicted_ea(self, values: Mapping[str, np.ndarray]) -> np.ndarray:
+        """EA (eq. 1) of predicted metrics: the interval averages of the states that meet
+        each interval's threshold, weighted by the durations."""
+        ivs = self.spec.mission.intervals
+        averages = self.nominal.averages
+        assert averages is not None  # EA is a measure only with mission.intervals
+        total = sum(iv.duration for iv in ivs)
+        ea: Any = 0.0
+        for k, iv in enumerate(ivs):
+            up = np.nan_to_num(values[iv.metric], nan=-np.inf) >= iv.at_least
+            ea = ea + iv.duration * (up.astype(float) @ averages.probabilities[k])
+        return np.asarray(ea / total)
 
     def outputs(self, a: Assessment, ev: EvaluationResult,
                 outputs: Sequence[OutputMeasure]) -> dict[str, np.ndarray]:

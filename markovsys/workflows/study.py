@@ -132,12 +132,12 @@ from dataclasses import replace
 import numpy as np
 
 from ..assessment.accuracy import expectation_accuracy
-from ..assessment.sensitivity import (availability_sensitivities, importance_ranking,
-                                     rate_sensitivities)
+from ..assessment.sensitivity import (AvailabilitySensitivity, availability_sensitivities,
+                                     importance_ranking, rate_sensitivities)
 from ..chain.generator import Chain, build_chain
 from ..errors import DesignPropertiesError, EvaluationError, SpecError
 from ..evaluation.execution import Execution
-from ..evaluation.plugins import DesignProperties, describe_designs
+from ..evaluation.plugins import BehaviorModel, DesignProperties, describe_designs
 from ..evaluation.runner import EvaluationResult, check_inputs, evaluate, spec_model
 from ..solvers.sensitivity import rate_parameters
 from ..spec.load import Spec, load_spec
@@ -193,10 +193,10 @@ def check_series_states(spec: Spec, chain: Chain, config: StudyConfig) -> None:
             raise spec.error(f"study.plots.series.states[{i}]", str(exc.args[0])) from None
 
 
-def check_series_options(model, spec, config: StudyConfig) -> None:
+def check_series_options(model: BehaviorModel, spec: Spec, config: StudyConfig) -> None:
     """Let the model check the options of the series runs (``behavior.options`` with
     ``study.plots.series.options`` merged in) before anything is evaluated."""
-    if config.series is None or not config.series.options:
+    if config.series is None or not config.series.options or spec.behavior is None:
         return
     check_inputs(model, spec, {**spec.behavior.options, **config.series.options},
                  options_key="study.plots.series.options")
@@ -258,7 +258,7 @@ def _rate_sensitivities(chain, config, baseline_ev, baseline_classes, names):
                                state_classes=baseline_classes, class_names=names,
                                parameters=params, perturbation=config.rate_perturbation,
                                averaged=config.probabilities == "average")
-    asens = ()
+    asens: tuple[AvailabilitySensitivity, ...] = ()
     if spec.mission.intervals:
         ivs = spec.mission.intervals
         gm = np.vstack([baseline_ev.performance(iv.metric) for iv in ivs])
@@ -424,8 +424,7 @@ def _global(problem: DesignProblem, config, designs, evaluations, dsens, samples
         return None
     from .globalstudy import global_sensitivity
 
-    return global_sensitivity(problem.chain, config, designs, evaluations,
-                              problem.nominal.solution, dsens, problem, samples=samples,
+    return global_sensitivity(problem, config, designs, evaluations, dsens, samples=samples,
                               n_designs=n_designs)
 
 
