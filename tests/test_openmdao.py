@@ -276,6 +276,18 @@ def test_defaults_without_study_or_declared_metrics(tmp_path):
     assert m.runs_made == 4
 
 
+def test_a_second_engine_reads_every_run_from_the_cache(tmp_path):
+    cache = str(tmp_path / "runs.sqlite")
+    counts = []
+    for _ in range(2):
+        m = DesignMeasures(project(tmp_path), execution=Execution(
+            executor="inprocess", progress=False, cache=cache))
+        m.partials((1.1, 0.9))  # the design and its two steps: 3 designs x 4 states
+        counts.append((m.evaluations, m.runs_made))
+        m.close()
+    assert counts == [(12, 12), (12, 0)]
+
+
 def test_unknown_variables_and_rates_raise(tmp_path):
     spec = project(tmp_path)
     with pytest.raises(BehaviorError, match=r"'x_ft' is not a design variable of model "
