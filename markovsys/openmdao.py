@@ -30,7 +30,9 @@ Outputs
 
 A unit OpenMDAO does not know (``-``, ``fraction``) becomes ``None`` (unitless); ``^``
 is read as ``**`` (``ft^2`` is ``ft**2``). :class:`DesignMeasures` is the same engine
-without OpenMDAO.
+without OpenMDAO: a thin adapter (inputs, outputs, steps) over the one design problem,
+:class:`~markovsys.workflows.problem.DesignProblem`, which simulates, holds, assesses,
+measures and counts the jobs of every design, as for ``optimize`` and ``study``.
 
 Examples
 --------
@@ -252,7 +254,8 @@ def _rate_inputs(spec: Spec, rates) -> tuple[InputVariable, ...]:
 
 class DesignMeasures:
     """The measures of designs and their derivatives: the engine of
-    :class:`MarkovsysComponent`, usable without OpenMDAO.
+    :class:`MarkovsysComponent`, usable without OpenMDAO, over a
+    :class:`~markovsys.workflows.problem.DesignProblem` (:attr:`problem`).
 
     Parameters
     ----------
@@ -294,6 +297,8 @@ class DesignMeasures:
         Behavioural runs made (not found in the cache) so far.
     evaluations : int
         Behavioural runs the designs asked for needed so far, cached or not.
+    problem : DesignProblem
+        The design problem behind every output and partial.
 
     Examples
     --------
