@@ -135,6 +135,16 @@ class JobLedger:
     ----------
     per_design : int or None
         The jobs of the first design recorded (what the next design will likely cost).
+    executor : str
+        The first executor an evaluation named (``""`` before).
+    cache_path : str or None
+        The first result cache an evaluation used.
+
+    Notes
+    -----
+    A job met again (a design evicted from the memo and flown again, a series run of a
+    state already flown) keeps the flags of its first sighting: a run made now stays
+    made now when a later evaluation reads it back from the cache.
     """
 
     def __init__(self) -> None:
