@@ -268,6 +268,19 @@ state_space: {max_events: 4}
 """
 
 
+def counting_matvec(most):
+    """``_MatVec`` counting its products and failing the test beyond ``most`` of them."""
+    class Count(_MatVec):
+        calls = 0
+
+        def __call__(self, x):
+            Count.calls += 1
+            assert Count.calls <= most, f"more than {most:.3g} products: no steady-state stop"
+            return super().__call__(x)
+
+    return Count
+
+
 class TestUniformization:
     def test_poisson_weights_match_scipy(self):
         for a in [0.0, 0.3, 7.0, 150.0, 4e4]:
@@ -297,16 +310,41 @@ class TestUniformization:
                                    rtol=0, atol=1e-10)
         assert np.abs(sol.probabilities.sum(axis=1) - 1).max() <= 1e-12
 
-    def test_steady_state_detection_on_a_stiff_repairable_chain(self):
-        # ||Q|| t = 1.5e7: far too many steps, but the chain settles after a few hundred
+    def test_steady_state_detection_on_a_stiff_repairable_chain(self, monkeypatch):
+        # Λ t = 3e7 steps, but the chain settles after a few hundred: the one-step bound
+        # δ (Λ t - k) never falls below 1e-12 (δ stays at ~1e-17, rounding), the span test
+        # certifies the steady state after a few thousand products (not a timed test: the
+        # products are counted, and the count stops a run that would go on to the end)
         chain = chain_of("components: [{name: u, count: 3, modes: [{name: failed, rate: 1.0e3, "
                          "repair_rate: 5.0e2}]}]\n")
+        lam = float(-chain.generator.diagonal().min())
+        most = 1e-3 * lam * 1e4
+        monkeypatch.setattr(numeric, "_MatVec", counting_matvec(most))
         sol = ms.solve(chain, [1e4], method="uniformization")
         a = 1e3 / 1.5e3
         expected = [math.comb(3, k) * a**k * (1 - a) ** (3 - k) for k in range(4)]
         got = [sol.probabilities[0][chain.index(lab)] for lab in
                ("nominal", "u.failed", "u.failed*2", "u.failed*3")]
         np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+
+    def test_a_slow_drift_is_not_taken_for_the_steady_state(self):
+        # the repairable units settle within 0.03 h; the slow unit then moves 1e-13 of
+        # probability per step (3e-10 per h over Λ = 3e3 per h), 3e-9 in all by t = 10 h.
+        # A stop that ignored the steps still to come (its bound D_s / s + R_s instead of
+        # D_s / s x E + R_s) would stop at t ~ 0.1 h and miss 3e-9
+        chain = chain_of("components:\n"
+                         "  - {name: u, count: 3, modes: [{name: failed, rate: 1.0e3, "
+                         "repair_rate: 5.0e2}]}\n"
+                         "  - {name: s, modes: [{name: failed, rate: 3.0e-10}]}\n")
+        t = 10.0
+        sol = ms.solve(chain, [t], method="uniformization").probabilities[0]
+        a, slow = 1e3 / 1.5e3, -math.expm1(-3e-10 * t)
+        for k in range(4):
+            units = ["", "u.failed", "u.failed*2", "u.failed*3"][k]
+            both = "+".join(x for x in ("s.failed", units) if x)
+            binom = math.comb(3, k) * a**k * (1 - a) ** (3 - k)
+            assert abs(sol[chain.index(units or "nominal")] - binom * (1 - slow)) <= 1e-12
+            assert abs(sol[chain.index(both)] - binom * slow) <= 1e-12
 
     def test_steady_state_detection_stops_a_large_chain_early(self, monkeypatch):
         # 65,536 repairable states, Λ t = 1,600: the iterate settles (repair 0.1 per h) after

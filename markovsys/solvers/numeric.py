@@ -22,11 +22,15 @@ is the one entry point and picks a method (``method="auto"``):
     weights computed from the mode outwards as in Fox & Glynn (1988), every
     requested time accumulated in one pass over the powers ``p(0) P^k`` of the
     uniformized matrix ``P = I + Q / Λ`` (``Λ`` the largest exit rate), and
-    steady-state detection (once ``||p P^{k+1} - p P^k||_1`` times the
-    remaining number of steps is below :data:`STEADY_STATE_TOLERANCE`, the
-    remaining Poisson weight goes to the current vector; Malhotra, Muppala &
-    Trivedi 1994), tested every fourth step, when the iterate is also
-    projected back onto sum 1. The CSR
+    steady-state detection: the remaining Poisson weight goes to the current
+    vector once a bound on how far any later iterate can move is below
+    :data:`STEADY_STATE_TOLERANCE` (1-norm). Two bounds are tried every fourth
+    step, when the iterate is also projected back onto sum 1: the one-step
+    change ``||p P^{k+1} - p P^k||_1`` times the remaining number of steps
+    (Malhotra, Muppala & Trivedi 1994), and the changes over doubling spans
+    of steps times the remaining Poisson mean (:class:`_SpanStop`), which
+    certifies a chain settled to rounding although the one-step change stays
+    at ~1e-17 and the steps to go are ~1e7. The CSR
     matrix-vector product runs in row blocks on threads (scipy's kernel
     releases the GIL). All terms are non-negative, so it is accurate for
     stiff chains too; its cost grows with ``Λ t`` unless the chain settles.
@@ -574,11 +578,96 @@ class _MatVec:
 # is a few 1e-16)
 _CHECK_EVERY = 4
 
+# the span test takes a new anchor once the one-step change has fallen this many times
+# below the anchor's (the chain has settled further: a later anchor gives a smaller bound)
+_REANCHOR_DROP = 16.0
+
+
+class _SpanStop:
+    """The span test of uniformization's steady-state stop (see :func:`_solve_uniformization`).
+
+    ``P`` is stochastic, so for any vectors ``||(x - y) P||_1 <= ||x - y||_1``: with an
+    anchor iterate ``v_A`` and ``D_s = ||v_{A+s} - v_A||_1``, every later pair of iterates
+    ``s`` steps apart differs by at most ``D_s``, and ``||v_{x+1} - v_x||_1 <= δ_A`` (the
+    one-step change measured at the anchor) for every ``x >= A``. Writing ``i - c = q s + r``
+    (``0 <= r < s``, ``r`` in binary over the spans measured before), every iterate after
+    the current one ``v_c`` satisfies
+
+        ||v_i - v_c||_1 <= (i - c) / s * D_s + R_s,   R_s = 3 δ_A + Σ_{4 <= σ < s} D_σ,
+
+    so giving the Poisson weight of every ``i > c`` to ``v_c`` moves the result at time
+    ``t_j`` by at most ``D_s / s * E_j + R_s * M_j`` (``E_j = Σ_{i>c} w_i (i - c)``,
+    ``M_j = Σ_{i>c} w_i``). The spans double (4, 8, 16, ...), so a chain whose iterate
+    has settled to rounding (``D_s`` stays at ~1e-16 as ``s`` grows) is certified after
+    about ``1e-16 E / tolerance`` steps, where the one-step bound ``δ E`` never is; a chain
+    still drifting, however slowly, has ``D_s`` growing with ``s`` and is never stopped.
+    """
+
+    def __init__(self, windows: list[tuple[int, int, np.ndarray]], tolerance: float):
+        self.windows = windows
+        self.tolerance = tolerance
+        self.anchor: np.ndarray | None = None
+        self.start = 0
+        self.delta = 0.0
+        self.span = _CHECK_EVERY
+        self.total = 0.0  # Σ D_σ over the spans measured since the anchor
+
+    def _anchor(self, c: int, v: np.ndarray, delta: float) -> None:
+        self.anchor, self.start, self.delta = v.copy(), c, delta
+        self.span, self.total = _CHECK_EVERY, 0.0
+
+    def settled(self, c: int, v: np.ndarray, delta: float, scratch: np.ndarray) -> bool:
+        """Whether every later iterate is close enough to ``v = v_c`` (``delta`` is
+        ``||v_c - v_{c-1}||_1``); called every :data:`_CHECK_EVERY` steps."""
+        if self.anchor is None:
+            self._anchor(c, v, delta)
+            return False
+        s = c - self.start
+        if s != self.span:
+            return False
+        np.subtract(v, self.anchor, out=scratch)
+        np.abs(scratch, out=scratch)
+        d = float(scratch.sum())
+        rest = 3.0 * self.delta + self.total
+        if all(d / s * _tail_steps(w, left, c) + rest * _tail_mass(w, left, c)
+               <= self.tolerance for left, right, w in self.windows if right > c):
+            return True
+        self.total += d
+        self.span *= 2
+        if delta * _REANCHOR_DROP < self.delta:
+            self._anchor(c, v, delta)
+        return False
+
+
+def _tail_mass(w: np.ndarray, left: int, c: int) -> float:
+    """``Σ_{i > c} w_i`` of a Poisson window starting at ``left``."""
+    return float(w[max(c + 1 - left, 0):].sum())
+
+
+def _tail_steps(w: np.ndarray, left: int, c: int) -> float:
+    """``Σ_{i > c} w_i (i - c)`` of a Poisson window starting at ``left``."""
+    first = max(c + 1 - left, 0)
+    steps = np.arange(left + first - c, left + w.size - c, dtype=np.float64)
+    return float(w[first:] @ steps)
+
 
 def _solve_uniformization(chain: Chain, t: np.ndarray,
                           tolerance: float = UNIFORMIZATION_TOLERANCE,
                           nnz_per_block: int = PARALLEL_NNZ_PER_BLOCK) -> np.ndarray:
-    """Uniformization [Jensen1953]_ for all times in one pass (see the module docstring)."""
+    """Uniformization [Jensen1953]_ for all times in one pass (see the module docstring).
+
+    Every :data:`_CHECK_EVERY` steps the iterate is projected onto sum 1 and two
+    steady-state stops are tried; either gives the Poisson weight of every later
+    step to the current iterate ``v_{k+1}``, moving each result by at most
+    :data:`STEADY_STATE_TOLERANCE` in the 1-norm (bounds in exact arithmetic from the
+    iterates as computed):
+
+    * one step: ``δ = ||v_{k+1} - v_k||_1`` never grows, so every later iterate is
+      within ``(last - k) δ`` of ``v_{k+1}`` [Malhotra1994]_;
+    * spans: :class:`_SpanStop`, which stops chains that settle to rounding long
+      before the end (``δ`` stays at ~1e-17 there, so the one-step bound fails once
+      ``Λ t`` exceeds ~1e5).
+    """
     n = chain.n_states
     out = np.zeros((t.size, n))
     pt, lam = _uniformized_transpose(chain.generator)
@@ -592,6 +681,7 @@ def _solve_uniformization(chain: Chain, t: np.ndarray,
     last = max(r for _, r, _ in windows)
     v = chain.initial.astype(np.float64, copy=True)
     scratch = np.empty(n)
+    spans = _SpanStop(windows, STEADY_STATE_TOLERANCE)
     matvec = _MatVec(pt, nnz_per_block)
     try:
         for k in range(last + 1):
@@ -606,11 +696,9 @@ def _solve_uniformization(chain: Chain, t: np.ndarray,
             # every _CHECK_EVERY steps (each is a few passes over the vectors, a
             # quarter of a product's time on sparse rows): P is stochastic, so every
             # iterate sums to 1, and projecting back removes the drift of rounding
-            # (as in expm_generator); steady-state detection: ||v_{k+1} - v_k||_1
-            # never grows, so every later iterate is within (steps) * delta of v_{k+1}.
-            # Both vectors are projected first: the test works near rounding level
-            # (delta ~ 1e-16 times the remaining steps), where the drift of an
-            # unprojected sum would hide the steady state
+            # (as in expm_generator). Both vectors are projected first: the tests work
+            # near rounding level, where the drift of an unprojected sum would hide
+            # the steady state
             v *= 1.0 / v.sum()
             nxt = matvec(v)
             nxt *= 1.0 / nxt.sum()
@@ -618,7 +706,8 @@ def _solve_uniformization(chain: Chain, t: np.ndarray,
             np.abs(scratch, out=scratch)
             delta = float(scratch.sum())
             v = nxt
-            if delta * (last - k) <= STEADY_STATE_TOLERANCE:
+            if (delta * (last - k) <= STEADY_STATE_TOLERANCE
+                    or spans.settled(k + 1, v, delta, scratch)):
                 for j, (left, right, w) in enumerate(windows):
                     if right > k:
                         out[j] += w[max(k + 1 - left, 0):].sum() * v
