@@ -1,5 +1,6 @@
 """Tests of the fast paths: vectorised enumeration, product form, uniformization (issue 6)."""
 
+import json
 import math
 
 import numpy as np
@@ -456,3 +457,55 @@ class TestMethodChoice:
         chain = chain_of(GROUPS)
         assert chain.n_states <= DENSE_MAX_STATES
         assert ms.solve(chain, [1.0]).method == "dense"
+
+
+class TestExtremeRateTime:
+    """Λ t far beyond what a method can do (fuzzing found Λ t = 3e20 hanging uniformization
+    and expm_multiply, and a math domain error in Krylov): a clear error, exit code 2 from
+    the CLI, and the right answer from the methods that can give it."""
+
+    SPEC = ("markovsys: 1\nname: x\ncomponents: [{name: u, count: 3, modes: [{name: failed, "
+            "rate: 1.0e3, repair_rate: 5.0e2}]}]\n")
+
+    @pytest.mark.parametrize("method, limit", [("uniformization", "1e+10"), ("sparse", "1e+10"),
+                                               ("krylov", "1e+12")])
+    def test_the_cli_refuses_and_names_the_limit(self, tmp_path, capsys, method, limit):
+        from markovsys.cli import main
+
+        spec = tmp_path / "x.yaml"
+        spec.write_text(self.SPEC)
+        assert main(["solve", str(spec), "--times", "1e17", "--method", method]) == 2
+        err = capsys.readouterr().err
+        assert f"method {method!r} solves up to Λ t = {limit}" in err
+        assert "Λ t = 3e+20" in err and "Traceback" not in err
+
+    def test_a_long_time_below_the_limit_is_solved(self):
+        # Λ t = 9e8 < 1e10: settled long before, the span stop ends it in a few thousand
+        # products; the answer is the binomial steady state
+        chain = chain_of(self.SPEC.split("name: x\n")[1])
+        sol = ms.solve(chain, [3e5], method="uniformization").probabilities[0]
+        a = 1e3 / 1.5e3
+        exact = [math.comb(3, k) * a**k * (1 - a) ** (3 - k) for k in range(4)]
+        np.testing.assert_allclose(sol, exact, rtol=0, atol=1e-12)
+
+    def test_auto_on_a_small_chain_gives_the_steady_state(self, tmp_path, capsys):
+        from markovsys.cli import main
+
+        spec = tmp_path / "x.yaml"
+        spec.write_text(self.SPEC)
+        assert main(["solve", str(spec), "--times", "1e17", "--format", "json"]) == 0
+        data = json.loads(capsys.readouterr().out)
+        assert data["method"] == "dense"
+        a = 1e3 / 1.5e3
+        got = [s["probability"][0] for s in data["states"]]
+        exact = [math.comb(3, k) * a**k * (1 - a) ** (3 - k) for k in range(4)]
+        np.testing.assert_allclose(got, exact, rtol=0, atol=1e-12)
+
+    def test_interval_averages_refuse_too(self):
+        chain = chain_of(self.SPEC.split("name: x\n")[1])
+        with pytest.raises(ms.SolverError, match="method 'sparse' solves up to"):
+            ms.interval_averages(chain, [1e17], method="sparse")
+
+    def test_poisson_weights_refuse_a_window_too_large(self):
+        with pytest.raises(ms.SolverError, match="exceeds 1e\\+10"):
+            poisson_weights(1e20)

@@ -4,6 +4,8 @@ Storm on one chain."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import scipy.linalg as sla
@@ -102,3 +104,19 @@ def test_zero_time_and_no_transitions():
     assert krylov_transient(sp.csr_matrix((2, 2)), p0, np.array([3.0])).tolist() == [p0.tolist()]
     q = sp.csr_matrix(np.array([[-1.0, 1.0], [0.0, 0.0]]))
     assert krylov_transient(q.T.tocsr(), p0, np.array([0.0])).tolist() == [p0.tolist()]
+
+
+@pytest.mark.parametrize("t", [1e14, 1e17, 1e20])
+def test_an_invariant_space_over_an_overflowing_step(t):
+    # four states, so the first Arnoldi basis is invariant (a happy breakdown) and the step
+    # is the whole interval: exp(1e20 H) overflows in scipy's squarings. That trial has no
+    # candidate and must be rejected (accepting it crashed in _round_up_2_digits with a
+    # math domain error); the halved steps reach the binomial steady state
+    q = ms.build_chain(ms.loads_spec(
+        "markovsys: 1\nname: x\ncomponents: [{name: u, count: 3, modes: [{name: failed, "
+        "rate: 1.0e3, repair_rate: 5.0e2}]}]\n"))
+    with np.errstate(all="ignore"):
+        got = krylov_transient(q.generator.T.tocsr(), q.initial, np.array([t]))[0]
+    a = 1e3 / 1.5e3
+    exact = [math.comb(3, k) * a**k * (1 - a) ** (3 - k) for k in range(4)]
+    np.testing.assert_allclose(got, exact, rtol=0, atol=1e-12)

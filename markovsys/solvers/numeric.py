@@ -109,7 +109,7 @@ __all__ = ["Solution", "IntervalAverages", "solve", "interval_averages", "period
            "expm_generator", "expm_and_integral", "poisson_weights", "independent_groups",
            "product_obstacle", "product_parts", "DENSE_MAX_STATES", "SOLVE_METHODS",
            "INTERVAL_METHODS", "UNIFORMIZATION_TOLERANCE", "STEADY_STATE_TOLERANCE",
-           "PARALLEL_NNZ_PER_BLOCK",
+           "PARALLEL_NNZ_PER_BLOCK", "MAX_RATE_TIME", "check_rate_time",
            "krylov_transient", "KRYLOV_TOLERANCE", "KRYLOV_DIMENSION", "KRYLOV_MIN_STATES",
            "KRYLOV_MIN_RATE_TIME"]
 
@@ -121,6 +121,18 @@ UNIFORMIZATION_TOLERANCE = 1e-14
 #: no mass, so the sum stays exact; rounding keeps ``||v P - v||_1`` near 1e-16,
 #: so the bound must allow that times the remaining steps).
 STEADY_STATE_TOLERANCE = 1e-12
+
+#: Largest ``Λ t`` (largest exit rate times the last time) each method accepts; beyond, a
+#: :class:`SolverError` names the limit (fuzzing found ``Λ t = 1e20`` hanging
+#: uniformization and ``expm_multiply`` and breaking Krylov's step control).
+#: Uniformization: Fox-Glynn's window alone holds about ``17 sqrt(Λ t)`` weights (1.8 M and
+#: 6 s at 1e10), and even a settled chain needs about ``1e-4 Λ t`` products before its
+#: steady-state stop is certified (:class:`_SpanStop`). ``sparse``: ``expm_multiply``
+#: takes about ``Λ t / 10`` products. Krylov: its error allowed per unit time,
+#: ``KRYLOV_TOLERANCE / t``, is ``1e-22 Λ`` at 1e12, far below rounding, so its steps stop
+#: growing and the step count grows with ``t``. ``dense`` has no limit (its squarings
+#: grow with ``log2(Λ t)``).
+MAX_RATE_TIME = {"uniformization": 1e10, "sparse": 1e10, "krylov": 1e12}
 
 #: Non-zeros per row block of uniformization's threaded matrix-vector product:
 #: a matrix of ``k`` times this many non-zeros runs in ``k`` blocks on threads
@@ -307,6 +319,9 @@ def poisson_weights(rate_time: float, tolerance: float = UNIFORMIZATION_TOLERANC
     a = float(rate_time)
     if not (a >= 0 and math.isfinite(a)):
         raise SolverError(f"the Poisson rate must be finite and >= 0, got {rate_time!r}")
+    if a > MAX_RATE_TIME["uniformization"]:
+        raise SolverError(f"the Poisson rate {a:.3g} exceeds {MAX_RATE_TIME['uniformization']:.0e}"
+                          f": its window would hold about {17 * math.sqrt(a):.2g} weights")
     if a == 0.0:
         return 0, np.ones(1)
     m = int(math.floor(a))
@@ -477,6 +492,31 @@ def _krylov_pays(chain: Chain, t_max: float) -> bool:
         return False
     lam = float(-chain.generator.diagonal().min()) if chain.n_states else 0.0
     return lam * t_max > KRYLOV_MIN_RATE_TIME
+
+
+def check_rate_time(chain: Chain, t_max: float, method: str) -> None:
+    """A :class:`SolverError` if ``Λ t_max`` exceeds ``method``'s :data:`MAX_RATE_TIME`.
+
+    Examples
+    --------
+    >>> import markovsys as ms
+    >>> chain = ms.build_chain(ms.loads_spec(
+    ...     "markovsys: 1\\nname: a\\ncomponents: [{name: a, modes: [{name: f, rate: 1}]}]\\n"))
+    >>> check_rate_time(chain, 1e20, "krylov")
+    Traceback (most recent call last):
+    ...
+    markovsys.errors.SolverError: method 'krylov' solves up to Λ t = 1e+12 (largest exit rate times the last time); here Λ = 1 per h and t = 1e+20 h give Λ t = 1e+20. Use method='dense' (no such limit; chains up to a few thousand states) or steady_state() for the long-run probabilities
+    """
+    limit = MAX_RATE_TIME.get(method)
+    lam = float(-chain.generator.diagonal().min()) if chain.n_states else 0.0
+    if limit is None or not lam * t_max > limit:
+        return
+    unit = chain.spec.time_unit
+    raise SolverError(f"method {method!r} solves up to Λ t = {limit:.0e} (largest exit rate "
+                      f"times the last time); here Λ = {lam:.3g} per {unit} and t = "
+                      f"{t_max:.3g} {unit} give Λ t = {lam * t_max:.3g}. Use method='dense' "
+                      "(no such limit; chains up to a few thousand states) or steady_state() "
+                      "for the long-run probabilities")
 
 
 def _solve_dense(chain: Chain, t: np.ndarray) -> np.ndarray:
@@ -935,8 +975,9 @@ def _krylov_advance(matvec, w, now, target, step, m, rate_tol, breakdown):
     tau = target - now if happy else min(step, target - now)
     for _ in range(_KRYLOV_MAX_REJECTIONS):
         cand, err, xm = _krylov_try(v, h, k, happy, beta, tau, rate_tol, breakdown)
-        # an estimate at rounding level passes: shorter steps would not lower it
-        if happy or err <= max(tau * rate_tol, _KRYLOV_STEP_ROUNDING):
+        # an estimate at rounding level passes: shorter steps would not lower it; a trial
+        # whose exponential overflowed has no candidate, even in an invariant space
+        if cand is not None and (happy or err <= max(tau * rate_tol, _KRYLOV_STEP_ROUNDING)):
             grow = _KRYLOV_GAMMA * tau * (tau * rate_tol / max(err, 1e-300)) ** xm
             # the last step lands on the target exactly (now + (target - now) may not)
             done = target if tau >= target - now else now + tau
@@ -1017,6 +1058,7 @@ def solve(chain: Chain, times: Sequence[float] | None = None, method: str = "aut
         raise SolverError(f"{where}no times to solve at: pass times or set mission.times in "
                           "the spec")
     how = _pick_transient(chain, method, t)
+    check_rate_time(chain, float(t.max()), how)
     if how == "uniformization":
         block = PARALLEL_NNZ_PER_BLOCK if parallel_nnz_per_block is None else parallel_nnz_per_block
         if int(block) < 1:
@@ -1104,6 +1146,7 @@ def interval_averages(chain: Chain, durations: Sequence[float], method: str = "a
         raise SolverError(f"interval durations must be > 0, got {list(map(float, d))}")
     how = pick_method(chain.n_states, method, INTERVAL_METHODS, "dense", DENSE_MAX_STATES)
     p = (chain.initial if start is None else np.asarray(start, dtype=float)).copy()
+    check_rate_time(chain, float(d.max()), how)
     worker = _averages_dense if how == "dense" else _averages_sparse
     out = _clean(worker(chain, d, p), "interval average")
     starts = np.concatenate([[0.0], np.cumsum(d)[:-1]])
