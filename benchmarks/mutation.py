@@ -54,7 +54,9 @@ CORE = {
                    ["tests/test_statespace.py",   # + the vectorised generator against the reference
                     "tests/test_fastpaths.py::TestVectorizedEnumeration",
                     "tests/test_explain.py"]),    # + the traced cascade draws (outcomes(trace=True))
-    "solver": (["markovsys/solvers/numeric.py", "markovsys/solvers/_kernel.py"],
+    "solver": (["markovsys/solvers/numeric.py", "markovsys/solvers/_kernel.py",
+                "markovsys/solvers/uniformization.py", "markovsys/solvers/krylov.py",
+                "markovsys/solvers/product.py"],
                ["tests/test_solver.py", "tests/test_krylov_steps.py"]   # + the Krylov step control,
                # the fast paths: product form, uniformization, threads
                + [f"tests/test_fastpaths.py::{c}" for c in

@@ -12,10 +12,10 @@ from hypothesis import strategies as st
 from scipy.stats import poisson
 
 import markovsys as ms
-from markovsys.solvers import numeric
-from markovsys.solvers.numeric import (DENSE_MAX_STATES, PARALLEL_NNZ_PER_BLOCK, _MatVec,
-                                       _uniformized_transpose, expm_generator,
+from markovsys.solvers import uniformization
+from markovsys.solvers.numeric import (DENSE_MAX_STATES, PARALLEL_NNZ_PER_BLOCK, expm_generator,
                                        independent_groups, poisson_weights)
+from markovsys.solvers.uniformization import _MatVec, _uniformized_transpose
 from markovsys.chain.statespace import enumerate_states, state_codes
 from specgen import rates, spec_mappings
 
@@ -320,7 +320,7 @@ class TestUniformization:
                          "repair_rate: 5.0e2}]}]\n")
         lam = float(-chain.generator.diagonal().min())
         most = 1e-3 * lam * 1e4
-        monkeypatch.setattr(numeric, "_MatVec", counting_matvec(most))
+        monkeypatch.setattr(uniformization, "_MatVec", counting_matvec(most))
         sol = ms.solve(chain, [1e4], method="uniformization")
         a = 1e3 / 1.5e3
         expected = [math.comb(3, k) * a**k * (1 - a) ** (3 - k) for k in range(4)]
@@ -359,10 +359,10 @@ class TestUniformization:
                 calls.append(1)
                 return super().__call__(x)
 
-        monkeypatch.setattr(numeric, "_MatVec", Count)
+        monkeypatch.setattr(uniformization, "_MatVec", Count)
         sol = ms.solve(chain, [1000.0], method="uniformization")
         lam = float(-chain.generator.diagonal().min())
-        left, w = numeric.poisson_weights(lam * 1000.0)
+        left, w = poisson_weights(lam * 1000.0)
         assert len(calls) < 0.5 * left  # stopped before the Poisson window even starts
         exact = ms.solve(chain, [1000.0], method="product").probabilities
         assert np.abs(sol.probabilities - exact).max() <= 1e-12
@@ -429,7 +429,7 @@ class TestThreadedProduct:
                 super().__init__(*a, **kw)
                 made.append(len(self.blocks))
 
-        monkeypatch.setattr(numeric, "_MatVec", Spy)
+        monkeypatch.setattr(uniformization, "_MatVec", Spy)
         nnz = chain.generator.nnz  # P^T has the same pattern (the diagonal is already there)
         threaded = ms.solve(chain, times, method="uniformization",
                             parallel_nnz_per_block=nnz // 2 - 1).probabilities

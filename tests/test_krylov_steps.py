@@ -7,8 +7,8 @@ at 0 and rescaled to sum 1, the clipped mass counted as error; a rejected step a
 
 Every chain here meets the accuracy goal whatever the step sizes, so the output alone cannot
 tell a wrong error estimate or step rule from the right one; these tests watch the steps.
-The solver's trials are recorded by wrapping ``numeric._krylov_advance`` (one accepted step)
-and ``numeric._krylov_try`` (one trial of a step length). The comparison is step by step,
+The solver's trials are recorded by wrapping ``krylov._krylov_advance`` (one accepted step)
+and ``krylov._krylov_try`` (one trial of a step length). The comparison is step by step,
 each accepted step of the solver redone by the reference from the solver's own vector: the
 estimate is made of entries of ``exp(tau H)`` far below 1, which two Arnoldi implementations
 agree on to about 1e-5 relative (a few per cent where the estimate nears rounding), and the
@@ -31,7 +31,7 @@ import pytest
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from markovsys.solvers import numeric
+from markovsys.solvers import krylov
 
 GAMMA = 0.9          # safety factor of the step rule
 ROUNDING_ERR = 1e-15  # a step's estimate at this level is accepted (the solver's documented floor)
@@ -118,7 +118,7 @@ def watched_solve(monkeypatch, q, times, tolerance, m, v0):
     vector and time before the step, the target time, the step length proposed, the trials
     ``(tau, err, xm)`` and the result ``(vector, time, next step)``."""
     steps = []
-    advance, trial = numeric._krylov_advance, numeric._krylov_try
+    advance, trial = krylov._krylov_advance, krylov._krylov_try
 
     def watched_advance(matvec, w, now, target, step, *rest):
         steps.append(dict(w=w.copy(), now=now, target=target, step=step, trials=[]))
@@ -130,9 +130,9 @@ def watched_solve(monkeypatch, q, times, tolerance, m, v0):
         steps[-1]["trials"].append((args[5], out[1], out[2]))
         return out
 
-    monkeypatch.setattr(numeric, "_krylov_advance", watched_advance)
-    monkeypatch.setattr(numeric, "_krylov_try", watched_trial)
-    numeric.krylov_transient(sp.csr_matrix(q.T), v0, np.asarray(times, float), tolerance, m)
+    monkeypatch.setattr(krylov, "_krylov_advance", watched_advance)
+    monkeypatch.setattr(krylov, "_krylov_try", watched_trial)
+    krylov.krylov_transient(sp.csr_matrix(q.T), v0, np.asarray(times, float), tolerance, m)
     return steps
 
 
@@ -211,7 +211,7 @@ def slow_start(n, slow, fast, seed):
 def test_a_stiff_birth_death_chain_at_the_default_dimension(monkeypatch):
     # ||Q|| t about 2,000 with the solver's defaults (m = 30, tolerance 1e-10)
     seen = check_steps(monkeypatch, birth_death(60, 50.0, 3.0), [1.0, 5.0],
-                       numeric.KRYLOV_TOLERANCE, numeric.KRYLOV_DIMENSION)
+                       krylov.KRYLOV_TOLERANCE, krylov.KRYLOV_DIMENSION)
     assert seen["p2"] and seen["between"] and seen["p1"]   # every branch of the estimate
 
 
@@ -230,8 +230,8 @@ def test_a_chain_whose_predicted_steps_overshoot(monkeypatch):
 def test_fewer_states_than_the_dimension(monkeypatch):
     # m is cut to n: the first step is Sidje's formula for m = 10, every space is invariant;
     # from the uniform distribution, so beta = 1 / sqrt(10) enters the formula
-    seen = check_steps(monkeypatch, random_generator(10, 5), [1.0, 3.0], numeric.KRYLOV_TOLERANCE,
-                       numeric.KRYLOV_DIMENSION, v0=np.full(10, 0.1))
+    seen = check_steps(monkeypatch, random_generator(10, 5), [1.0, 3.0], krylov.KRYLOV_TOLERANCE,
+                       krylov.KRYLOV_DIMENSION, v0=np.full(10, 0.1))
     assert seen["invariant"] == 2
 
 
@@ -244,13 +244,13 @@ def test_one_trial_of_any_length(m):
     a = q.T.copy()
     a_sparse = sp.csr_matrix(a)
     w, rate_tol = np.eye(20)[0], 1e-8
-    v, h, k, happy = numeric._arnoldi(a_sparse.__matmul__, w, 1.0, m, rate_tol)
+    v, h, k, happy = krylov._arnoldi(a_sparse.__matmul__, w, 1.0, m, rate_tol)
     basis, hbar, invariant = arnoldi_mgs(a, w, m, rate_tol)
     assert (k, happy) == (m, invariant)
     clipped, third = 0, 0
     for x in np.logspace(-1, 2, 7):
         tau = x / np.abs(a).sum(axis=0).max()
-        got, err, xm = numeric._krylov_try(v, h, k, happy, 1.0, tau, rate_tol, rate_tol)
+        got, err, xm = krylov._krylov_try(v, h, k, happy, 1.0, tau, rate_tol, rate_tol)
         cand, ref_err, r, ratio, lost = estimate(a, basis, hbar, invariant, 1.0, tau, rate_tol)
         np.testing.assert_allclose(got, cand, rtol=0, atol=1e-12)
         assert err == pytest.approx(ref_err, rel=1e-9)
@@ -265,12 +265,12 @@ def test_a_trial_that_overflows_gives_no_candidate():
     # tau ||A|| = 1e5, the candidate is NaN, and the trial says so by an infinite estimate
     q = slow_start(12, 1e-3, 1e2, seed=0)
     a = sp.csr_matrix(q.T)
-    v, h, k, happy = numeric._arnoldi(a.__matmul__, np.eye(12)[0], 1.0, 8, 1e-12)
+    v, h, k, happy = krylov._arnoldi(a.__matmul__, np.eye(12)[0], 1.0, 8, 1e-12)
     assert np.linalg.eigvals(h[:k, :k]).real.max() > 0.0 and not happy
     tau = 1e5 / abs(a).sum(axis=0).max()
     with np.errstate(all="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        got, err, _ = numeric._krylov_try(v, h, k, happy, 1.0, tau, 1e-12, 1e-12)
+        got, err, _ = krylov._krylov_try(v, h, k, happy, 1.0, tau, 1e-12, 1e-12)
     assert got is None and err == math.inf
 
 
@@ -281,7 +281,7 @@ def test_a_step_after_an_overflowing_trial_is_halved():
     a = sp.csr_matrix(q.T)
     tau = 1e5 / abs(a).sum(axis=0).max()
     tries = []
-    real_try = numeric._krylov_try
+    real_try = krylov._krylov_try
 
     def watch(v, h, k, happy, beta, step, rate_tol, breakdown):
         out = real_try(v, h, k, happy, beta, step, rate_tol, breakdown)
@@ -290,14 +290,14 @@ def test_a_step_after_an_overflowing_trial_is_halved():
 
     with np.errstate(all="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        numeric._krylov_try = watch
+        krylov._krylov_try = watch
         try:
-            w, done, _ = numeric._krylov_advance(a.__matmul__, np.eye(12)[0], 0.0, 10 * tau,
+            w, done, _ = krylov._krylov_advance(a.__matmul__, np.eye(12)[0], 0.0, 10 * tau,
                                                  tau, 8, 1e-12, 1e-12)
         finally:
-            numeric._krylov_try = real_try
+            krylov._krylov_try = real_try
     assert tries[0] == (tau, math.inf)
-    assert tries[1][0] == numeric._round_up_2_digits(0.5 * tau)  # halved, two digits up
+    assert tries[1][0] == krylov._round_up_2_digits(0.5 * tau)  # halved, two digits up
     assert 0.0 < done < tau and w.sum() == pytest.approx(1.0, abs=1e-12)
     ref = sla.expm(q * done)[0]
     assert np.abs(w - ref).sum() < 1e-6
@@ -309,7 +309,7 @@ def test_the_last_step_lands_on_the_target():
     now, target = 0.034252167971854014, 0.3
     assert now + (target - now) != target
     a = sp.csr_matrix(random_generator(10, 5).T)
-    w, done, _ = numeric._krylov_advance(a.__matmul__, np.full(10, 0.1), now, target, 1.0, 10,
+    w, done, _ = krylov._krylov_advance(a.__matmul__, np.full(10, 0.1), now, target, 1.0, 10,
                                          1e-10, 1e-10)
     assert done == target
 

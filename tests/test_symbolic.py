@@ -15,8 +15,9 @@ import sympy
 import markovsys as ms
 from markovsys.cli import main
 from rebuild import spec_with_rates
-from markovsys.solvers.symbolic import (SymbolicError, _convolution_terms, _monic_factors, _ring,
-                                       _series_quotient, _taylor, format_symbolic)
+from markovsys.solvers.exppoly import (_convolution_terms, _monic_factors, _ring,
+                                      _series_quotient, _taylor)
+from markovsys.solvers.symbolic import SymbolicError, format_symbolic
 
 KING_AIR = Path(__file__).resolve().parents[1] / "specs" / "king-air-200.yaml"
 RTOL = 1e-12

@@ -28,6 +28,7 @@ References
 from __future__ import annotations
 
 import math
+from typing import Iterable
 
 import numpy as np
 
@@ -162,7 +163,7 @@ def expm_taylor(a: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------- checks
-def check_times(times, what: str = "times", nonempty: bool = False) -> np.ndarray:
+def check_times(times: Iterable[float] | np.ndarray, what: str = "times", nonempty: bool = False) -> np.ndarray:
     """``times`` as a flat float array, each finite and ``>= 0``.
 
     Parameters
