@@ -13,7 +13,9 @@ References
 
 from __future__ import annotations
 
+import contextlib
 import math
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -190,15 +192,32 @@ def krylov_transient(a: sp.spmatrix | sp.sparray, v0: np.ndarray, times: np.ndar
     step = _round_up_2_digits((1.0 / anorm) * (fact * rate_tol / (4.0 * beta * anorm)) ** (1.0 / m))
     matvec = _MatVec(a.tocsr())
     now = 0.0
-    try:
-        for i in np.argsort(times, kind="stable"):
-            while now < times[i]:
-                w, now, step = _krylov_advance(matvec, w, now, float(times[i]), step, m,
-                                               rate_tol, breakdown)
-            out[i] = w
-    finally:
-        matvec.close()
+    with _one_blas_thread():
+        try:
+            for i in np.argsort(times, kind="stable"):
+                while now < times[i]:
+                    w, now, step = _krylov_advance(matvec, w, now, float(times[i]), step, m,
+                                                   rate_tol, breakdown)
+                out[i] = w
+        finally:
+            matvec.close()
     return out
+
+
+def _one_blas_thread() -> Any:
+    """A context in which the BLAS libraries use one thread (threadpoolctl, if installed).
+
+    Krylov's BLAS work is small: the ``(m + 2)``-wide exponentials of the trials and the
+    Gram-Schmidt products with ``m`` vectors. OpenBLAS threads spun against each other and
+    against the row-block threads of the CSR product on them; measured on a 4,096-state
+    stiff chain on this 2-core machine under load (``benchmarks/krylov_costs.py``): the
+    trials 7.5 s -> 0.43 s, Gram-Schmidt 4.3 s -> 2.8 s, the solve 14.9 s -> 5.5 s.
+    """
+    try:
+        from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
+    except ImportError:  # pragma: no cover - without it, the BLAS keeps its threads
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 def _krylov_advance(matvec, w, now, target, step, m, rate_tol, breakdown):
