@@ -299,7 +299,14 @@ class TestUniformization:
         assert 300 < chain.n_states <= DENSE_MAX_STATES
         times = [400.0, 0.0, 8.0, 2000.0]
         sol = ms.solve(chain, times, method="uniformization")
-        np.testing.assert_allclose(sol.probabilities, dense_reference(chain, times),
+        # the reference: one dense exp(8 Q) and the semigroup property, p(t + 8) = p(t) exp(8 Q)
+        # (one expm of the 993 x 993 matrix instead of one per time: 19 s -> about 1 s)
+        step = expm_generator(chain.generator.toarray(), 8.0)
+        ref, p = {0.0: chain.initial}, chain.initial
+        for k in range(1, 251):
+            p = p @ step
+            ref[8.0 * k] = p
+        np.testing.assert_allclose(sol.probabilities, np.array([ref[t] for t in times]),
                                    rtol=0, atol=1e-10)
         assert np.abs(sol.probabilities.sum(axis=1) - 1).max() <= 1e-12
 
