@@ -319,9 +319,9 @@ class TestUniformization:
         assert np.abs(sol.probabilities.sum(axis=1) - 1).max() <= 1e-12
 
     def test_steady_state_detection_on_a_stiff_repairable_chain(self, monkeypatch):
-        # Λ t = 3e7 steps, but the chain settles after a few hundred: the one-step bound
-        # δ (Λ t - k) never falls below 1e-12 (δ stays at ~1e-17, rounding), the span test
-        # certifies the steady state after a few thousand products (not a timed test: the
+        # Λ t = 3e7 steps, but the chain settles after about 60: the one-step bound
+        # δ (Λ t - k) never falls below 1e-12 (δ stays at ~2e-16, rounding), the span test
+        # certifies the steady state after 61 products (not a timed test: the
         # products are counted, and the count stops a run that would go on to the end)
         chain = chain_of("components: [{name: u, count: 3, modes: [{name: failed, rate: 1.0e3, "
                          "repair_rate: 5.0e2}]}]\n")

@@ -224,6 +224,12 @@ class _SpanStop:
     has settled to rounding (``D_s`` stays at ~1e-16 as ``s`` grows) is certified after
     about ``1e-16 E / tolerance`` steps, where the one-step bound ``δ E`` never is; a chain
     still drifting, however slowly, has ``D_s`` growing with ``s`` and is never stopped.
+
+    The bound is for exact products from the computed anchor. The rounding of the ``s``
+    computed products between anchor and check (up to about ``s`` times 1e-16 in ``D_s``)
+    is not in it; the bound multiplies it by ``E / s``, to about ``E`` times 1e-16, the
+    size of the worst-case rounding of the ``E`` products that running to the end would
+    take (the same caveat holds for the one-step bound).
     """
 
     def __init__(self, windows: list[tuple[int, int, np.ndarray]], tolerance: float):
