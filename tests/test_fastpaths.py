@@ -1,5 +1,6 @@
 """Tests of the fast paths: vectorised enumeration, product form, uniformization (issue 6)."""
 
+import json
 import math
 
 import numpy as np
@@ -11,10 +12,10 @@ from hypothesis import strategies as st
 from scipy.stats import poisson
 
 import markovsys as ms
-from markovsys.solvers import numeric
-from markovsys.solvers.numeric import (DENSE_MAX_STATES, PARALLEL_NNZ_PER_BLOCK, _MatVec,
-                                       _uniformized_transpose, expm_generator,
+from markovsys.solvers import uniformization
+from markovsys.solvers.numeric import (DENSE_MAX_STATES, PARALLEL_NNZ_PER_BLOCK, expm_generator,
                                        independent_groups, poisson_weights)
+from markovsys.solvers.uniformization import _MatVec, _uniformized_transpose
 from markovsys.chain.statespace import enumerate_states, state_codes
 from specgen import rates, spec_mappings
 
@@ -268,6 +269,19 @@ state_space: {max_events: 4}
 """
 
 
+def counting_matvec(most):
+    """``_MatVec`` counting its products and failing the test beyond ``most`` of them."""
+    class Count(_MatVec):
+        calls = 0
+
+        def __call__(self, x):
+            Count.calls += 1
+            assert Count.calls <= most, f"more than {most:.3g} products: no steady-state stop"
+            return super().__call__(x)
+
+    return Count
+
+
 class TestUniformization:
     def test_poisson_weights_match_scipy(self):
         for a in [0.0, 0.3, 7.0, 150.0, 4e4]:
@@ -285,7 +299,14 @@ class TestUniformization:
         assert 300 < chain.n_states <= DENSE_MAX_STATES
         times = [400.0, 0.0, 8.0, 2000.0]
         sol = ms.solve(chain, times, method="uniformization")
-        np.testing.assert_allclose(sol.probabilities, dense_reference(chain, times),
+        # the reference: one dense exp(8 Q) and the semigroup property, p(t + 8) = p(t) exp(8 Q)
+        # (one expm of the 993 x 993 matrix instead of one per time: 19 s -> about 1 s)
+        step = expm_generator(chain.generator.toarray(), 8.0)
+        ref, p = {0.0: chain.initial}, chain.initial
+        for k in range(1, 251):
+            p = p @ step
+            ref[8.0 * k] = p
+        np.testing.assert_allclose(sol.probabilities, np.array([ref[t] for t in times]),
                                    rtol=0, atol=1e-10)
         assert np.abs(sol.probabilities.sum(axis=1) - 1).max() <= 1e-12
 
@@ -297,16 +318,41 @@ class TestUniformization:
                                    rtol=0, atol=1e-10)
         assert np.abs(sol.probabilities.sum(axis=1) - 1).max() <= 1e-12
 
-    def test_steady_state_detection_on_a_stiff_repairable_chain(self):
-        # ||Q|| t = 1.5e7: far too many steps, but the chain settles after a few hundred
+    def test_steady_state_detection_on_a_stiff_repairable_chain(self, monkeypatch):
+        # Λ t = 3e7 steps, but the chain settles after about 60: the one-step bound
+        # δ (Λ t - k) never falls below 1e-12 (δ stays at ~2e-16, rounding), the span test
+        # certifies the steady state after 61 products (not a timed test: the
+        # products are counted, and the count stops a run that would go on to the end)
         chain = chain_of("components: [{name: u, count: 3, modes: [{name: failed, rate: 1.0e3, "
                          "repair_rate: 5.0e2}]}]\n")
+        lam = float(-chain.generator.diagonal().min())
+        most = 1e-3 * lam * 1e4
+        monkeypatch.setattr(uniformization, "_MatVec", counting_matvec(most))
         sol = ms.solve(chain, [1e4], method="uniformization")
         a = 1e3 / 1.5e3
         expected = [math.comb(3, k) * a**k * (1 - a) ** (3 - k) for k in range(4)]
         got = [sol.probabilities[0][chain.index(lab)] for lab in
                ("nominal", "u.failed", "u.failed*2", "u.failed*3")]
         np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+
+    def test_a_slow_drift_is_not_taken_for_the_steady_state(self):
+        # the repairable units settle within 0.03 h; the slow unit then moves 1e-13 of
+        # probability per step (3e-10 per h over Λ = 3e3 per h), 3e-9 in all by t = 10 h.
+        # A stop that ignored the steps still to come (its bound D_s / s + R_s instead of
+        # D_s / s x E + R_s) would stop at t ~ 0.1 h and miss 3e-9
+        chain = chain_of("components:\n"
+                         "  - {name: u, count: 3, modes: [{name: failed, rate: 1.0e3, "
+                         "repair_rate: 5.0e2}]}\n"
+                         "  - {name: s, modes: [{name: failed, rate: 3.0e-10}]}\n")
+        t = 10.0
+        sol = ms.solve(chain, [t], method="uniformization").probabilities[0]
+        a, slow = 1e3 / 1.5e3, -math.expm1(-3e-10 * t)
+        for k in range(4):
+            units = ["", "u.failed", "u.failed*2", "u.failed*3"][k]
+            both = "+".join(x for x in ("s.failed", units) if x)
+            binom = math.comb(3, k) * a**k * (1 - a) ** (3 - k)
+            assert abs(sol[chain.index(units or "nominal")] - binom * (1 - slow)) <= 1e-12
+            assert abs(sol[chain.index(both)] - binom * slow) <= 1e-12
 
     def test_steady_state_detection_stops_a_large_chain_early(self, monkeypatch):
         # 65,536 repairable states, Λ t = 1,600: the iterate settles (repair 0.1 per h) after
@@ -320,10 +366,10 @@ class TestUniformization:
                 calls.append(1)
                 return super().__call__(x)
 
-        monkeypatch.setattr(numeric, "_MatVec", Count)
+        monkeypatch.setattr(uniformization, "_MatVec", Count)
         sol = ms.solve(chain, [1000.0], method="uniformization")
         lam = float(-chain.generator.diagonal().min())
-        left, w = numeric.poisson_weights(lam * 1000.0)
+        left, w = poisson_weights(lam * 1000.0)
         assert len(calls) < 0.5 * left  # stopped before the Poisson window even starts
         exact = ms.solve(chain, [1000.0], method="product").probabilities
         assert np.abs(sol.probabilities - exact).max() <= 1e-12
@@ -390,7 +436,7 @@ class TestThreadedProduct:
                 super().__init__(*a, **kw)
                 made.append(len(self.blocks))
 
-        monkeypatch.setattr(numeric, "_MatVec", Spy)
+        monkeypatch.setattr(uniformization, "_MatVec", Spy)
         nnz = chain.generator.nnz  # P^T has the same pattern (the diagonal is already there)
         threaded = ms.solve(chain, times, method="uniformization",
                             parallel_nnz_per_block=nnz // 2 - 1).probabilities
@@ -418,3 +464,55 @@ class TestMethodChoice:
         chain = chain_of(GROUPS)
         assert chain.n_states <= DENSE_MAX_STATES
         assert ms.solve(chain, [1.0]).method == "dense"
+
+
+class TestExtremeRateTime:
+    """Λ t far beyond what a method can do (fuzzing found Λ t = 3e20 hanging uniformization
+    and expm_multiply, and a math domain error in Krylov): a clear error, exit code 2 from
+    the CLI, and the right answer from the methods that can give it."""
+
+    SPEC = ("markovsys: 1\nname: x\ncomponents: [{name: u, count: 3, modes: [{name: failed, "
+            "rate: 1.0e3, repair_rate: 5.0e2}]}]\n")
+
+    @pytest.mark.parametrize("method, limit", [("uniformization", "1e+10"), ("sparse", "1e+10"),
+                                               ("krylov", "1e+12")])
+    def test_the_cli_refuses_and_names_the_limit(self, tmp_path, capsys, method, limit):
+        from markovsys.cli import main
+
+        spec = tmp_path / "x.yaml"
+        spec.write_text(self.SPEC)
+        assert main(["solve", str(spec), "--times", "1e17", "--method", method]) == 2
+        err = capsys.readouterr().err
+        assert f"method {method!r} solves up to Λ t = {limit}" in err
+        assert "Λ t = 3e+20" in err and "Traceback" not in err
+
+    def test_a_long_time_below_the_limit_is_solved(self):
+        # Λ t = 9e8 < 1e10: settled long before, the span stop ends it in a few thousand
+        # products; the answer is the binomial steady state
+        chain = chain_of(self.SPEC.split("name: x\n")[1])
+        sol = ms.solve(chain, [3e5], method="uniformization").probabilities[0]
+        a = 1e3 / 1.5e3
+        exact = [math.comb(3, k) * a**k * (1 - a) ** (3 - k) for k in range(4)]
+        np.testing.assert_allclose(sol, exact, rtol=0, atol=1e-12)
+
+    def test_auto_on_a_small_chain_gives_the_steady_state(self, tmp_path, capsys):
+        from markovsys.cli import main
+
+        spec = tmp_path / "x.yaml"
+        spec.write_text(self.SPEC)
+        assert main(["solve", str(spec), "--times", "1e17", "--format", "json"]) == 0
+        data = json.loads(capsys.readouterr().out)
+        assert data["method"] == "dense"
+        a = 1e3 / 1.5e3
+        got = [s["probability"][0] for s in data["states"]]
+        exact = [math.comb(3, k) * a**k * (1 - a) ** (3 - k) for k in range(4)]
+        np.testing.assert_allclose(got, exact, rtol=0, atol=1e-12)
+
+    def test_interval_averages_refuse_too(self):
+        chain = chain_of(self.SPEC.split("name: x\n")[1])
+        with pytest.raises(ms.SolverError, match="method 'sparse' solves up to"):
+            ms.interval_averages(chain, [1e17], method="sparse")
+
+    def test_poisson_weights_refuse_a_window_too_large(self):
+        with pytest.raises(ms.SolverError, match="exceeds 1e\\+10"):
+            poisson_weights(1e20)
