@@ -35,6 +35,7 @@ from typing import Any, Mapping
 from ..errors import SpecError
 from ..labels import INOPERATIVE, RESERVED_CLASSES, prism_class_clash
 from ..suggest import did_you_mean
+from .faulttree import FaultTree, fault_tree_from_mapping
 from .optimize import OptimizeConfig, optimize_from_mapping
 from .schema_check import check_schema, spec_schema
 from .source import _SpecLoader, parent_path, parse, read_text  # noqa: F401 (tests)
@@ -277,6 +278,9 @@ class Spec:
         The validated ``study:`` section (run by :mod:`markovsys.workflows.study`).
     optimize : OptimizeConfig or None
         The validated ``optimize:`` section (run by :mod:`markovsys.workflows.optimize`).
+    fault_tree : FaultTree or None
+        The validated ``fault_tree:`` section (:mod:`markovsys.spec.faulttree`); a spec
+        with a tree has no ``components``.
     source : str
         Path of the file (or ``<string>``).
     """
@@ -292,6 +296,7 @@ class Spec:
     classes: tuple[ClassSpec, ...] = ()
     study: StudyConfig | None = None
     optimize: OptimizeConfig | None = None
+    fault_tree: FaultTree | None = None
     description: str = ""
     source: str = "<string>"
     _marks: Mapping[str, tuple[int, int]] = field(
@@ -489,7 +494,10 @@ def spec_from_mapping(data: Any, source: str = "<mapping>", _marks=None) -> Spec
     fail = _failing(marks, source)
     check_schema(data, fail)
     time_unit = data.get("time_unit", "h")
-    components = _components(data["components"], time_unit, fail)
+    if "fault_tree" in data and "components" in data:
+        fail("components", "a spec with a 'fault_tree' takes its basic events from the tree; "
+                           "'components' beside it are not supported yet")
+    components = _components(data.get("components", ()), time_unit, fail)
     _check_requires(components, fail)
     behavior = _behavior(data.get("behavior"))
     spec = Spec(
@@ -504,6 +512,8 @@ def spec_from_mapping(data: Any, source: str = "<mapping>", _marks=None) -> Spec
         classes=_classes(data.get("classes") or [], behavior, fail,
                          [c.name for c in components if c.requires]),
         description=data.get("description", ""),
+        fault_tree=(fault_tree_from_mapping(data["fault_tree"], fail) if "fault_tree" in data
+                    else None),
         source=source,
         _marks=marks,
     )

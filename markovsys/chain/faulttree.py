@@ -1,0 +1,457 @@
+"""The CTMC of a fault tree (``fault_tree:`` in a spec), static and dynamic gates.
+
+A state holds exactly the history the dynamic gates need, as Storm-dft's
+states do [Volk2018]_: which elements (basic events and gates) have failed,
+which ``pand``/``por`` gates have become *fail-safe* (their inputs failed out
+of order, so they can never fail), and which input each ``spare`` gate is
+using. Nothing else is kept, so the order of failures is remembered only where
+a gate needs it.
+
+Semantics (Storm-dft's defaults; ``docs/fault-trees.md`` states each with an example)
+-----------------------------------------------------------------------------------
+* A *step* fails one basic event (spontaneously, or forced by an ``fdep``);
+  every gate is then updated bottom-up. Inputs that fail in the same step
+  fail at the same instant: an inclusive ``pand`` takes them as in order, an
+  exclusive one becomes fail-safe.
+* ``fdep``: once the trigger has failed, each dependent fails *right after*,
+  in a step of its own, never at the same instant as the trigger. When
+  several dependents are pending, Storm-dft leaves their order
+  nondeterministic; we try every order and **refuse** the tree
+  (:class:`~markovsys.errors.ChainError`) if the orders lead to different
+  states, and take the common state otherwise.
+* ``spare``: starts on its first input (the primary); when the input in use
+  fails it claims the first listed input that is neither failed nor in use by
+  another spare gate, and fails when there is none. An input not in use is
+  dormant: its basic events fail at ``rate x dormancy``. Claiming a subtree
+  activates all of it, but a nested spare gate activates only the input it uses.
+* ``seq``: an input can fail only after every input before it has failed; an
+  ``fdep``-forced failure of a blocked input waits until it is enabled.
+  ``mutex``: once one input has failed, the others cannot fail.
+* ``prob``: the events that have failed at t = 0 fail together, in one step.
+* A failed top event is absorbing (one state). *Don't care*: a basic event whose
+  failure can no longer change the top event, a class gate, a spare claim or
+  an ``fdep``/``seq``/``mutex`` constraint on such an event is not fired; this is
+  exact for every class probability and the MTTF.
+
+References
+----------
+.. [Volk2018] M. Volk, S. Junges, J.-P. Katoen, "Fast Dynamic Fault Tree Analysis by
+   Model Checking Techniques", IEEE Trans. Industrial Informatics 14(1), 370-379, 2018.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import ChainError
+from ..spec.faulttree import FaultTree
+
+__all__ = ["TreeChain", "build_tree_chain", "OPERATIONAL", "MAX_PROB_EVENTS"]
+
+#: Class of the states in which no class gate has failed.
+OPERATIONAL = "operational"
+
+#: At most this many ``prob`` events (the initial distribution has 2**n states).
+MAX_PROB_EVENTS = 16
+
+# a state: (failed elements bitmask, fail-safe gates bitmask, input in use per spare gate)
+_State = tuple[int, int, tuple[int, ...]]
+
+
+@dataclass(frozen=True, eq=False)
+class TreeChain:
+    """The CTMC of a fault tree.
+
+    Attributes
+    ----------
+    tree : FaultTree
+    labels : tuple of str
+        One per state: ``nominal``, the failed basic events joined by ``+`` and, in
+        brackets, the spare gates not on their primary (``S=input``), the fail-safe
+        gates (``P:safe``) and the failed dynamic gates (``P:failed``); the absorbing
+        state is ``<top>:failed``.
+    generator : scipy.sparse.csr_matrix
+        ``Q`` (rows sum to zero), per ``time_unit``.
+    initial : ndarray
+        The initial distribution (more than one state with ``prob`` events).
+    classes : tuple of str
+        The class of every state: the first of ``tree.classes`` whose gate has failed,
+        else :data:`OPERATIONAL`.
+    absorbing : int or None
+        Index of the failed-top state (``None`` if the top event cannot fail).
+    pruned : bool
+        Whether don't-care events were left out.
+    """
+
+    tree: FaultTree
+    labels: tuple[str, ...]
+    generator: sp.csr_matrix
+    initial: np.ndarray
+    classes: tuple[str, ...]
+    absorbing: int | None
+    pruned: bool = True
+
+    @property
+    def n_states(self) -> int:
+        """Number of states."""
+        return len(self.labels)
+
+    def class_mask(self, name: str) -> np.ndarray:
+        """Boolean mask of the states of class ``name``."""
+        return np.array([c == name for c in self.classes], dtype=bool)
+
+
+class _Tree:
+    """The tree as index arrays: events ``0 .. ne-1``, then gates."""
+
+    def __init__(self, tree: FaultTree):
+        self.tree = tree
+        names = tree.names
+        self.index = {n: i for i, n in enumerate(names)}
+        self.names = names
+        self.ne = len(tree.events)
+        self.rate = [e.rate_per_time_unit for e in tree.events]
+        self.dormancy = [e.dormancy for e in tree.events]
+        self.gates = [(self.index[g.name], g) for g in tree.gates]
+        self.kids = {gi: [self.index[x] for x in g.inputs] for gi, g in self.gates}
+        self.kind = {gi: g.type for gi, g in self.gates}
+        structural = [(gi, g) for gi, g in self.gates if g.type not in ("fdep", "seq", "mutex")]
+        self.order = _topological(structural, self.kids)
+        self.spares = [gi for gi, g in structural if g.type == "spare"]
+        self.spare_pos = {gi: k for k, gi in enumerate(self.spares)}
+        self.fdeps = [(self.kids[gi][0], self.kids[gi][1:]) for gi, g in self.gates
+                      if g.type == "fdep"]
+        self.seqs = [self.kids[gi] for gi, g in self.gates if g.type == "seq"]
+        self.mutexes = [self.kids[gi] for gi, g in self.gates if g.type == "mutex"]
+        self.top = self.index[tree.top]
+        self.class_gates = [self.index[c.gate] for c in tree.classes]
+        parents: dict[int, list[int]] = {}
+        for gi, _ in structural:
+            for c in self.kids[gi]:
+                parents.setdefault(c, []).append(gi)
+        self.roots = [i for i in range(len(names)) if i not in parents]
+        self.claimers = self._claimers(structural)
+
+    def _claimers(self, structural) -> dict[int, set[int]]:
+        """Element -> the spare gates whose claims can change its activation."""
+        out: dict[int, set[int]] = {}
+        for gi in self.spares:
+            todo = list(self.kids[gi])
+            seen: set[int] = set()
+            while todo:
+                x = todo.pop()
+                if x in seen:
+                    continue
+                seen.add(x)
+                out.setdefault(x, set()).add(gi)
+                todo.extend(self.kids.get(x, ()) if self.kind.get(x) not in
+                            ("fdep", "seq", "mutex") else ())
+        return out
+
+    # ------------------------------------------------------------ one step
+    def update(self, failed: int, safe: int, using: list[int], before: int) -> tuple[int, int]:
+        """Gates bottom-up after the events in ``failed & ~before`` failed together."""
+        for gi in self.order:
+            bit = 1 << gi
+            if failed & bit or safe & bit:
+                continue
+            kids, kind = self.kids[gi], self.kind[gi]
+            down = [bool(failed >> c & 1) for c in kids]
+            if kind == "spare":
+                failed = self._spare(gi, failed, using)
+                continue
+            g = self.tree.gates[gi - self.ne]
+            if kind == "and":
+                fails = all(down)
+            elif kind == "or":
+                fails = any(down)
+            elif kind == "vot":
+                fails = sum(down) >= g.k
+            else:
+                new = [d and not (before >> c & 1) for c, d in zip(kids, down)]
+                if _order_broken(kind, down, new, g.inclusive):
+                    safe |= bit
+                    continue
+                fails = all(down) if kind == "pand" else down[0]
+            if fails:
+                failed |= bit
+        return failed, safe
+
+    def _spare(self, gi: int, failed: int, using: list[int]) -> int:
+        kids, k = self.kids[gi], self.spare_pos[gi]
+        if not failed >> kids[using[k]] & 1:
+            return failed
+        busy = {self.kids[s][using[j]] for j, s in enumerate(self.spares)
+                if j != k and not failed >> s & 1}
+        for pos, c in enumerate(kids):
+            if not failed >> c & 1 and c not in busy:
+                using[k] = pos
+                return failed
+        return failed | 1 << gi
+
+    def blocked(self, failed: int, be: int) -> bool:
+        """Whether ``seq`` or ``mutex`` forbids ``be`` to fail now."""
+        for kids in self.seqs:
+            if be in kids:
+                pos = kids.index(be)
+                if pos and not failed >> kids[pos - 1] & 1:
+                    return True
+        for kids in self.mutexes:
+            if be in kids and any(failed >> c & 1 for c in kids if c != be):
+                return True
+        return False
+
+    def step(self, state: _State, bes) -> _State:
+        """Fail the events ``bes`` together, update the gates, then the forced failures."""
+        failed, safe, using = state
+        before = failed
+        for b in bes:
+            failed |= 1 << b
+        use = list(using)
+        failed, safe = self.update(failed, safe, use, before)
+        return self.forced((failed, safe, tuple(use)))
+
+    def forced(self, state: _State) -> _State:
+        """Fail the pending ``fdep`` dependents, one step each; refuse an order that matters."""
+        if state[0] >> self.top & 1:
+            return state
+        pending = self.pending(state)
+        if not pending:
+            return state
+        outcomes = {self.step(state, (b,)) for b in pending}
+        if len(outcomes) > 1:
+            names = ", ".join(self.names[b] for b in pending)
+            raise ChainError(
+                f"fault tree: the fdep dependents {names} are forced to fail at the same "
+                "time, and the order in which they fail changes the state (Storm-dft "
+                "leaves it nondeterministic); refused: make the order explicit, e.g. with "
+                "one fdep chained on another, or make the dependents' gates order-free")
+        return outcomes.pop()
+
+    def pending(self, state: _State) -> list[int]:
+        failed = state[0]
+        out: list[int] = []
+        for trig, deps in self.fdeps:
+            if failed >> trig & 1:
+                out.extend(d for d in deps if not failed >> d & 1 and d not in out
+                           and not self.blocked(failed, d))
+        return out
+
+    # ------------------------------------------------------------ rates and relevance
+    def active(self, state: _State) -> int:
+        """Bitmask of the active elements (see the module docstring)."""
+        failed, _, using = state
+        act, todo = 0, list(self.roots)
+        while todo:
+            x = todo.pop()
+            if act >> x & 1:
+                continue
+            act |= 1 << x
+            kind = self.kind.get(x)
+            if kind == "spare":
+                todo.append(self.kids[x][using[self.spare_pos[x]]])
+            elif kind is not None and kind not in ("fdep", "seq", "mutex"):
+                todo.extend(self.kids[x])
+        return act
+
+    def relevant(self, state: _State) -> int:
+        """Bitmask of the elements whose failure can still matter (don't-care pruning)."""
+        failed, safe, _ = state
+        rel, todo = 0, [g for g in self.class_gates if not failed >> g & 1]
+        while todo:
+            x = todo.pop()
+            if rel >> x & 1 or failed >> x & 1:
+                continue
+            rel |= 1 << x
+            kind = self.kind.get(x)
+            if kind is not None and not safe >> x & 1:
+                todo.extend(self.kids[x])
+            todo.extend(s for s in self.claimers.get(x, ()))
+            if kind == "spare":  # a spare shared with another gate: its claims matter too
+                todo.extend(s for c in self.kids[x] for s in self.claimers.get(c, ()))
+            for trig, deps in self.fdeps:
+                if x in deps:
+                    todo.append(trig)
+            for kids in self.seqs:
+                if x in kids:
+                    todo.extend(kids[:kids.index(x)])
+            for kids in self.mutexes:
+                if x in kids:
+                    todo.extend(kids)
+        return rel
+
+
+def _order_broken(kind: str, down: list[bool], new: list[bool], inclusive: bool) -> bool:
+    """Whether a ``pand`` or ``por`` becomes fail-safe (its inputs failed out of order)."""
+    if kind == "pand":
+        for i, d in enumerate(down):
+            if d and not all(down[:i]):
+                return True
+            if d and new[i] and not inclusive and any(new[:i]):
+                return True
+        return False
+    # por: the first input must fail before every other
+    if any(down[1:]) and not down[0]:
+        return True
+    return bool(not inclusive and new[0] and any(new[1:]))
+
+
+def _topological(gates, kids) -> list[int]:
+    gate_set = {gi for gi, _ in gates}
+    out: list[int] = []
+    seen: set[int] = set()
+
+    def visit(g: int) -> None:
+        seen.add(g)
+        for c in kids[g]:
+            if c in gate_set and c not in seen:
+                visit(c)
+        out.append(g)
+
+    for gi, _ in gates:
+        if gi not in seen:
+            visit(gi)
+    return out
+
+
+def build_tree_chain(tree: FaultTree, *, prune: bool = True,
+                     max_states: int = 2_000_000) -> TreeChain:
+    """Generate the CTMC of a fault tree (see the module docstring).
+
+    Parameters
+    ----------
+    tree : FaultTree
+        ``spec.fault_tree`` of a spec from :func:`markovsys.load_spec`.
+    prune : bool
+        Leave out don't-care events (exact; ``False`` is for tests and comparisons).
+    max_states : int
+        Refuse larger chains (``state_space.max_states`` of the spec).
+
+    Returns
+    -------
+    TreeChain
+
+    Raises
+    ------
+    ChainError
+        If ``fdep`` dependents fail in an order that matters, if there are more than
+        :data:`MAX_PROB_EVENTS` ``prob`` events, or if there are more than
+        ``max_states`` states.
+
+    Examples
+    --------
+    >>> import markovsys as ms
+    >>> spec = ms.loads_spec('''
+    ... markovsys: 1
+    ... name: pand
+    ... fault_tree:
+    ...   top: t
+    ...   events: [{name: a, rate: 1.0}, {name: b, rate: 2.0}]
+    ...   gates: [{name: t, type: pand, inputs: [a, b]}]
+    ... ''')
+    >>> build_tree_chain(spec.fault_tree).labels
+    ('nominal', 'a', 'b [t:safe]', 't:failed')
+    """
+    m = _Tree(tree)
+    start: _State = (0, 0, tuple(0 for _ in m.spares))
+    index: dict[_State, int] = {}
+    states: list[_State] = []
+    absorbing: list[int] = []
+
+    def idx(s: _State) -> int:
+        if s[0] >> m.top & 1:
+            if not absorbing:
+                absorbing.append(len(states))
+                states.append(s)
+            return absorbing[0]
+        i = index.get(s)
+        if i is None:
+            if len(states) >= max_states:
+                raise ChainError(f"fault tree: more than max_states = {max_states} states; "
+                                 "raise state_space.max_states")
+            i = index[s] = len(states)
+            states.append(s)
+        return i
+
+    p0 = _initial(m, start, idx)
+    rows: list[int] = []
+    cols: list[int] = []
+    rates: list[float] = []
+    head = 0
+    while head < len(states):
+        s = states[head]
+        if not (absorbing and head == absorbing[0]):
+            act = m.active(s)
+            rel = m.relevant(s) if prune else ~0
+            for b in range(m.ne):
+                if s[0] >> b & 1 or not rel >> b & 1 or m.rate[b] == 0.0 or m.blocked(s[0], b):
+                    continue
+                r = m.rate[b] * (1.0 if act >> b & 1 else m.dormancy[b])
+                if r > 0.0:
+                    rows.append(head)
+                    cols.append(idx(m.step(s, (b,))))
+                    rates.append(r)
+        head += 1
+    return _assemble(m, states, absorbing, p0, rows, cols, rates, prune)
+
+
+def _initial(m: _Tree, start: _State, idx) -> dict[int, float]:
+    """The initial distribution over the states the ``prob`` events fail together."""
+    probs = [(b, e.prob) for b, e in enumerate(m.tree.events) if e.prob > 0.0]
+    if len(probs) > MAX_PROB_EVENTS:
+        raise ChainError(f"fault tree: {len(probs)} events with 'prob'; at most "
+                         f"{MAX_PROB_EVENTS} are supported")
+    p0: dict[int, float] = {}
+    for pick in itertools.product((False, True), repeat=len(probs)):
+        weight = 1.0
+        for (b, p), down in zip(probs, pick):
+            weight *= p if down else 1.0 - p
+        if weight == 0.0:
+            continue
+        bes = tuple(b for (b, _), down in zip(probs, pick) if down)
+        s = m.step(start, bes) if bes else m.forced(start)
+        i = idx(s)
+        p0[i] = p0.get(i, 0.0) + weight
+    return p0
+
+
+def _assemble(m: _Tree, states, absorbing, p0, rows, cols, rates, prune) -> TreeChain:
+    n = len(states)
+    off = sp.coo_matrix((np.array(rates, dtype=float),
+                         (np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64))),
+                        shape=(n, n)).tocsr()
+    off.sum_duplicates()
+    q = (off - sp.diags(np.asarray(off.sum(axis=1)).ravel(), format="csr")).tocsr()
+    q.sort_indices()
+    initial = np.zeros(n)
+    for i, p in p0.items():
+        initial[i] = p
+    labels = tuple(_label(m, s) for s in states)
+    classes = tuple(_class_of(m, s) for s in states)
+    return TreeChain(m.tree, labels, q, initial, classes, absorbing[0] if absorbing else None,
+                     prune)
+
+
+def _label(m: _Tree, s: _State) -> str:
+    failed, safe, using = s
+    if failed >> m.top & 1:
+        return f"{m.names[m.top]}:failed"
+    parts = [m.names[b] for b in range(m.ne) if failed >> b & 1]
+    extra = [f"{m.names[g]}={m.names[m.kids[g][using[k]]]}" for k, g in enumerate(m.spares)
+             if using[k] and not failed >> g & 1]
+    extra += [f"{m.names[g]}:safe" for g, _ in m.gates if safe >> g & 1]
+    extra += [f"{m.names[g]}:failed" for g, gate in m.gates if failed >> g & 1
+              and gate.type in ("pand", "por", "spare")]
+    label = "+".join(parts) or "nominal"
+    return label + (f" [{', '.join(extra)}]" if extra else "")
+
+
+def _class_of(m: _Tree, s: _State) -> str:
+    for c, g in zip(m.tree.classes, m.class_gates):
+        if s[0] >> g & 1:
+            return c.name
+    return OPERATIONAL
