@@ -262,7 +262,12 @@ def _solve_add(p):
 def _export(args):
     from .reports.export import export
 
-    text = export(_chain(args), args.to)
+    if args.to == "galileo":
+        from .spec.galileo import to_galileo
+
+        text = to_galileo(_load(args.spec))
+    else:
+        text = export(_chain(args), args.to)
     if args.output and args.output != "-":
         try:
             with open(args.output, "w", encoding="utf-8") as fh:
@@ -276,7 +281,8 @@ def _export(args):
 
 def _export_add(p):
     _spec_arg(p)
-    p.add_argument("--to", choices=EXPORT_FORMATS, required=True)
+    p.add_argument("--to", choices=(*EXPORT_FORMATS, "galileo"), required=True,
+                   help="galileo: the spec's fault tree as a .dft (docs/fault-trees.md)")
     p.add_argument("-o", "--output", help="file to write (default: standard output)")
 
 
@@ -647,6 +653,48 @@ def _models_add(p) -> None:
     p.add_argument("name", nargs="?", help="only this model")
 
 
+# ---------------------------------------------------------------- fault trees
+def _tree_add(p) -> None:
+    _spec_arg(p)
+    p.add_argument("--times", type=float, nargs="+", metavar="T",
+                   help="report times (default: mission.times)")
+    p.add_argument("--no-prune", action="store_true",
+                   help="keep the don't-care events (a larger chain, the same results)")
+    p.add_argument("--json", action="store_true", help="print the results as JSON")
+
+
+def _tree(args) -> int:
+    from .workflows.faulttree import analyze_tree_spec
+
+    result = analyze_tree_spec(_load(args.spec), args.times, prune=not args.no_prune)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        sys.stdout.write(result.text())
+    return EXIT_OK
+
+
+def _import_add(p) -> None:
+    p.add_argument("tree", help="a Galileo fault tree (.dft)")
+    p.add_argument("-o", "--output", help="spec file to write (default: standard output)")
+    p.add_argument("--time-unit", default="h", help="the unit of the rates (default: h)")
+
+
+def _import(args) -> int:
+    from .workflows.faulttree import import_galileo
+
+    text = import_galileo(args.tree, time_unit=args.time_unit)
+    if args.output and args.output != "-":
+        try:
+            with open(args.output, "w", encoding="utf-8") as fh:
+                fh.write(text)
+        except OSError as exc:
+            raise MarkovsysError(f"cannot write {args.output}: {exc.strerror or exc}") from None
+    else:
+        sys.stdout.write(text)
+    return EXIT_OK
+
+
 # ---------------------------------------------------------------- schema and init
 def _schema(args) -> int:
     from .spec.load import spec_schema
@@ -683,6 +731,9 @@ COMMANDS: dict[str, tuple[str, Callable, Callable]] = {
                 _explain_add, _explain),
     "solve": ("state probabilities at the mission times", _solve_add, _solve),
     "export": ("write the chain as PRISM, Storm DRN, GraphML or dot", _export_add, _export),
+    "tree": ("a fault tree's unreliability, class probabilities and MTTF", _tree_add,
+             _tree),
+    "import": ("read a Galileo fault tree (.dft) into a spec", _import_add, _import),
     "run": ("evaluate every state with the behavioural model, classify, report", _run_add,
             _run),
     "study": ("design study: every design x every state, design and failure-rate "

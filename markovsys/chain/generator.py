@@ -416,6 +416,10 @@ def build_chain(spec: Spec, enumeration: str = "auto") -> Chain:
     >>> float(abs(chain.generator.sum(axis=1)).max())
     0.0
     """
+    if spec.fault_tree is not None:  # its chain is markovsys.chain.faulttree's
+        raise spec.error("fault_tree", "this command does not support fault trees yet; "
+                                       "'markovsys tree' analyses them (Python: "
+                                       "markovsys.chain.faulttree.build_tree_chain)")
     space = enumerate_states(spec, method=enumeration)
     n = space.counts.shape[0]
     off = sp.coo_matrix((space.rates, (space.rows, space.cols)), shape=(n, n)).tocsr()

@@ -76,12 +76,13 @@ class BasicEvent:
     name : str
     rate_per_time_unit : float
         Failure rate while active, per ``Spec.time_unit`` (0 for an event given by
-        ``prob`` alone).
+        ``prob``).
     dormancy : float
         Factor on the rate while the event is in an unclaimed spare (dimensionless,
         in [0, 1]; 0 cold, 1 hot, default 1 as in Storm-dft).
     prob : float
-        Probability that the event has failed at t = 0 (default 0).
+        Probability that the event has failed at t = 0 (default 0); such an event has no
+        rate: it never fails later.
     """
 
     name: str
@@ -199,16 +200,15 @@ def fault_tree_from_mapping(raw: Mapping[str, Any], fail: Fail,
 
 def _event(e: Mapping[str, Any], epath: str, fail: Fail) -> BasicEvent:
     given = [k for k in ("rate", "mtbf", "prob") if k in e]
-    if "rate" in e and "mtbf" in e:
-        fail(epath, "give at most one of 'rate' (per time unit) and 'mtbf'; got both")
-    if not given:
-        fail(epath, "give 'rate' or 'mtbf' (an exponential failure), or 'prob' (failed at "
-                    "t = 0 with that probability); got none")
+    if len(given) != 1:
+        fail(epath, "give exactly one of 'rate' (per time unit), 'mtbf' (an exponential "
+                    "failure) and 'prob' (failed at t = 0 with that probability, never later; "
+                    f"as in Storm-dft); got {', '.join(given) if given else 'none'}")
     rate = float(e["rate"]) if "rate" in e else (1.0 / float(e["mtbf"]) if "mtbf" in e
                                                  else 0.0)
     if "dormancy" in e and rate == 0.0:
-        fail(f"{epath}.dormancy", "an event without 'rate' or 'mtbf' never fails after t = 0, "
-                                  "so a dormancy has no effect")
+        fail(f"{epath}.dormancy", "an event with 'prob' never fails after t = 0, so a dormancy "
+                                  "has no effect")
     return BasicEvent(e["name"], rate, float(e.get("dormancy", 1.0)), float(e.get("prob", 0.0)))
 
 
