@@ -27,7 +27,9 @@ Semantics (Storm-dft's defaults; ``docs/fault-trees.md`` states each with an exa
 * ``seq``: an input can fail only after every input before it has failed; an
   ``fdep``-forced failure of a blocked input waits until it is enabled.
   ``mutex``: once one input has failed, the others cannot fail.
-* ``prob``: the events that have failed at t = 0 fail together, in one step.
+* ``prob``: the events that have failed at t = 0 fail one step each, as pending
+  ``fdep`` dependents do (Storm-dft makes them dependents of a failed trigger): in
+  every order, refused if the order matters.
 * A failed top event is absorbing (one state). *Don't care*: a basic event whose
   failure can no longer change the top event, a class gate, a spare claim or
   an ``fdep``/``seq``/``mutex`` constraint on such an event is not fired; this is
@@ -206,31 +208,49 @@ class _Tree:
         return False
 
     def step(self, state: _State, bes) -> _State:
-        """Fail the events ``bes`` together, update the gates, then the forced failures."""
+        """Fail the events ``bes`` together and update the gates, then settle."""
+        return self.settle(self.fail_together(state, bes), frozenset())
+
+    def fail_together(self, state: _State, bes) -> _State:
+        """Fail the events ``bes`` at the same instant and update the gates bottom-up."""
         failed, safe, using = state
         before = failed
         for b in bes:
             failed |= 1 << b
         use = list(using)
         failed, safe = self.update(failed, safe, use, before)
-        return self.forced((failed, safe, tuple(use)))
+        return failed, safe, tuple(use)
 
-    def forced(self, state: _State) -> _State:
-        """Fail the pending ``fdep`` dependents, one step each; refuse an order that matters."""
-        if state[0] >> self.top & 1:
-            return state
-        pending = self.pending(state)
-        if not pending:
-            return state
-        outcomes = {self.step(state, (b,)) for b in pending}
-        if len(outcomes) > 1:
-            names = ", ".join(self.names[b] for b in pending)
-            raise ChainError(
-                f"fault tree: the fdep dependents {names} are forced to fail at the same "
-                "time, and the order in which they fail changes the state (Storm-dft "
-                "leaves it nondeterministic); refused: make the order explicit, e.g. with "
-                "one fdep chained on another, or make the dependents' gates order-free")
-        return outcomes.pop()
+    def settle(self, state: _State, extra: frozenset[int]) -> _State:
+        """Fail the pending events one step each: the ``fdep`` dependents whose trigger
+        has failed and the events ``extra``; in every order, refusing one that matters."""
+        memo: dict[tuple[_State, frozenset[int]], _State] = {}
+
+        def go(s: _State, rest: frozenset[int]) -> _State:
+            if s[0] >> self.top & 1:  # absorbing: one state, whatever else failed
+                return (1 << self.top, 0, ())
+            key = (s, rest)
+            if key in memo:
+                return memo[key]
+            pending = self.pending(s) + sorted(b for b in rest if not s[0] >> b & 1
+                                               and not self.blocked(s[0], b))
+            pending = list(dict.fromkeys(pending))
+            if not pending:
+                memo[key] = s
+                return s
+            outcomes = {go(self.fail_together(s, (b,)), rest - {b}) for b in pending}
+            if len(outcomes) > 1:
+                names = ", ".join(self.names[b] for b in pending)
+                raise ChainError(
+                    f"fault tree: the events {names} fail at the same instant (fdep "
+                    "dependents, or events with 'prob' failed at t = 0), and the order in "
+                    "which they fail changes the state; Storm-dft leaves that order "
+                    "nondeterministic, markovsys refuses it: make the order explicit (one "
+                    "fdep triggered by another's dependent) or the gates above order-free")
+            memo[key] = out = outcomes.pop()
+            return out
+
+        return go(state, extra)
 
     def pending(self, state: _State) -> list[int]:
         failed = state[0]
@@ -412,8 +432,8 @@ def _initial(m: _Tree, start: _State, idx) -> dict[int, float]:
             weight *= p if down else 1.0 - p
         if weight == 0.0:
             continue
-        bes = tuple(b for (b, _), down in zip(probs, pick) if down)
-        s = m.step(start, bes) if bes else m.forced(start)
+        bes = frozenset(b for (b, _), down in zip(probs, pick) if down)
+        s = m.settle(start, bes)
         i = idx(s)
         p0[i] = p0.get(i, 0.0) + weight
     return p0

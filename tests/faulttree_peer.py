@@ -1,0 +1,115 @@
+"""Fault trees for the tests, and Storm-dft (via stormpy.dft) as their reference.
+
+:func:`random_tree` draws a fault tree (the plain data of a spec) from a seed, with
+the gate types asked for; the trees are ours, generated here from the gates'
+published definitions, not copied from any suite. :func:`storm_dft` gives
+Storm-dft's unreliability at the times and its MTTF for the Galileo text of a tree,
+as the minimum and maximum over the schedulers (equal for a deterministic tree).
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import tempfile
+
+
+def random_tree(seed: int, kinds=("and", "or", "vot"), n_events: int = 6,
+                prob_events: int = 0, dormancy: bool = False, exclusive: bool = False) -> dict:
+    """A random fault tree over ``n_events`` basic events (spec data, ``fault_tree`` only).
+
+    Gates are built bottom-up: each takes 2-3 elements of the pool of elements not used
+    yet (sometimes one already used: shared subtrees); ``spare`` gates take a gate or
+    event as primary and fresh basic events as spares (a spare is shared by two spare
+    gates now and then); ``fdep``, ``seq`` and ``mutex`` constrain events of the tree.
+    The top is an ``or`` or ``and`` of what is left. With ``exclusive``, half the
+    ``pand`` and ``por`` gates are exclusive.
+    """
+    rng = random.Random(seed)
+    events = []
+    for i in range(n_events):
+        e = {"name": f"e{i}"}
+        if i < prob_events:
+            e["prob"] = round(rng.uniform(0.05, 0.5), 3)
+        else:
+            e["rate"] = round(rng.uniform(0.2, 2.0), 3)
+            if dormancy and rng.random() < 0.6:
+                e["dormancy"] = rng.choice([0.0, 0.3, 0.5, 1.0])
+        events.append(e)
+    names = [e["name"] for e in events]
+    rate_events = [e["name"] for e in events if "rate" in e]
+    pool = names[:]
+    rng.shuffle(pool)
+    used: list[str] = []
+    gates: list[dict] = []
+    spare_kids: set[str] = set()
+    structural = [k for k in kinds if k in ("and", "or", "vot", "pand", "por", "spare")]
+    n_gates = max(1, n_events // 2)
+    for gi in range(n_gates):
+        kind = rng.choice(structural)
+        name = f"g{gi}"
+        if kind == "spare":
+            fresh = [x for x in pool if x in rate_events and x not in spare_kids]
+            if len(fresh) < 2:
+                kind = "and"
+            else:
+                primary = fresh.pop()
+                pool.remove(primary)
+                spares = [fresh.pop()]
+                pool.remove(spares[0])
+                shared = [g for g in gates if g["type"] == "spare"]
+                if shared and rng.random() < 0.5:
+                    spares.append(shared[-1]["inputs"][-1])
+                spare_kids.update(spares)
+                gates.append({"name": name, "type": "spare", "inputs": [primary, *spares]})
+                pool.append(name)
+                continue
+        k = min(len(pool), rng.choice([2, 2, 3]))
+        if k < 2:
+            break
+        inputs = [pool.pop() for _ in range(k)]
+        others = [x for x in used if x not in spare_kids and x not in inputs]
+        if others and rng.random() < 0.3:
+            inputs.append(rng.choice(others))
+        gate = {"name": name, "type": kind, "inputs": inputs}
+        if kind == "vot":
+            gate["k"] = rng.randint(1, len(inputs))
+        if exclusive and kind in ("pand", "por") and rng.random() < 0.5:
+            gate["inclusive"] = False
+        used.extend(inputs)
+        gates.append(gate)
+        pool.insert(0, name)
+    top = {"name": "top", "type": rng.choice(["or", "and"]), "inputs": list(pool)}
+    gates.append(top)
+    free = [x for x in rate_events if x not in spare_kids]
+    for kind in kinds:
+        if kind == "fdep" and len(free) >= 2:
+            trig, dep = rng.sample(free, 2)
+            gates.append({"name": f"f_{trig}", "type": "fdep", "inputs": [trig, dep]})
+        if kind in ("seq", "mutex") and len(free) >= 2:
+            a, b = rng.sample(free, 2)
+            gates.append({"name": f"{kind}_{a}", "type": kind, "inputs": [a, b]})
+    return {"markovsys": 1, "name": f"random-{seed}", "time_unit": "h",
+            "fault_tree": {"top": "top", "events": events, "gates": gates}}
+
+
+def storm_dft(galileo: str, times) -> tuple[list[tuple[float, float]], tuple[float, float]]:
+    """Storm-dft on a Galileo text: ([(Pmin, Pmax) at each time], (MTTF min, MTTF max))."""
+    import stormpy
+    import stormpy.dft as dft
+
+    fd, path = tempfile.mkstemp(suffix=".dft")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(galileo)
+        tree = dft.prepare_for_analysis(dft.load_dft_galileo_file(path))
+    finally:
+        os.unlink(path)
+    props = []
+    for t in times:
+        props += [f'Pmin=? [F<={float(t)!r} "failed"]', f'Pmax=? [F<={float(t)!r} "failed"]']
+    props += ['Tmin=? [F "failed"]', 'Tmax=? [F "failed"]']
+    values = dft.analyze_dft(tree, stormpy.parse_properties(";".join(props)))
+    values = [float(v) for v in values]
+    pairs = [(values[2 * i], values[2 * i + 1]) for i in range(len(times))]
+    return pairs, (values[-2], values[-1])
