@@ -37,7 +37,7 @@ __all__ = ["TreeResult", "tree_transient", "tree_unreliability", "tree_mttf", "a
            "DENSE_MAX_STATES"]
 
 #: Chains up to this many states are solved with the dense kernel.
-DENSE_MAX_STATES = 1500
+DENSE_MAX_STATES = 200
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,357 @@
+"""Fault trees (``fault_tree:``): closed forms per gate, Storm-dft on random trees, pruning,
+refusals and spec errors.
+
+The references are independent of our generator: textbook closed forms of the
+exponential failure times (series, parallel, k-of-n, cold and warm spare, priority-AND,
+priority-OR, FDEP, SEQ, MUTEX, constant-probability events), and Storm-dft
+(``stormpy.dft``) on trees drawn by ``tests/faulttree_peer.py``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import markovsys as ms
+from markovsys.chain.faulttree import build_tree_chain
+from markovsys.errors import ChainError, SpecError
+from markovsys.solvers.faulttree import analyze_tree, tree_mttf, tree_unreliability
+from markovsys.spec.galileo import to_galileo
+from markovsys.spec.load import spec_from_mapping
+
+from faulttree_peer import random_tree, storm_dft
+
+TIMES = (0.3, 1.0, 2.5)
+REL = 1e-9
+
+
+def tree(events, gates=(), top="top", **extra):
+    data = {"markovsys": 1, "name": "t", "fault_tree": {"top": top, "events": list(events),
+                                                         "gates": list(gates), **extra}}
+    return spec_from_mapping(data)
+
+
+def measures(spec, times=TIMES, prune=True):
+    chain = build_tree_chain(spec.fault_tree, prune=prune)
+    return tree_unreliability(chain, times), tree_mttf(chain)
+
+
+def close(a, b, rel=REL):
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    assert np.all(np.abs(a - b) <= rel * np.abs(b) + 1e-300), (a, b)
+
+
+def ev(name, rate=None, **kw):
+    return {"name": name, **({"rate": rate} if rate is not None else {}), **kw}
+
+
+t = np.array(TIMES)
+
+
+class TestClosedForms:
+    def test_series(self):
+        rates = [0.3, 0.7, 1.1]
+        u, mttf = measures(tree([ev(f"e{i}", r) for i, r in enumerate(rates)],
+                                [{"name": "top", "type": "or", "inputs": ["e0", "e1", "e2"]}]))
+        close(u, 1 - np.exp(-sum(rates) * t))
+        close(mttf, 1 / sum(rates))
+
+    def test_parallel(self):
+        a, b = 0.4, 1.3
+        u, mttf = measures(tree([ev("a", a), ev("b", b)],
+                                [{"name": "top", "type": "and", "inputs": ["a", "b"]}]))
+        close(u, (1 - np.exp(-a * t)) * (1 - np.exp(-b * t)))
+        close(mttf, 1 / a + 1 / b - 1 / (a + b))
+
+    @pytest.mark.parametrize("k", [1, 2, 3, 4])
+    def test_k_of_n(self, k):
+        n, lam = 4, 0.6
+        u, mttf = measures(tree([ev(f"e{i}", lam) for i in range(n)],
+                                [{"name": "top", "type": "vot", "k": k,
+                                  "inputs": [f"e{i}" for i in range(n)]}]))
+        q = 1 - np.exp(-lam * t)
+        close(u, sum(math.comb(n, j) * q**j * (1 - q)**(n - j) for j in range(k, n + 1)))
+        close(mttf, sum(1 / ((n - i) * lam) for i in range(k)))
+
+    def test_cold_spare(self):
+        a, b = 0.5, 1.5
+        u, mttf = measures(tree([ev("p", a), ev("s", b, dormancy=0.0)],
+                                [{"name": "top", "type": "spare", "inputs": ["p", "s"]}]))
+        close(u, 1 - (b * np.exp(-a * t) - a * np.exp(-b * t)) / (b - a))
+        close(mttf, 1 / a + 1 / b)
+
+    @pytest.mark.parametrize("alpha", [0.25, 0.6, 1.0])
+    def test_warm_spare(self, alpha):
+        l1, l2 = 1.0, 2.0
+        u, mttf = measures(tree([ev("p", l1), ev("s", l2, dormancy=alpha)],
+                                [{"name": "top", "type": "spare", "inputs": ["p", "s"]}]))
+        s = l1 + alpha * l2
+        survive = (np.exp(-s * t) + l1 / (s - l2) * (np.exp(-l2 * t) - np.exp(-s * t))
+                   + alpha * l2 / (s - l1) * (np.exp(-l1 * t) - np.exp(-s * t)))
+        close(u, 1 - survive)
+        close(mttf, 1 / s + l1 / s / l2 + alpha * l2 / s / l1)
+
+    def test_pand_of_two_exponentials(self):
+        a, b = 1.0, 2.0
+        u, mttf = measures(tree([ev("a", a), ev("b", b)],
+                                [{"name": "top", "type": "pand", "inputs": ["a", "b"]}]))
+        close(u, a / (a + b) * (1 - np.exp(-(a + b) * t)) - np.exp(-b * t) * (1 - np.exp(-a * t)))
+        assert mttf == math.inf  # b first: fail-safe, the top never fails
+
+    def test_por_of_two_exponentials(self):
+        a, b = 0.7, 1.9
+        u, _ = measures(tree([ev("a", a), ev("b", b)],
+                             [{"name": "top", "type": "por", "inputs": ["a", "b"]}]))
+        close(u, a / (a + b) * (1 - np.exp(-(a + b) * t)))
+
+    def test_fdep_adds_the_trigger_rate_to_the_dependent(self):
+        la, lt, ld = 0.8, 0.3, 0.5
+        u, _ = measures(tree([ev("a", la), ev("trig", lt), ev("d", ld)],
+                             [{"name": "top", "type": "and", "inputs": ["a", "d"]},
+                              {"name": "f", "type": "fdep", "inputs": ["trig", "d"]}]))
+        close(u, (1 - np.exp(-la * t)) * (1 - np.exp(-(lt + ld) * t)))
+
+    def test_seq_makes_a_hypoexponential(self):
+        a, b = 0.5, 1.5
+        u, mttf = measures(tree([ev("a", a), ev("b", b)],
+                                [{"name": "top", "type": "and", "inputs": ["a", "b"]},
+                                 {"name": "s", "type": "seq", "inputs": ["a", "b"]}]))
+        close(u, 1 - (b * np.exp(-a * t) - a * np.exp(-b * t)) / (b - a))
+        close(mttf, 1 / a + 1 / b)
+
+    def test_mutex(self):
+        a, b = 0.5, 1.5
+        both = tree([ev("a", a), ev("b", b)], [{"name": "top", "type": "and", "inputs": ["a", "b"]},
+                                               {"name": "m", "type": "mutex", "inputs": ["a", "b"]}])
+        u, mttf = measures(both)
+        close(u, np.zeros(3))
+        assert mttf == math.inf
+        either = tree([ev("a", a), ev("b", b)], [{"name": "top", "type": "or", "inputs": ["a", "b"]},
+                                                 {"name": "m", "type": "mutex", "inputs": ["a", "b"]}])
+        close(measures(either)[0], 1 - np.exp(-(a + b) * t))
+
+    def test_prob_event(self):
+        p, lam = 0.2, 0.9
+        u, mttf = measures(tree([ev("a", prob=p), ev("b", lam)],
+                                [{"name": "top", "type": "and", "inputs": ["a", "b"]}]))
+        close(u, p * (1 - np.exp(-lam * t)))
+        assert mttf == math.inf
+        u, mttf = measures(tree([ev("a", prob=p), ev("b", lam)],
+                                [{"name": "top", "type": "or", "inputs": ["a", "b"]}]))
+        close(u, p + (1 - p) * (1 - np.exp(-lam * t)))
+        close(mttf, (1 - p) / lam)
+
+    def test_classes_worst_first(self):
+        a, b = 0.4, 1.3
+        spec = tree([ev("a", a), ev("b", b)],
+                    [{"name": "top", "type": "and", "inputs": ["a", "b"]},
+                     {"name": "deg", "type": "or", "inputs": ["a", "b"]}],
+                    classes=[{"name": "system_loss", "gate": "top"},
+                             {"name": "degraded", "gate": "deg"}])
+        r = analyze_tree(build_tree_chain(spec.fault_tree), TIMES)
+        fa, fb = 1 - np.exp(-a * t), 1 - np.exp(-b * t)
+        close(r.class_probabilities["system_loss"], fa * fb)
+        close(r.class_probabilities["degraded"], fa + fb - 2 * fa * fb)
+        close(r.class_probabilities["operational"], (1 - fa) * (1 - fb))
+
+
+FAMILIES = {
+    "static": dict(kinds=("and", "or", "vot")),
+    "pand-por": dict(kinds=("and", "or", "pand", "por")),
+    "spare": dict(kinds=("and", "or", "spare"), dormancy=True, n_events=8),
+    "fdep": dict(kinds=("and", "or", "pand", "fdep")),
+    "seq-mutex": dict(kinds=("and", "or", "vot", "seq", "mutex")),
+    "prob": dict(kinds=("and", "or", "vot", "pand"), prob_events=2),
+    "all": dict(kinds=("and", "or", "vot", "pand", "por", "spare", "fdep", "seq", "mutex"),
+                dormancy=True, n_events=8, prob_events=1),
+}
+
+
+@pytest.mark.parametrize("family", sorted(FAMILIES))
+@pytest.mark.parametrize("seed", range(6))
+def test_storm_dft_agrees(family, seed):
+    """Unreliability at three times and MTTF against Storm-dft (min and max over its
+    schedulers, so a nondeterminism we missed shows), relative difference <= 1e-9."""
+    spec = spec_from_mapping(random_tree(seed, **FAMILIES[family]))
+    try:
+        chain = build_tree_chain(spec.fault_tree)
+    except ChainError:
+        pytest.skip("refused as order-dependent (tested in TestRefusals)")
+    ours = analyze_tree(chain, TIMES)
+    pairs, mttf = storm_dft(to_galileo(spec), TIMES)
+    for u, (lo, hi) in zip(ours.unreliability, pairs):
+        close([u, u], [lo, hi])
+    if math.isinf(ours.mttf):
+        assert mttf == (math.inf, math.inf)
+    else:
+        close([ours.mttf] * 2, list(mttf))
+
+
+@pytest.mark.parametrize("family", sorted(FAMILIES))
+@pytest.mark.parametrize("seed", range(3))
+def test_pruning_is_exact(family, seed):
+    spec = spec_from_mapping(random_tree(seed, **FAMILIES[family]))
+    try:
+        full = build_tree_chain(spec.fault_tree, prune=False)
+    except ChainError:
+        pytest.skip("refused as order-dependent")
+    pruned = build_tree_chain(spec.fault_tree)
+    assert pruned.n_states <= full.n_states
+    a, b = analyze_tree(full, TIMES), analyze_tree(pruned, TIMES)
+    close(b.unreliability, a.unreliability, 1e-12)
+    assert (math.isinf(a.mttf) and math.isinf(b.mttf)) or abs(a.mttf - b.mttf) <= 1e-12 * a.mttf
+
+
+def test_pruning_drops_dont_care_events():
+    """Once the OR below an AND has failed, its other inputs cannot change anything."""
+    spec = tree([ev(x, 1.0) for x in "abcd"],
+                [{"name": "top", "type": "and", "inputs": ["g", "d"]},
+                 {"name": "g", "type": "or", "inputs": ["a", "b", "c"]}])
+    # nominal, a, b, c, d, failed; without pruning every subset of a, b, c, with d or not
+    assert build_tree_chain(spec.fault_tree).n_states == 6
+    assert build_tree_chain(spec.fault_tree, prune=False).n_states == 10
+    close(measures(spec)[0], measures(spec, prune=False)[0], 1e-13)
+
+
+class TestSpares:
+    def test_shared_spare_goes_to_the_first_gate_that_needs_it(self):
+        spec = tree([ev("p1", 1.0), ev("p2", 1.0), ev("s", 1.0, dormancy=0.0)],
+                    [{"name": "top", "type": "and", "inputs": ["a", "b"]},
+                     {"name": "a", "type": "spare", "inputs": ["p1", "s"]},
+                     {"name": "b", "type": "spare", "inputs": ["p2", "s"]}])
+        labels = build_tree_chain(spec.fault_tree).labels
+        assert "p1 [a=s]" in labels and "p2 [b=s]" in labels
+        # both primaries failed: the gate whose primary failed first keeps the spare
+        assert "p1+p2 [a=s, b:failed]" in labels and "p1+p2 [b=s, a:failed]" in labels
+        u, _ = measures(spec)
+        pairs, _ = storm_dft(to_galileo(spec), TIMES)
+        close(u, [lo for lo, _ in pairs])
+
+    def test_a_nested_spare_gate_activates_only_its_primary(self):
+        # the spare gate 'inner' is a cold spare of 'outer': while dormant nothing in it
+        # fails (dormancy 0); once claimed, its own spare stays dormant
+        spec = tree([ev("p", 1.0), ev("q", 0.5, dormancy=0.0), ev("r", 2.0, dormancy=0.0)],
+                    [{"name": "top", "type": "spare", "inputs": ["p", "inner"]},
+                     {"name": "inner", "type": "spare", "inputs": ["q", "r"]}])
+        u, mttf = measures(spec)
+        close(mttf, 1 / 1.0 + 1 / 0.5 + 1 / 2.0)  # three cold stages in turn
+        pairs, _ = storm_dft(to_galileo(spec), TIMES)
+        close(u, [lo for lo, _ in pairs])
+
+
+class TestRefusals:
+    def test_fdep_dependents_whose_order_matters_are_refused(self):
+        spec = tree([ev("trig", 1.0), ev("a", 1.0), ev("b", 1.0)],
+                    [{"name": "top", "type": "pand", "inputs": ["a", "b"]},
+                     {"name": "f", "type": "fdep", "inputs": ["trig", "a", "b"]}])
+        with pytest.raises(ChainError, match=r"the events a, b fail at the same instant"):
+            build_tree_chain(spec.fault_tree)
+        # the order is real: Storm-dft's bounds differ
+        pairs, _ = storm_dft(to_galileo(spec), TIMES)
+        assert all(hi - lo > 0.01 for lo, hi in pairs)
+
+    def test_fdep_dependents_whose_order_does_not_matter_are_accepted(self):
+        lt, la, lb = 1.0, 0.5, 0.7
+        spec = tree([ev("trig", lt), ev("a", la), ev("b", lb)],
+                    [{"name": "top", "type": "and", "inputs": ["a", "b"]},
+                     {"name": "f", "type": "fdep", "inputs": ["trig", "a", "b"]}])
+        u, _ = measures(spec)
+        # a and b fail at min(own, trigger): P = P(trig) + P(not trig) P(a) P(b)
+        pt = 1 - np.exp(-lt * t)
+        close(u, pt + (1 - pt) * (1 - np.exp(-la * t)) * (1 - np.exp(-lb * t)))
+
+    def test_an_exclusive_pand_differs_from_storm_dft(self):
+        """Ours is strict (inputs failing at the same instant make it fail-safe); Storm
+        2.0's pand-excl computes this tree as pand-incl does. Documented in
+        docs/fault-trees.md."""
+        events = [ev("e", 1.0), ev("x", 1.0)]
+        gates = [{"name": "g", "type": "or", "inputs": ["e", "x"]}]
+        excl = tree(events, [{"name": "top", "type": "pand", "inputs": ["g", "e"],
+                              "inclusive": False}, *gates])
+        incl = tree(events, [{"name": "top", "type": "pand", "inputs": ["g", "e"]}, *gates])
+        storm_excl, _ = storm_dft(to_galileo(excl), [1.0])
+        storm_incl, _ = storm_dft(to_galileo(incl), [1.0])
+        assert "pand-excl" in to_galileo(excl)
+        close(storm_excl[0], storm_incl[0])
+        close(measures(incl, [1.0])[0], [storm_incl[0][0]])
+        # strict: g must fail before e, i.e. x first, then e: P = int x then e
+        close(measures(excl, [1.0])[0], [0.5 * (1 - math.exp(-1.0)) ** 2])
+
+    def test_max_states(self):
+        spec = tree([ev(f"e{i}", 1.0) for i in range(6)],
+                    [{"name": "top", "type": "and", "inputs": [f"e{i}" for i in range(6)]}])
+        with pytest.raises(ChainError, match="max_states = 10"):
+            build_tree_chain(spec.fault_tree, max_states=10)
+
+
+def _error(text):
+    with pytest.raises(SpecError) as info:
+        ms.loads_spec(text, source="t.yaml")
+    return str(info.value)
+
+
+HEAD = "markovsys: 1\nname: t\nfault_tree:\n  top: top\n"
+
+
+class TestSpecErrors:
+    def test_undefined_input_with_suggestion(self):
+        msg = _error(HEAD + "  events: [{name: pump, rate: 1}]\n"
+                            "  gates: [{name: top, type: or, inputs: [pmup]}]\n")
+        assert msg.startswith("t.yaml:6:") and "fault_tree.gates[0].inputs[0]" in msg
+        assert "did you mean pump?" in msg
+
+    def test_duplicate_name(self):
+        msg = _error(HEAD + "  events: [{name: a, rate: 1}]\n"
+                            "  gates: [{name: a, type: or, inputs: [a]}]\n")
+        assert "fault_tree.gates[0].name" in msg and "duplicate name 'a'" in msg
+
+    def test_cycle(self):
+        msg = _error(HEAD + "  events: [{name: a, rate: 1}]\n  gates:\n"
+                            "    - {name: top, type: or, inputs: [g]}\n"
+                            "    - {name: g, type: and, inputs: [a, top]}\n")
+        assert "cycle" in msg and "top -> g -> top" in msg
+
+    def test_vot_k_out_of_range(self):
+        msg = _error(HEAD + "  events: [{name: a, rate: 1}, {name: b, rate: 1}]\n"
+                            "  gates: [{name: top, type: vot, k: 3, inputs: [a, b]}]\n")
+        assert "fault_tree.gates[0].k" in msg and "between 1 and" in msg
+
+    def test_fdep_is_not_an_input(self):
+        msg = _error(HEAD + "  events: [{name: a, rate: 1}, {name: b, rate: 1}]\n  gates:\n"
+                            "    - {name: top, type: or, inputs: [f]}\n"
+                            "    - {name: f, type: fdep, inputs: [a, b]}\n")
+        assert "fault_tree.gates[0].inputs[0]" in msg and "cannot be an input" in msg
+
+    def test_rate_and_prob(self):
+        msg = _error(HEAD + "  events: [{name: top, rate: 1, prob: 0.1}]\n")
+        assert "fault_tree.events[0]" in msg and "exactly one of 'rate'" in msg
+
+    def test_a_spare_is_not_a_primary(self):
+        msg = _error(HEAD + "  events: [{name: a, rate: 1}, {name: s, rate: 1}]\n  gates:\n"
+                            "    - {name: top, type: and, inputs: [g, h]}\n"
+                            "    - {name: g, type: spare, inputs: [a, s]}\n"
+                            "    - {name: h, type: spare, inputs: [s, a]}\n")
+        assert "'a' is a spare of the spare gate 'h'" in msg and "as its primary" in msg
+
+    def test_first_class_is_the_top(self):
+        msg = _error(HEAD + "  events: [{name: a, rate: 1}, {name: b, rate: 1}]\n"
+                            "  gates: [{name: top, type: and, inputs: [a, b]}]\n"
+                            "  classes: [{name: loss, gate: a}]\n")
+        assert "fault_tree.classes[0].gate" in msg
+
+    def test_components_beside_a_tree(self):
+        msg = _error(HEAD + "  events: [{name: top, rate: 1}]\n"
+                            "components: [{name: p, modes: [{name: failed, rate: 1}]}]\n")
+        assert msg.startswith("t.yaml:6:") and "not supported yet" in msg
+
+    def test_unknown_gate_type_from_the_schema(self):
+        msg = _error(HEAD + "  events: [{name: a, rate: 1}]\n"
+                            "  gates: [{name: top, type: xor, inputs: [a]}]\n")
+        assert "fault_tree.gates[0].type" in msg
+
+    def test_other_commands_refuse_a_tree(self):
+        spec = ms.loads_spec(HEAD + "  events: [{name: top, rate: 1}]\n")
+        with pytest.raises(SpecError, match="does not support fault trees yet"):
+            ms.build_chain(spec)
