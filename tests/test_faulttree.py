@@ -241,6 +241,19 @@ class TestSpares:
         close(u, [lo for lo, _ in pairs])
 
 
+    def test_a_claim_outside_the_top_tree_still_counts(self):
+        # x is a cold spare of 'side' (no parent: not below the top) and the trigger of
+        # an fdep on d: once p fails, 'side' claims x, x wakes up and can take d down
+        spec = tree([ev("p", 1.0), ev("x", 2.0, dormancy=0.0), ev("d", 0.3), ev("e", 0.5)],
+                    [{"name": "top", "type": "and", "inputs": ["d", "e"]},
+                     {"name": "side", "type": "spare", "inputs": ["p", "x"]},
+                     {"name": "f", "type": "fdep", "inputs": ["x", "d"]}])
+        u, _ = measures(spec)
+        close(u, measures(spec, prune=False)[0], 1e-12)
+        pairs, _ = storm_dft(to_galileo(spec), TIMES)
+        close(u, [lo for lo, _ in pairs])
+
+
 class TestRefusals:
     def test_fdep_dependents_whose_order_matters_are_refused(self):
         spec = tree([ev("trig", 1.0), ev("a", 1.0), ev("b", 1.0)],

@@ -290,9 +290,9 @@ class _Tree:
             kind = self.kind.get(x)
             if kind is not None and not safe >> x & 1:
                 todo.extend(self.kids[x])
-            todo.extend(s for s in self.claimers.get(x, ()))
-            if kind == "spare":  # a spare shared with another gate: its claims matter too
-                todo.extend(s for c in self.kids[x] for s in self.claimers.get(c, ()))
+            # the spare gates whose claims change its activation (and, for an input of a
+            # spare gate, the other gates that may claim it first)
+            todo.extend(self.claimers.get(x, ()))
             for trig, deps in self.fdeps:
                 if x in deps:
                     todo.append(trig)
