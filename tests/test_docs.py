@@ -190,7 +190,11 @@ def check_yaml(block: Block) -> None:
         assert block.text.strip() == starter_spec("demo", "table").splitlines()[0], block
         return
     assert isinstance(data, dict), block
-    if "markovsys" in data:
+    if "markovsys" in data and "fault_tree" in data:  # docs/fault-trees.md
+        from markovsys.chain.faulttree import build_tree_chain
+
+        build_tree_chain(ms.loads_spec(block.text, source=block.page).fault_tree)
+    elif "markovsys" in data:
         ms.build_chain(ms.loads_spec(block.text, source=block.page))
     elif set(data) == {"modes"}:
         for k, mode in enumerate(data["modes"]):

@@ -150,7 +150,7 @@ def tree_mttf(chain: TreeChain) -> float:
 def analyze_tree(chain: TreeChain, times: Sequence[float]) -> TreeResult:
     """Unreliability and class probabilities at ``times``, and the MTTF."""
     t = _times(times)
-    p = tree_transient(chain, t)
+    p = tree_transient(chain, times)
     names = [c.name for c in chain.tree.classes] + [OPERATIONAL]
     probs = {}
     for name in names:
