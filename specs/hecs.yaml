@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../markovsys/spec/schema/spec-v1.json
 # A HECS-like computer system as a fault tree (docs/fault-trees.md), after the
 # Hypothetical Example Computer System described in the NASA Fault Tree Handbook with
 # Aerospace Applications (Stamatelatos et al., 2002): two processors sharing one cold
