@@ -15,7 +15,8 @@ import tempfile
 
 
 def random_tree(seed: int, kinds=("and", "or", "vot"), n_events: int = 6,
-                prob_events: int = 0, dormancy: bool = False, exclusive: bool = False) -> dict:
+                prob_events: int = 0, dormancy: bool = False, exclusive: bool = False,
+                fdep_dependents: int = 1) -> dict:
     """A random fault tree over ``n_events`` basic events (spec data, ``fault_tree`` only).
 
     Gates are built bottom-up: each takes 2-3 elements of the pool of elements not used
@@ -23,7 +24,7 @@ def random_tree(seed: int, kinds=("and", "or", "vot"), n_events: int = 6,
     event as primary and fresh basic events as spares (a spare is shared by two spare
     gates now and then); ``fdep``, ``seq`` and ``mutex`` constrain events of the tree.
     The top is an ``or`` or ``and`` of what is left. With ``exclusive``, half the
-    ``pand`` and ``por`` gates are exclusive.
+    ``pand`` and ``por`` gates are exclusive; an ``fdep`` has ``fdep_dependents``.
     """
     rng = random.Random(seed)
     events = []
@@ -83,9 +84,9 @@ def random_tree(seed: int, kinds=("and", "or", "vot"), n_events: int = 6,
     gates.append(top)
     free = [x for x in rate_events if x not in spare_kids]
     for kind in kinds:
-        if kind == "fdep" and len(free) >= 2:
-            trig, dep = rng.sample(free, 2)
-            gates.append({"name": f"f_{trig}", "type": "fdep", "inputs": [trig, dep]})
+        if kind == "fdep" and len(free) > fdep_dependents:
+            trig, *deps = rng.sample(free, 1 + fdep_dependents)
+            gates.append({"name": f"f_{trig}", "type": "fdep", "inputs": [trig, *deps]})
         if kind in ("seq", "mutex") and len(free) >= 2:
             a, b = rng.sample(free, 2)
             gates.append({"name": f"{kind}_{a}", "type": kind, "inputs": [a, b]})

@@ -162,6 +162,8 @@ FAMILIES = {
     "pand-por": dict(kinds=("and", "or", "pand", "por")),
     "spare": dict(kinds=("and", "or", "spare"), dormancy=True, n_events=8),
     "fdep": dict(kinds=("and", "or", "pand", "fdep")),
+    "fdep-multi": dict(kinds=("and", "or", "vot", "spare", "fdep"), fdep_dependents=2,
+                       n_events=7),
     "seq-mutex": dict(kinds=("and", "or", "vot", "seq", "mutex")),
     "prob": dict(kinds=("and", "or", "vot", "pand"), prob_events=2),
     "all": dict(kinds=("and", "or", "vot", "pand", "por", "spare", "fdep", "seq", "mutex"),

@@ -137,6 +137,29 @@ class _Tree:
                 parents.setdefault(c, []).append(gi)
         self.roots = [i for i in range(len(names)) if i not in parents]
         self.claimers = self._claimers(structural)
+        rank = {g: r for r, g in enumerate(self.order)}
+        self.above = [self._above(b, parents, rank) for b in range(self.ne)]
+        self.sensitive = [self._sensitive(b) for b in range(self.ne)]
+
+    def _above(self, b: int, parents: dict[int, list[int]], rank: dict[int, int]) -> list[int]:
+        """The structural gates above ``b``, bottom-up (the only ones its failure updates)."""
+        seen: set[int] = set()
+        todo = list(parents.get(b, ()))
+        while todo:
+            g = todo.pop()
+            if g not in seen:
+                seen.add(g)
+                todo.extend(parents.get(g, ()))
+        return sorted(seen, key=rank.__getitem__)
+
+    def _sensitive(self, b: int) -> bool:
+        """Whether the order of ``b``'s failure among others can matter: a ``pand``, ``por``
+        or ``spare`` gate above it, a ``seq`` or ``mutex`` on it, or an ``fdep`` it (or a
+        gate above it) triggers."""
+        triggers = {trig for trig, _ in self.fdeps}
+        return (any(self.kind[g] in ("pand", "por", "spare") or g in triggers
+                    for g in self.above[b])
+                or b in triggers or any(b in k for k in self.seqs + self.mutexes))
 
     def _claimers(self, structural) -> dict[int, set[int]]:
         """Element -> the spare gates whose claims can change its activation."""
@@ -155,9 +178,13 @@ class _Tree:
         return out
 
     # ------------------------------------------------------------ one step
-    def update(self, failed: int, safe: int, using: list[int], before: int) -> tuple[int, int]:
-        """Gates bottom-up after the events in ``failed & ~before`` failed together."""
-        for gi in self.order:
+    def update(self, failed: int, safe: int, using: list[int], before: int,
+               bes=()) -> tuple[int, int]:
+        """Gates bottom-up after the events ``bes`` (``failed & ~before``) failed together:
+        only the gates above them can change."""
+        gates = self.above[bes[0]] if len(bes) == 1 else [
+            g for g in self.order if any(g in self.above[b] for b in bes)]
+        for gi in gates:
             bit = 1 << gi
             if failed & bit or safe & bit:
                 continue
@@ -218,7 +245,7 @@ class _Tree:
         for b in bes:
             failed |= 1 << b
         use = list(using)
-        failed, safe = self.update(failed, safe, use, before)
+        failed, safe = self.update(failed, safe, use, before, tuple(bes))
         return failed, safe, tuple(use)
 
     def settle(self, state: _State, extra: frozenset[int]) -> _State:
@@ -238,6 +265,14 @@ class _Tree:
             if not pending:
                 memo[key] = s
                 return s
+            # the order of the events that no order-dependent element sees cannot matter:
+            # fail them first, one step each, and try every order of the others only
+            plain = [b for b in pending if not self.sensitive[b]]
+            if plain:
+                for b in plain:
+                    s = self.fail_together(s, (b,))
+                memo[key] = out = go(s, rest - set(plain))
+                return out
             outcomes = {go(self.fail_together(s, (b,)), rest - {b}) for b in pending}
             if len(outcomes) > 1:
                 names = ", ".join(self.names[b] for b in pending)

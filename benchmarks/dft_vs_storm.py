@@ -1,0 +1,123 @@
+"""Benchmark: markovsys' fault-tree analysis against Storm-dft (stormpy.dft), side by side.
+
+For each tree of a growing family, both sides compute the unreliability at the
+times and the MTTF from the same Galileo text (ours from the spec that
+``markovsys.spec.galileo.loads_galileo`` reads from it): markovsys with
+``build_tree_chain`` + ``analyze_tree``, Storm-dft with ``load_dft_galileo_file``,
+``prepare_for_analysis`` and ``analyze_dft`` (its defaults: symmetry reduction
+and don't-care propagation on). Each side's wall time is the best of
+``--repeat`` runs in this process; the ratio is ours over Storm's (issue 31's
+goal: at most 1). The results must agree to 1e-9 (relative), or the row says so.
+
+Families (our own trees, generated here):
+
+* ``spares-n``: n processors, each a spare gate with its primary and two cold
+  spares shared by all (claimed in order), top = ``and`` of the n gates,
+  rates 1e-3 per h; the spares make the order of failures matter.
+* ``memory-n``: n memory modules of which n - 2 must work, behind two interface
+  units (``fdep`` onto halves of the modules), on two buses with one power supply
+  (``fdep``), top = ``or``; rates 1e-4 to 1e-5 per h.
+
+Usage::
+
+    python benchmarks/dft_vs_storm.py                 # both families, default sizes
+    python benchmarks/dft_vs_storm.py spares 2 3 4 5  # one family, these sizes
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+TIMES = (100.0, 1000.0, 10000.0)
+
+
+def spares(n: int) -> str:
+    lines = ['toplevel "top";', '"top" and ' + " ".join(f'"cpu{i}"' for i in range(n)) + ";"]
+    for i in range(n):
+        lines.append(f'"cpu{i}" csp "p{i}" "s0" "s1";')
+    lines += [f'"p{i}" lambda=0.001;' for i in range(n)]
+    lines += ['"s0" lambda=0.001 dorm=0.0;', '"s1" lambda=0.001 dorm=0.0;']
+    return "\n".join(lines) + "\n"
+
+
+def memory(n: int) -> str:
+    mods = [f"m{i}" for i in range(n)]
+    half = n // 2
+    lines = ['toplevel "top";', '"top" or "mem" "buses";',
+             f'"mem" {n - 2 + 1}of{n} ' + " ".join(f'"{m}"' for m in mods) + ";",
+             '"f1" fdep "miu1" ' + " ".join(f'"{m}"' for m in mods[:half]) + ";",
+             '"f2" fdep "miu2" ' + " ".join(f'"{m}"' for m in mods[half:]) + ";",
+             '"buses" and "b1" "b2";', '"fp" fdep "power" "b1" "b2";']
+    lines += [f'"{m}" lambda=6e-05;' for m in mods]
+    lines += ['"miu1" lambda=5e-05;', '"miu2" lambda=5e-05;', '"b1" lambda=1e-05;',
+              '"b2" lambda=1e-05;', '"power" lambda=2e-05;']
+    return "\n".join(lines) + "\n"
+
+
+FAMILIES = {"spares": (spares, [2, 3, 4, 5, 6]), "memory": (memory, [4, 6, 8, 10])}
+
+
+def ours(text: str):
+    from markovsys.chain.faulttree import build_tree_chain
+    from markovsys.solvers.faulttree import analyze_tree
+    from markovsys.spec.galileo import loads_galileo
+
+    chain = build_tree_chain(loads_galileo(text).fault_tree)
+    r = analyze_tree(chain, TIMES)
+    return list(r.unreliability), r.mttf, chain.n_states
+
+
+def storm(text: str):
+    import stormpy
+    import stormpy.dft as dft
+
+    fd, path = tempfile.mkstemp(suffix=".dft")
+    with os.fdopen(fd, "w") as fh:
+        fh.write(text)
+    try:
+        tree = dft.prepare_for_analysis(dft.load_dft_galileo_file(path))
+    finally:
+        os.unlink(path)
+    props = ";".join([f'Pmax=? [F<={t!r} "failed"]' for t in TIMES] + ['Tmin=? [F "failed"]'])
+    values = [float(v) for v in dft.analyze_dft(tree, stormpy.parse_properties(props))]
+    return values[:-1], values[-1]
+
+
+def best(fn, text, repeat):
+    out, seconds = None, float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn(text)
+        seconds = min(seconds, time.perf_counter() - t0)
+    return out, seconds
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("family", nargs="?", choices=sorted(FAMILIES))
+    p.add_argument("sizes", nargs="*", type=int)
+    p.add_argument("--repeat", type=int, default=3)
+    args = p.parse_args(argv)
+    families = [args.family] if args.family else sorted(FAMILIES)
+    print(f"{'tree':>12} {'states':>7} {'ours [s]':>9} {'storm [s]':>9} {'ratio':>7}  agree")
+    for fam in families:
+        make, sizes = FAMILIES[fam]
+        for n in (args.sizes or sizes):
+            text = make(n)
+            (u, mttf, states), t_ours = best(ours, text, args.repeat)
+            (su, smttf), t_storm = best(storm, text, args.repeat)
+            worst = max([abs(a - b) / b for a, b in zip(u, su) if b] + [abs(mttf - smttf) / smttf])
+            print(f"{fam + '-' + str(n):>12} {states:>7} {t_ours:9.3f} {t_storm:9.3f} "
+                  f"{t_ours / t_storm:7.2f}  {'yes' if worst <= 1e-9 else f'NO ({worst:.1e})'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
