@@ -661,12 +661,15 @@ def _tree_add(p) -> None:
     p.add_argument("--no-prune", action="store_true",
                    help="keep the don't-care events (a larger chain, the same results)")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
+    p.add_argument("--states", action="store_true",
+                   help="also list every state: label, class and failed gates")
 
 
 def _tree(args) -> int:
     from .workflows.faulttree import analyze_tree_spec
 
-    result = analyze_tree_spec(_load(args.spec), args.times, prune=not args.no_prune)
+    result = analyze_tree_spec(_load(args.spec), args.times, prune=not args.no_prune,
+                               states=args.states)
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
     else:

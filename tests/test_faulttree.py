@@ -370,3 +370,18 @@ class TestSpecErrors:
         spec = ms.loads_spec(HEAD + "  events: [{name: top, rate: 1}]\n")
         with pytest.raises(SpecError, match="does not support fault trees yet"):
             ms.build_chain(spec)
+
+
+def test_states_name_their_class_and_failed_gates(capsys):
+    from markovsys.workflows.faulttree import analyze_tree_spec
+
+    spec = ms.loads_spec(HEAD + "  classes: [{name: system_loss, gate: top}, "
+                                "{name: degraded, gate: any}]\n"
+                                "  events: [{name: a, rate: 1}, {name: b, rate: 1}]\n"
+                                "  gates:\n"
+                                "    - {name: top, type: and, inputs: [a, b]}\n"
+                                "    - {name: any, type: or, inputs: [a, b]}\n")
+    report = analyze_tree_spec(spec, [1.0], states=True)
+    assert report.states == (("nominal", "operational", ()), ("a", "degraded", ("any",)),
+                             ("b", "degraded", ("any",)), ("top:failed", "system_loss", ("top",)))
+    assert "a  degraded  any" in report.text()

@@ -85,6 +85,9 @@ class TreeChain:
         else :data:`OPERATIONAL`.
     absorbing : int or None
         Index of the failed-top state (``None`` if the top event cannot fail).
+    failed : tuple of tuple of str
+        The failed elements of every state, basic events then gates in tree order
+        (the absorbing state lists the top event only).
     pruned : bool
         Whether don't-care events were left out.
     """
@@ -95,6 +98,7 @@ class TreeChain:
     initial: np.ndarray
     classes: tuple[str, ...]
     absorbing: int | None
+    failed: tuple[tuple[str, ...], ...] = ()
     pruned: bool = True
 
     @property
@@ -487,8 +491,10 @@ def _assemble(m: _Tree, states, absorbing, p0, rows, cols, rates, prune) -> Tree
         initial[i] = p
     labels = tuple(_label(m, s) for s in states)
     classes = tuple(_class_of(m, s) for s in states)
+    failed = tuple(tuple(m.names[x] for x in range(len(m.names)) if s[0] >> x & 1)
+                   for s in states)
     return TreeChain(m.tree, labels, q, initial, classes, absorbing[0] if absorbing else None,
-                     prune)
+                     failed, prune)
 
 
 def _label(m: _Tree, s: _State) -> str:

@@ -46,6 +46,7 @@ class TreeReport:
 
     spec: Spec
     result: TreeResult
+    states: tuple[tuple[str, str, tuple[str, ...]], ...] = ()
 
     def __getattr__(self, name: str) -> Any:
         if name.startswith("_") or name == "result":
@@ -59,7 +60,9 @@ class TreeReport:
                 "n_states": r.n_states, "n_transitions": r.n_transitions,
                 "times": list(r.times), "unreliability": list(r.unreliability),
                 "class_probabilities": {k: list(v) for k, v in r.class_probabilities.items()},
-                "mttf": None if math.isinf(r.mttf) else r.mttf}
+                "mttf": None if math.isinf(r.mttf) else r.mttf,
+                **({"states": [{"label": label, "class": cls, "failed_gates": list(gates)}
+                               for label, cls, gates in self.states]} if self.states else {})}
 
     def text(self) -> str:
         """A plain-text summary."""
@@ -72,11 +75,15 @@ class TreeReport:
         for i, t in enumerate(r.times):
             lines.append(f"{t:g}  {r.unreliability[i]:.10g}  " + "  ".join(
                 f"{r.class_probabilities[k][i]:.10g}" for k in names))
+        if self.states:
+            lines.append("state  class  failed gates")
+            lines += [f"{label}  {cls}  {', '.join(gates) or '-'}"
+                      for label, cls, gates in self.states]
         return "\n".join(lines) + "\n"
 
 
 def analyze_tree_spec(spec: Spec, times: Sequence[float] | None = None, *,
-                      prune: bool = True) -> TreeReport:
+                      prune: bool = True, states: bool = False) -> TreeReport:
     """Unreliability, class probabilities and MTTF of the spec's fault tree.
 
     Parameters
@@ -87,6 +94,8 @@ def analyze_tree_spec(spec: Spec, times: Sequence[float] | None = None, *,
         Report times (default ``mission.times``).
     prune : bool
         Leave out don't-care events (exact).
+    states : bool
+        Also keep every state's label, class and failed gates (``TreeReport.states``).
 
     Raises
     ------
@@ -102,7 +111,12 @@ def analyze_tree_spec(spec: Spec, times: Sequence[float] | None = None, *,
         raise spec.error("mission", "give report times: set mission.times (or --times)")
     chain = build_tree_chain(spec.fault_tree, prune=prune,
                              max_states=spec.state_space.max_states)
-    return TreeReport(spec, analyze_tree(chain, t))
+    listed: tuple[tuple[str, str, tuple[str, ...]], ...] = ()
+    if states:
+        gates = {g.name for g in spec.fault_tree.gates}
+        listed = tuple((label, cls, tuple(x for x in failed if x in gates))
+                       for label, cls, failed in zip(chain.labels, chain.classes, chain.failed))
+    return TreeReport(spec, analyze_tree(chain, t), listed)
 
 
 def import_galileo(path: str | os.PathLike, time_unit: str = "h") -> str:
