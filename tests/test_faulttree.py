@@ -385,3 +385,13 @@ def test_states_name_their_class_and_failed_gates(capsys):
     assert report.states == (("nominal", "operational", ()), ("a", "degraded", ("any",)),
                              ("b", "degraded", ("any",)), ("top:failed", "system_loss", ("top",)))
     assert "a  degraded  any" in report.text()
+
+
+def test_state_space_truncation_is_refused_for_a_tree():
+    from markovsys.workflows.faulttree import analyze_tree_spec
+
+    spec = ms.loads_spec(HEAD + "  events: [{name: top, rate: 1}]\n"
+                                "state_space: {max_events: 2}\n", source="t.yaml")
+    with pytest.raises(SpecError, match=r"^t\.yaml:6:\d+: state_space\.max_events: .*not "
+                                        "supported yet"):
+        analyze_tree_spec(spec, [1.0])

@@ -106,6 +106,11 @@ def analyze_tree_spec(spec: Spec, times: Sequence[float] | None = None, *,
     """
     if spec.fault_tree is None:
         raise spec.error("", "the spec has no 'fault_tree'")
+    if spec.state_space.max_events is not None or spec.state_space.order != "aggregated":
+        key = "max_events" if spec.state_space.max_events is not None else "order"
+        raise spec.error(f"state_space.{key}", "a fault tree's chain is not truncated nor "
+                                               "ordered by state_space (only max_states "
+                                               "applies): not supported yet")
     t = spec.mission.times if times is None else tuple(float(x) for x in times)
     if not t:
         raise spec.error("mission", "give report times: set mission.times (or --times)")
