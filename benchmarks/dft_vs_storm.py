@@ -76,7 +76,7 @@ def ours(text: str):
 
 def storm(text: str):
     import stormpy
-    import stormpy.dft as dft
+    from stormpy import dft
 
     fd, path = tempfile.mkstemp(suffix=".dft")
     with os.fdopen(fd, "w") as fh:

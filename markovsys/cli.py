@@ -259,23 +259,24 @@ def _solve_add(p):
 
 
 # ---------------------------------------------------------------- export
+def _write(text: str, output) -> None:
+    """``text`` to the file ``output``, or to standard output for none or ``-``."""
+    if not output or output == "-":
+        sys.stdout.write(text)
+        return
+    try:
+        with open(output, "w", encoding="utf-8") as fh:
+            fh.write(text)
+    except OSError as exc:
+        raise MarkovsysError(f"cannot write {output}: {exc.strerror or exc}") from None
+
+
 def _export(args):
     from .reports.export import export
+    from .spec.galileo import to_galileo
 
-    if args.to == "galileo":
-        from .spec.galileo import to_galileo
-
-        text = to_galileo(_load(args.spec))
-    else:
-        text = export(_chain(args), args.to)
-    if args.output and args.output != "-":
-        try:
-            with open(args.output, "w", encoding="utf-8") as fh:
-                fh.write(text)
-        except OSError as exc:
-            raise MarkovsysError(f"cannot write {args.output}: {exc.strerror or exc}") from None
-    else:
-        sys.stdout.write(text)
+    _write(to_galileo(_load(args.spec)) if args.to == "galileo" else export(_chain(args), args.to),
+           args.output)
     return EXIT_OK
 
 
@@ -658,8 +659,7 @@ def _tree_add(p) -> None:
     _spec_arg(p)
     p.add_argument("--times", type=float, nargs="+", metavar="T",
                    help="report times (default: mission.times)")
-    p.add_argument("--no-prune", action="store_true",
-                   help="keep the don't-care events (a larger chain, the same results)")
+    p.add_argument("--no-prune", action="store_true", help="keep the don't-care events")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.add_argument("--states", action="store_true",
                    help="also list every state: label, class and failed gates")
@@ -668,12 +668,10 @@ def _tree_add(p) -> None:
 def _tree(args) -> int:
     from .workflows.faulttree import analyze_tree_spec
 
-    result = analyze_tree_spec(_load(args.spec), args.times, prune=not args.no_prune,
+    report = analyze_tree_spec(_load(args.spec), args.times, prune=not args.no_prune,
                                states=args.states)
-    if args.json:
-        print(json.dumps(result.to_dict(), indent=2))
-    else:
-        sys.stdout.write(result.text())
+    sys.stdout.write(json.dumps(report.to_dict(), indent=2) + "\n" if args.json
+                     else report.text())
     return EXIT_OK
 
 
@@ -686,15 +684,7 @@ def _import_add(p) -> None:
 def _import(args) -> int:
     from .workflows.faulttree import import_galileo
 
-    text = import_galileo(args.tree, time_unit=args.time_unit)
-    if args.output and args.output != "-":
-        try:
-            with open(args.output, "w", encoding="utf-8") as fh:
-                fh.write(text)
-        except OSError as exc:
-            raise MarkovsysError(f"cannot write {args.output}: {exc.strerror or exc}") from None
-    else:
-        sys.stdout.write(text)
+    _write(import_galileo(args.tree, time_unit=args.time_unit), args.output)
     return EXIT_OK
 
 
@@ -734,8 +724,7 @@ COMMANDS: dict[str, tuple[str, Callable, Callable]] = {
                 _explain_add, _explain),
     "solve": ("state probabilities at the mission times", _solve_add, _solve),
     "export": ("write the chain as PRISM, Storm DRN, GraphML or dot", _export_add, _export),
-    "tree": ("a fault tree's unreliability, class probabilities and MTTF", _tree_add,
-             _tree),
+    "tree": ("a fault tree's unreliability, class probabilities, MTTF", _tree_add, _tree),
     "import": ("read a Galileo fault tree (.dft) into a spec", _import_add, _import),
     "run": ("evaluate every state with the behavioural model, classify, report", _run_add,
             _run),

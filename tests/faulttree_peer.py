@@ -97,7 +97,7 @@ def random_tree(seed: int, kinds=("and", "or", "vot"), n_events: int = 6,
 def storm_dft(galileo: str, times) -> tuple[list[tuple[float, float]], tuple[float, float]]:
     """Storm-dft on a Galileo text: ([(Pmin, Pmax) at each time], (MTTF min, MTTF max))."""
     import stormpy
-    import stormpy.dft as dft
+    from stormpy import dft
 
     fd, path = tempfile.mkstemp(suffix=".dft")
     try:

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 import pytest
+from faulttree_peer import random_tree, storm_dft
 
 import markovsys as ms
 from markovsys.chain.faulttree import build_tree_chain
@@ -20,8 +21,6 @@ from markovsys.errors import ChainError, SpecError
 from markovsys.solvers.faulttree import analyze_tree, tree_mttf, tree_unreliability
 from markovsys.spec.galileo import to_galileo
 from markovsys.spec.load import spec_from_mapping
-
-from faulttree_peer import random_tree, storm_dft
 
 TIMES = (0.3, 1.0, 2.5)
 REL = 1e-9
@@ -158,16 +157,16 @@ class TestClosedForms:
 
 
 FAMILIES = {
-    "static": dict(kinds=("and", "or", "vot")),
-    "pand-por": dict(kinds=("and", "or", "pand", "por")),
-    "spare": dict(kinds=("and", "or", "spare"), dormancy=True, n_events=8),
-    "fdep": dict(kinds=("and", "or", "pand", "fdep")),
-    "fdep-multi": dict(kinds=("and", "or", "vot", "spare", "fdep"), fdep_dependents=2,
-                       n_events=7),
-    "seq-mutex": dict(kinds=("and", "or", "vot", "seq", "mutex")),
-    "prob": dict(kinds=("and", "or", "vot", "pand"), prob_events=2),
-    "all": dict(kinds=("and", "or", "vot", "pand", "por", "spare", "fdep", "seq", "mutex"),
-                dormancy=True, n_events=8, prob_events=1),
+    "static": {"kinds": ("and", "or", "vot")},
+    "pand-por": {"kinds": ("and", "or", "pand", "por")},
+    "spare": {"kinds": ("and", "or", "spare"), "dormancy": True, "n_events": 8},
+    "fdep": {"kinds": ("and", "or", "pand", "fdep")},
+    "fdep-multi": {"kinds": ("and", "or", "vot", "spare", "fdep"), "fdep_dependents": 2,
+                       "n_events": 7},
+    "seq-mutex": {"kinds": ("and", "or", "vot", "seq", "mutex")},
+    "prob": {"kinds": ("and", "or", "vot", "pand"), "prob_events": 2},
+    "all": {"kinds": ("and", "or", "vot", "pand", "por", "spare", "fdep", "seq", "mutex"),
+                "dormancy": True, "n_events": 8, "prob_events": 1},
 }
 
 

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from faulttree_peer import random_tree, storm_dft
 
 import markovsys as ms
 from markovsys.chain.faulttree import build_tree_chain
@@ -18,8 +19,6 @@ from markovsys.errors import SpecError
 from markovsys.solvers.faulttree import analyze_tree
 from markovsys.spec.galileo import galileo_mapping, loads_galileo, to_galileo
 from markovsys.spec.load import spec_from_mapping
-
-from faulttree_peer import random_tree, storm_dft
 
 ROOT = Path(__file__).resolve().parent.parent
 KINDS = ("and", "or", "vot", "pand", "por", "spare", "fdep", "seq", "mutex")

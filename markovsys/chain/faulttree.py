@@ -52,7 +52,7 @@ import scipy.sparse as sp
 from ..errors import ChainError
 from ..spec.faulttree import FaultTree
 
-__all__ = ["TreeChain", "build_tree_chain", "OPERATIONAL", "MAX_PROB_EVENTS"]
+__all__ = ["MAX_PROB_EVENTS", "OPERATIONAL", "TreeChain", "build_tree_chain"]
 
 #: Class of the states in which no class gate has failed.
 OPERATIONAL = "operational"
@@ -303,7 +303,7 @@ class _Tree:
     # ------------------------------------------------------------ rates and relevance
     def active(self, state: _State) -> int:
         """Bitmask of the active elements (see the module docstring)."""
-        failed, _, using = state
+        using = state[2]
         act, todo = 0, list(self.roots)
         while todo:
             x = todo.pop()

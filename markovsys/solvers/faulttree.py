@@ -21,20 +21,26 @@ References
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Mapping, Sequence
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as spla
+from scipy.sparse import csgraph
 
 from ..chain.faulttree import OPERATIONAL, TreeChain
 from ..errors import SolverError
 from .numeric import expm_generator
 
-__all__ = ["TreeResult", "tree_transient", "tree_unreliability", "tree_mttf", "analyze_tree",
-           "DENSE_MAX_STATES"]
+__all__ = [
+    "DENSE_MAX_STATES",
+    "TreeResult",
+    "analyze_tree",
+    "tree_mttf",
+    "tree_transient",
+    "tree_unreliability",
+]
 
 #: Chains up to this many states are solved with the dense kernel.
 DENSE_MAX_STATES = 200

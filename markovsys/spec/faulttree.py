@@ -43,13 +43,22 @@ References
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping, NoReturn
+from typing import Any, NoReturn
 
 from ..suggest import did_you_mean
 
-__all__ = ["BasicEvent", "Gate", "TreeClass", "FaultTree", "GATE_TYPES", "ORDERED_GATES",
-           "DEFAULT_TOP_CLASS", "fault_tree_from_mapping"]
+__all__ = [
+    "DEFAULT_TOP_CLASS",
+    "GATE_TYPES",
+    "ORDERED_GATES",
+    "BasicEvent",
+    "FaultTree",
+    "Gate",
+    "TreeClass",
+    "fault_tree_from_mapping",
+]
 
 #: Every gate type of the ``fault_tree`` section.
 GATE_TYPES = ("and", "or", "vot", "pand", "por", "spare", "fdep", "seq", "mutex")

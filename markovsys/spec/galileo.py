@@ -57,7 +57,7 @@ from .faulttree import DEFAULT_TOP_CLASS
 from .load import Spec, spec_from_mapping
 from .source import read_text
 
-__all__ = ["loads_galileo", "load_galileo", "galileo_mapping", "to_galileo", "spec_yaml"]
+__all__ = ["galileo_mapping", "load_galileo", "loads_galileo", "spec_yaml", "to_galileo"]
 
 _TOKEN = re.compile(r'"((?:[^"\\]|\\.)*)"|([^\s";]+)|(;)')
 _VOT = re.compile(r"^(?:(\d+)of(\d+)|vot(\d+))$")

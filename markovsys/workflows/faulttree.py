@@ -28,8 +28,9 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 from ..chain.faulttree import build_tree_chain
 from ..solvers.faulttree import TreeResult, analyze_tree
