@@ -172,3 +172,32 @@ class TestShippedExample:
         u = np.array(ours.unreliability)
         assert np.all(np.abs(u - lo) <= 1e-9 * lo) and np.all(np.abs(u - hi) <= 1e-9 * hi)
         assert math.isfinite(ours.mttf) and abs(ours.mttf - mttf[0]) <= 1e-9 * mttf[0]
+
+
+@pytest.mark.parametrize("which", ["hecs.dft", "hecs.yaml"])
+def test_mutated_input_gives_a_clear_error_never_a_traceback(which):
+    """300 seeded mutations of the shipped tree (deletions, stray tokens): each one loads
+    and builds, or raises a MarkovsysError."""
+    import random
+
+    from markovsys.errors import MarkovsysError
+
+    base = (ROOT / "specs" / which).read_text()
+    rng = random.Random(which)
+    tokens = ['"', ";", "=", "lambda=", "prob=2", "dorm=-1", "pand", "fdep", "spare", "3of2",
+              "vot0", "/*", "*/", "//", '"x"', "toplevel", "\n", " ", "inf", "1e400", "seq",
+              ": ", "- ", "{", "]", "type: fdep", "k: 9", "inputs: []"]
+    for _ in range(300):
+        text = list(base)
+        for _ in range(rng.randint(1, 4)):
+            pos = rng.randrange(len(text))
+            if rng.random() < 0.4:
+                del text[pos:pos + rng.randint(1, 8)]
+            else:
+                text.insert(pos, rng.choice(tokens))
+        try:
+            spec = (loads_galileo if which.endswith(".dft") else ms.loads_spec)("".join(text))
+            if spec.fault_tree is not None:
+                build_tree_chain(spec.fault_tree, max_states=5000)
+        except MarkovsysError:
+            pass
