@@ -87,6 +87,11 @@ def random_tree(seed: int, kinds=("and", "or", "vot"), n_events: int = 6,
         if kind == "fdep" and len(free) > fdep_dependents:
             trig, *deps = rng.sample(free, 1 + fdep_dependents)
             gates.append({"name": f"f_{trig}", "type": "fdep", "inputs": [trig, *deps]})
+        if kind == "pdep" and len(free) > fdep_dependents:
+            trig, *deps = rng.sample(free, 1 + fdep_dependents)
+            gates.append({"name": f"p_{trig}", "type": "pdep", "inputs": [trig, *deps],
+                          "probability": round(rng.uniform(0.1, 0.9), 3)})
+            free = [x for x in free if x not in deps]  # no seq or mutex on them
         if kind in ("seq", "mutex") and len(free) >= 2:
             a, b = rng.sample(free, 2)
             gates.append({"name": f"{kind}_{a}", "type": kind, "inputs": [a, b]})

@@ -112,6 +112,31 @@ class TestClosedForms:
                               {"name": "f", "type": "fdep", "inputs": ["trig", "d"]}]))
         close(u, (1 - np.exp(-la * t)) * (1 - np.exp(-(lt + ld) * t)))
 
+    def test_pdep_takes_the_dependent_down_with_its_probability(self):
+        ld, lt, p = 0.4, 1.1, 0.35
+        u, _ = measures(tree([ev("trig", lt), ev("top", ld)],
+                             [{"name": "f", "type": "pdep", "inputs": ["trig", "top"],
+                               "probability": p}]))
+        pt = 1 - np.exp(-lt * t)
+        close(u, 1 - np.exp(-ld * t) * (1 - pt + pt * (1 - p)))
+
+    def test_one_pdep_draw_takes_all_its_dependents_down(self):
+        # Storm-dft's rule: one draw per pdep, not one per dependent
+        from scipy.integrate import quad
+
+        la, lx, p = 0.2, 1.0, 0.3
+        spec = tree([ev("a", la), ev("b", la), ev("x", lx)],
+                    [{"name": "top", "type": "and", "inputs": ["a", "b"]},
+                     {"name": "f", "type": "pdep", "inputs": ["x", "a", "b"], "probability": p}])
+
+        def shared(tt):
+            def at(s):  # x fails at s: with p both go down, else each by its own clock
+                own = 1 - math.exp(-la * tt)
+                return lx * math.exp(-lx * s) * (p + (1 - p) * own ** 2)
+            both = (1 - math.exp(-la * tt)) ** 2
+            return math.exp(-lx * tt) * both + quad(at, 0, tt, epsabs=1e-15, epsrel=1e-13)[0]
+        close(measures(spec)[0], [shared(x) for x in TIMES], 1e-9)
+
     def test_seq_makes_a_hypoexponential(self):
         a, b = 0.5, 1.5
         u, mttf = measures(tree([ev("a", a), ev("b", b)],
@@ -161,6 +186,8 @@ FAMILIES = {
     "pand-por": {"kinds": ("and", "or", "pand", "por")},
     "spare": {"kinds": ("and", "or", "spare"), "dormancy": True, "n_events": 8},
     "fdep": {"kinds": ("and", "or", "pand", "fdep")},
+    "pdep": {"kinds": ("and", "or", "vot", "pand", "spare", "pdep"), "fdep_dependents": 2,
+             "n_events": 7, "dormancy": True},
     "fdep-multi": {"kinds": ("and", "or", "vot", "spare", "fdep"), "fdep_dependents": 2,
                        "n_events": 7},
     "seq-mutex": {"kinds": ("and", "or", "vot", "seq", "mutex")},

@@ -21,7 +21,7 @@ from markovsys.spec.galileo import galileo_mapping, loads_galileo, to_galileo
 from markovsys.spec.load import spec_from_mapping
 
 ROOT = Path(__file__).resolve().parent.parent
-KINDS = ("and", "or", "vot", "pand", "por", "spare", "fdep", "seq", "mutex")
+KINDS = ("and", "or", "vot", "pand", "por", "spare", "fdep", "pdep", "seq", "mutex")
 
 
 @pytest.mark.parametrize("seed", range(12))
@@ -94,7 +94,7 @@ class TestImport:
 
     @pytest.mark.parametrize("line, text, what", [
         (3, '"a" lambda=0.5 repair=1;', "repair= is not supported"),
-        (3, '"a" pdep=0.5 "b" "c";', "'pdep=0.5' is not supported"),
+        (3, '"a" pdep=1.5 "b" "c";', "fault_tree.gates[1].probability"),
         (3, '"a" phases=2 lambda=1;', "phases= is not supported"),
         (3, '"a" xor "b" "c";', "'xor' is not supported"),
         (3, '"a b" lambda=1;', "the name 'a b' is not supported"),

@@ -19,6 +19,9 @@ Semantics (Storm-dft's defaults; ``docs/fault-trees.md`` states each with an exa
   nondeterministic; we try every order and **refuse** the tree
   (:class:`~markovsys.errors.ChainError`) if the orders lead to different
   states, and take the common state otherwise.
+* ``pdep``: as ``fdep``, but when the trigger fails one draw decides, with the
+  gate's ``probability``, whether all its dependents fail right after (Storm-dft's
+  rule: one draw per ``pdep``, not one per dependent).
 * ``spare``: starts on its first input (the primary); when the input in use
   fails it claims the first listed input that is neither failed nor in use by
   another spare gate, and fails when there is none. An input not in use is
@@ -59,6 +62,9 @@ OPERATIONAL = "operational"
 
 #: At most this many ``prob`` events (the initial distribution has 2**n states).
 MAX_PROB_EVENTS = 16
+
+# gates that constrain others and have no failure of their own
+_CONSTRAINTS = ("fdep", "pdep", "seq", "mutex")
 
 # a state: (failed elements bitmask, fail-safe gates bitmask, input in use per spare gate)
 _State = tuple[int, int, tuple[int, ...]]
@@ -125,12 +131,14 @@ class _Tree:
         self.gates = [(self.index[g.name], g) for g in tree.gates]
         self.kids = {gi: [self.index[x] for x in g.inputs] for gi, g in self.gates}
         self.kind = {gi: g.type for gi, g in self.gates}
-        structural = [(gi, g) for gi, g in self.gates if g.type not in ("fdep", "seq", "mutex")]
+        structural = [(gi, g) for gi, g in self.gates if g.type not in _CONSTRAINTS]
         self.order = _topological(structural, self.kids)
         self.spares = [gi for gi, g in structural if g.type == "spare"]
         self.spare_pos = {gi: k for k, gi in enumerate(self.spares)}
         self.fdeps = [(self.kids[gi][0], self.kids[gi][1:]) for gi, g in self.gates
                       if g.type == "fdep"]
+        self.pdeps = [(self.kids[gi][0], frozenset(self.kids[gi][1:]), g.probability)
+                      for gi, g in self.gates if g.type == "pdep"]
         self.seqs = [self.kids[gi] for gi, g in self.gates if g.type == "seq"]
         self.mutexes = [self.kids[gi] for gi, g in self.gates if g.type == "mutex"]
         self.top = self.index[tree.top]
@@ -160,7 +168,7 @@ class _Tree:
         """Whether the order of ``b``'s failure among others can matter: a ``pand``, ``por``
         or ``spare`` gate above it, a ``seq`` or ``mutex`` on it, or an ``fdep`` it (or a
         gate above it) triggers."""
-        triggers = {trig for trig, _ in self.fdeps}
+        triggers = {trig for trig, _ in self.fdeps} | {trig for trig, _, _ in self.pdeps}
         return (any(self.kind[g] in ("pand", "por", "spare") or g in triggers
                     for g in self.above[b])
                 or b in triggers or any(b in k for k in self.seqs + self.mutexes))
@@ -178,7 +186,7 @@ class _Tree:
                 seen.add(x)
                 out.setdefault(x, set()).add(gi)
                 todo.extend(self.kids.get(x, ()) if self.kind.get(x) not in
-                            ("fdep", "seq", "mutex") else ())
+                            _CONSTRAINTS else ())
         return out
 
     # ------------------------------------------------------------ one step
@@ -238,9 +246,9 @@ class _Tree:
                 return True
         return False
 
-    def step(self, state: _State, bes) -> _State:
-        """Fail the events ``bes`` together and update the gates, then settle."""
-        return self.settle(self.fail_together(state, bes), frozenset())
+    def step(self, state: _State, be: int) -> dict[_State, float]:
+        """The states (with their probabilities) that a failure of ``be`` leads to."""
+        return self.settle(state, frozenset((be,)))
 
     def fail_together(self, state: _State, bes) -> _State:
         """Fail the events ``bes`` at the same instant and update the gates bottom-up."""
@@ -252,44 +260,66 @@ class _Tree:
         failed, safe = self.update(failed, safe, use, before, tuple(bes))
         return failed, safe, tuple(use)
 
-    def settle(self, state: _State, extra: frozenset[int]) -> _State:
+    def settle(self, state: _State, extra: frozenset[int]) -> dict[_State, float]:
         """Fail the pending events one step each: the ``fdep`` dependents whose trigger
-        has failed and the events ``extra``; in every order, refusing one that matters."""
-        memo: dict[tuple[_State, frozenset[int]], _State] = {}
+        has failed, those of a ``pdep`` whose draw took them down, and the events
+        ``extra``; in every order, refusing one that matters. Returns the states it ends
+        in, with their probabilities (more than one through ``pdep`` draws only)."""
+        memo: dict[tuple[_State, frozenset[int]], dict[_State, float]] = {}
 
-        def go(s: _State, rest: frozenset[int]) -> _State:
+        def go(s: _State, rest: frozenset[int]) -> dict[_State, float]:
             if s[0] >> self.top & 1:  # absorbing: one state, whatever else failed
-                return (1 << self.top, 0, ())
+                return {(1 << self.top, 0, ()): 1.0}
             key = (s, rest)
-            if key in memo:
-                return memo[key]
-            pending = self.pending(s) + sorted(b for b in rest if not s[0] >> b & 1
-                                               and not self.blocked(s[0], b))
-            pending = list(dict.fromkeys(pending))
-            if not pending:
-                memo[key] = s
-                return s
-            # the order of the events that no order-dependent element sees cannot matter:
-            # fail them first, one step each, and try every order of the others only
-            plain = [b for b in pending if not self.sensitive[b]]
-            if plain:
-                for b in plain:
-                    s = self.fail_together(s, (b,))
-                memo[key] = out = go(s, rest - set(plain))
-                return out
-            outcomes = {go(self.fail_together(s, (b,)), rest - {b}) for b in pending}
-            if len(outcomes) > 1:
-                names = ", ".join(self.names[b] for b in pending)
-                raise ChainError(
-                    f"fault tree: the events {names} fail at the same instant (fdep "
-                    "dependents, or events with 'prob' failed at t = 0), and the order in "
-                    "which they fail changes the state; Storm-dft leaves that order "
-                    "nondeterministic, markovsys refuses it: make the order explicit (one "
-                    "fdep triggered by another's dependent) or the gates above order-free")
-            memo[key] = out = outcomes.pop()
-            return out
+            if key not in memo:
+                memo[key] = self._next(s, rest, go)
+            return memo[key]
 
         return go(state, extra)
+
+    def _next(self, s: _State, rest: frozenset[int], go) -> dict[_State, float]:
+        pending = self.pending(s) + sorted(b for b in rest if not s[0] >> b & 1
+                                           and not self.blocked(s[0], b))
+        pending = list(dict.fromkeys(pending))
+        if not pending:
+            return {s: 1.0}
+        # the order of the events that no order-dependent element sees cannot matter (nor
+        # do they trigger anything): fail them first, one step each; try every order of
+        # the others only
+        plain = [b for b in pending if not self.sensitive[b]]
+        if plain:
+            for b in plain:
+                s = self.fail_together(s, (b,))
+            return go(s, rest - set(plain))
+        outcomes = []
+        for b in pending:
+            after = self.fail_together(s, (b,))
+            dist: dict[_State, float] = {}
+            for q, add in self._draws(s[0], after[0]):
+                for x, p in go(after, (rest - {b}) | add).items():
+                    dist[x] = dist.get(x, 0.0) + q * p
+            outcomes.append(dist)
+        first = outcomes[0]
+        if any(d.keys() != first.keys() or any(abs(d[x] - first[x]) > 1e-12 for x in d)
+               for d in outcomes[1:]):
+            names = ", ".join(self.names[b] for b in pending)
+            raise ChainError(
+                f"fault tree: the events {names} fail at the same instant (fdep or pdep "
+                "dependents, or events with 'prob' failed at t = 0), and the order in "
+                "which they fail changes the state; Storm-dft leaves that order "
+                "nondeterministic, markovsys refuses it: make the order explicit (one "
+                "fdep triggered by another's dependent) or the gates above order-free")
+        return first
+
+    def _draws(self, before: int, after: int) -> list[tuple[float, frozenset[int]]]:
+        """The ``pdep`` draws of the triggers that have just failed: (probability, the
+        dependents taken down), one draw per ``pdep`` for all its dependents."""
+        out: list[tuple[float, frozenset[int]]] = [(1.0, frozenset())]
+        for trig, deps, p in self.pdeps:
+            if after >> trig & 1 and not before >> trig & 1:
+                out = [(q * p, f | deps) for q, f in out] + (
+                    [(q * (1.0 - p), f) for q, f in out] if p < 1.0 else [])
+        return out
 
     def pending(self, state: _State) -> list[int]:
         failed = state[0]
@@ -313,7 +343,7 @@ class _Tree:
             kind = self.kind.get(x)
             if kind == "spare":
                 todo.append(self.kids[x][using[self.spare_pos[x]]])
-            elif kind is not None and kind not in ("fdep", "seq", "mutex"):
+            elif kind is not None and kind not in _CONSTRAINTS:
                 todo.extend(self.kids[x])
         return act
 
@@ -332,7 +362,7 @@ class _Tree:
             # the spare gates whose claims change its activation (and, for an input of a
             # spare gate, the other gates that may claim it first)
             todo.extend(self.claimers.get(x, ()))
-            for trig, deps in self.fdeps:
+            for trig, deps in [*self.fdeps, *((tr, d) for tr, d, _ in self.pdeps)]:
                 if x in deps:
                     todo.append(trig)
             for kids in self.seqs:
@@ -451,9 +481,10 @@ def build_tree_chain(tree: FaultTree, *, prune: bool = True,
                     continue
                 r = m.rate[b] * (1.0 if act >> b & 1 else m.dormancy[b])
                 if r > 0.0:
-                    rows.append(head)
-                    cols.append(idx(m.step(s, (b,))))
-                    rates.append(r)
+                    for target, p in m.step(s, b).items():
+                        rows.append(head)
+                        cols.append(idx(target))
+                        rates.append(r * p)
         head += 1
     return _assemble(m, states, absorbing, p0, rows, cols, rates, prune)
 
@@ -472,9 +503,9 @@ def _initial(m: _Tree, start: _State, idx) -> dict[int, float]:
         if weight == 0.0:
             continue
         bes = frozenset(b for (b, _), down in zip(probs, pick) if down)
-        s = m.settle(start, bes)
-        i = idx(s)
-        p0[i] = p0.get(i, 0.0) + weight
+        for s, p in m.settle(start, bes).items():
+            i = idx(s)
+            p0[i] = p0.get(i, 0.0) + weight * p
     return p0
 
 

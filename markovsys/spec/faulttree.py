@@ -61,7 +61,7 @@ __all__ = [
 ]
 
 #: Every gate type of the ``fault_tree`` section.
-GATE_TYPES = ("and", "or", "vot", "pand", "por", "spare", "fdep", "seq", "mutex")
+GATE_TYPES = ("and", "or", "vot", "pand", "por", "spare", "fdep", "pdep", "seq", "mutex")
 
 #: Gates whose output depends on the order in which their inputs fail.
 ORDERED_GATES = ("pand", "por", "spare", "seq")
@@ -71,7 +71,7 @@ DEFAULT_TOP_CLASS = "system_loss"
 
 # gates that are not elements of the tree's output (Storm: "an FDEP used as a gate input
 # never fails"; we refuse them as inputs instead)
-_RESTRICTIONS = ("fdep", "seq", "mutex")
+_RESTRICTIONS = ("fdep", "pdep", "seq", "mutex")
 
 Fail = Callable[[str, str], NoReturn]
 
@@ -117,6 +117,9 @@ class Gate:
     inclusive : bool
         For ``pand`` and ``por``: whether inputs failing at the same instant count as in
         order (Storm-dft's default, ``True``).
+    probability : float
+        For ``pdep``: the probability that the trigger's failure takes the dependents
+        down (one draw for all of them, as in Storm-dft); 1 otherwise.
     """
 
     name: str
@@ -124,6 +127,7 @@ class Gate:
     inputs: tuple[str, ...]
     k: int = 0
     inclusive: bool = True
+    probability: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -228,6 +232,11 @@ def _gate(g: Mapping[str, Any], gpath: str, fail: Fail) -> Gate:
     if "inclusive" in g and kind not in ("pand", "por"):
         fail(f"{gpath}.inclusive", f"only pand and por gates have 'inclusive'; this is a "
                                    f"{kind} gate")
+    if ("probability" in g) != (kind == "pdep"):
+        fail(f"{gpath}.probability" if "probability" in g else gpath,
+             f"only a pdep gate has 'probability'; this is a {kind} gate" if "probability" in g
+             else "a pdep gate needs 'probability': the chance that its trigger's failure "
+                  "takes the dependents down")
     k = 0
     if kind == "vot":
         if "k" not in g:
@@ -236,16 +245,17 @@ def _gate(g: Mapping[str, Any], gpath: str, fail: Fail) -> Gate:
         if not 1 <= k <= len(inputs):
             fail(f"{gpath}.k", f"k = {k} must be between 1 and the number of inputs "
                                f"({len(inputs)})")
-    least = 2 if kind in ("fdep", "seq", "mutex") else 1
+    least = 2 if kind in _RESTRICTIONS else 1
     if len(inputs) < least:
         fail(f"{gpath}.inputs", f"a {kind} gate needs at least {least} inputs"
-                                + (" (the trigger, then its dependents)" if kind == "fdep"
+                                + (" (the trigger, then its dependents)" if kind.endswith("dep")
                                    else ""))
     for i, name in enumerate(inputs):
         if name in inputs[:i]:
             fail(f"{gpath}.inputs[{i}]", f"{name!r} appears twice in the inputs of "
                                          f"{g['name']!r} (also inputs[{inputs.index(name)}])")
-    return Gate(g["name"], kind, inputs, k, bool(g.get("inclusive", True)))
+    return Gate(g["name"], kind, inputs, k, bool(g.get("inclusive", True)),
+                float(g.get("probability", 1.0)))
 
 
 def _unique(name: str, where_path: str, where: dict[str, str], fail: Fail) -> None:
@@ -264,6 +274,7 @@ def _check_inputs(gates, events, where, path, fail) -> None:
     kinds = {g.name: g.type for g in gates}
     basic = {e.name for e in events}
     spare_of: dict[str, str] = {}
+    constrained = {x for g in gates if g.type in ("seq", "mutex") for x in g.inputs}
     for gi, g in enumerate(gates):
         for i, name in enumerate(g.inputs):
             at = f"{path}.gates[{gi}].inputs[{i}]"
@@ -276,8 +287,12 @@ def _check_inputs(gates, events, where, path, fail) -> None:
             if g.type in ("seq", "mutex") and name not in basic:
                 fail(at, f"the inputs of a {g.type} gate must be basic events; {name!r} is a "
                          "gate (not supported)")
-            if g.type == "fdep" and i > 0 and name not in basic:
-                fail(at, f"the dependents of an fdep must be basic events; {name!r} is a gate")
+            if g.type in ("fdep", "pdep") and i > 0 and name not in basic:
+                fail(at, f"the dependents of an {g.type} must be basic events; {name!r} is a "
+                         "gate")
+            if g.type == "pdep" and i > 0 and name in constrained:
+                fail(at, f"{name!r} is an input of a seq or mutex gate: as a pdep dependent "
+                         "that is not supported")
             if g.type == "spare" and i > 0:
                 spare_of.setdefault(name, g.name)
     _check_spares(gates, spare_of, path, fail)
@@ -288,7 +303,7 @@ def _check_spares(gates, spare_of: Mapping[str, str], path: str, fail: Fail) -> 
     gates: it may not be a primary, nor an input of another kind of gate."""
     for gi, g in enumerate(gates):
         for i, name in enumerate(g.inputs):
-            if name not in spare_of or (g.type == "spare" and i > 0) or g.type == "fdep":
+            if name not in spare_of or (g.type == "spare" and i > 0) or g.type.endswith("dep"):
                 continue
             fail(f"{path}.gates[{gi}].inputs[{i}]",
                  f"{name!r} is a spare of the spare gate {spare_of[name]!r}, so it is dormant "
@@ -304,7 +319,7 @@ def _check_acyclic(gates, path: str, fail: Fail) -> None:
         state[name] = 1
         g = gates[index[name]]
         for i, child in enumerate(g.inputs):
-            if child not in index or g.type == "fdep":
+            if child not in index or g.type in ("fdep", "pdep"):
                 continue
             if state[child] == 1:
                 cycle = trail[trail.index(child):] + [name, child] if child in trail \

@@ -15,10 +15,10 @@ comments::
 Read: ``toplevel``; the gates ``and``, ``or``, ``KofN`` and ``votK``, ``pand``
 (``pand-incl``, ``pand-excl``), ``por`` (``por-incl``, ``por-excl``), ``wsp``,
 ``csp``, ``hsp`` and ``spare`` (one gate ``spare``: they differ only by their
-events' ``dorm``, as in Storm-dft), ``fdep``, ``seq``, ``mutex``; basic events
-with ``lambda=`` (and ``dorm=``, default 1) or ``prob=``. Anything else
-(``pdep=``, ``repair=``, ``phases=``, other distributions) is refused with an
-error naming the line. Two comment lines of our own carry what Galileo cannot
+events' ``dorm``, as in Storm-dft), ``fdep``, ``pdep=p``, ``seq``, ``mutex``;
+basic events with ``lambda=`` (and ``dorm=``, default 1) or ``prob=``. Anything
+else (``repair=``, ``phases=``, other distributions) is refused with an error
+naming the line. Two comment lines of our own carry what Galileo cannot
 say: ``// markovsys: name=N time_unit=U`` and ``// markovsys: class C "G"``, so
 that a spec written by :func:`to_galileo` and read back by :func:`loads_galileo`
 has the same name, time unit and tree (descriptions are not kept).
@@ -226,7 +226,9 @@ def _event(name: str, fields: list[str], line: int, fail) -> dict[str, Any]:
 def _gate(name: str, word: str, inputs: list[str], line: int, fail) -> dict[str, Any]:
     vot = _VOT.match(word)
     gate: dict[str, Any] = {"name": name}
-    if vot:
+    if word.startswith("pdep="):
+        gate.update(type="pdep", probability=_number(word[5:], "pdep", line, fail))
+    elif vot:
         k = int(vot.group(1) or vot.group(3))
         if vot.group(2) is not None and int(vot.group(2)) != len(inputs):
             raise fail(line, f"gate {name!r}: {word} has {len(inputs)} inputs")
@@ -239,7 +241,7 @@ def _gate(name: str, word: str, inputs: list[str], line: int, fail) -> dict[str,
     else:
         raise fail(line, f"gate {name!r}: the gate type {word!r} is not supported (markovsys "
                          "reads and, or, KofN, votK, pand, por, wsp, csp, hsp, spare, fdep, "
-                         "seq, mutex)")
+                         "pdep=, seq, mutex)")
     gate["inputs"] = [_name(x, line, fail) for x in inputs]
     return gate
 
@@ -281,7 +283,8 @@ def to_galileo(spec: Spec) -> str:
         lines += [f'// markovsys: class {c.name} "{c.gate}"' for c in tree.classes]
     lines.append(f'toplevel "{tree.top}";')
     for g in tree.gates:
-        word = {"vot": f"{g.k}of{len(g.inputs)}", "spare": "wsp"}.get(g.type, g.type)
+        word = {"vot": f"{g.k}of{len(g.inputs)}", "spare": "wsp",
+                "pdep": f"pdep={_num(g.probability)}"}.get(g.type, g.type)
         if g.type in ("pand", "por") and not g.inclusive:
             word += "-excl"
         lines.append(f'"{g.name}" {word} ' + " ".join(f'"{x}"' for x in g.inputs) + ";")
