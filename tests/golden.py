@@ -10,6 +10,19 @@ to 1e-12 (relative, or absolute below 1), text exactly, exit codes exactly.
 
 Timings, executor descriptions, paths and the package version are dropped: they
 are not behaviour.
+
+Two things make the cases quick without changing what is compared (JSON and CSV files
+and the printed text; ``tests/test_golden.py`` checks that the outputs stay those of the
+worker processes and of drawn figures):
+
+* the cases whose model is the built-in ``table`` or a pure-Python module (every case but
+  the King Air) run their jobs in the test's process (the ``inprocess`` executor) instead
+  of starting worker processes: a result does not depend on where it was computed (the
+  executors are compared with each other in ``tests/test_evaluation.py``); the King Air
+  keeps its worker processes, the isolation JSBSim runs under;
+* the seeded random cases do not rasterise their figures (``Figure.savefig`` writes a
+  placeholder PNG): the plots are still made, but drawing them was two thirds of these
+  cases' time and no PNG is compared; the shipped specs' cases draw theirs.
 """
 
 from __future__ import annotations
@@ -90,6 +103,7 @@ def reduced_king_air() -> dict:
 
 #: case name -> (spec mapping or path, commands)
 def cases() -> dict:
+    """Every case: name -> (spec mapping, spec text or path, commands)."""
     plain = ["validate", "states", "solve", "export-prism", "export-graphml", "export-dot"]
     out = {
         "king-air": (reduced_king_air(), plain + ["run", "study"]),
@@ -112,6 +126,43 @@ def _strip(obj):
     return obj
 
 
+#: the cases whose jobs run in worker processes (the others: in process, see above)
+IN_WORKERS = ("king-air",)
+#: the cases whose figures are drawn (the others: a placeholder PNG, see above)
+DRAWN = ("king-air", "pumping-station", "readme")
+#: what the figures of the other cases are written as (a PNG signature)
+PLACEHOLDER_PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@contextlib.contextmanager
+def quick(name: str):
+    """The in-process executor and undrawn figures where ``name`` allows them (see the
+    module's docstring); undone on exit."""
+    from matplotlib.figure import Figure
+
+    from markovsys.evaluation import executors
+
+    make, savefig = executors.make_executor, Figure.savefig
+
+    def inprocess(executor="processes", *, stderr=None, **_ignored):
+        return make("inprocess", stderr=stderr)
+
+    def placeholder(fig, fname, **_ignored):
+        if hasattr(fname, "write"):
+            fname.write(PLACEHOLDER_PNG)
+        else:
+            pathlib.Path(fname).write_bytes(PLACEHOLDER_PNG)
+
+    try:
+        if name not in IN_WORKERS:
+            executors.make_executor = inprocess
+        if name not in DRAWN:
+            Figure.savefig = placeholder
+        yield
+    finally:
+        executors.make_executor, Figure.savefig = make, savefig
+
+
 def _cli(argv):
     from markovsys.cli import main
 
@@ -132,29 +183,37 @@ def _tables(folder: pathlib.Path) -> dict:
     return got
 
 
-def run_case(name: str, spec, commands, work: pathlib.Path) -> dict:
-    """Every command of one case; returns {command: {"code", "stdout" or "files"}}."""
+def run_case(name: str, spec, commands, work: pathlib.Path, fast: bool = True) -> dict:
+    """Every command of one case; returns {command: {"code", "stdout" or "files"}}.
+
+    ``fast``: by :func:`quick` (else every case in worker processes, figures drawn).
+    """
     if isinstance(spec, (dict, str)):
         path = work / f"{name}.yaml"
         path.write_text(spec if isinstance(spec, str) else yaml.safe_dump(spec, sort_keys=False))
     else:
         path = pathlib.Path(spec)
     got = {}
-    for cmd in commands:
-        if cmd.startswith("export-"):
-            code, text = _cli(["export", path, "--to", cmd.split("-", 1)[1]])
-            got[cmd] = {"code": code, "stdout": text}
-        elif cmd in ("states", "solve"):
-            code, text = _cli([cmd, path, "--format", "json"])
-            got[cmd] = {"code": code, "stdout": json.loads(text)}
-        elif cmd == "validate":
-            code, text = _cli([cmd, path])
-            got[cmd] = {"code": code, "stdout": text.split(":", 1)[-1]}
-        else:
-            out = work / f"{name}-{cmd}"
-            code, _ = _cli([cmd, path, "--out", out, "--no-cache", "-q", "--workers", "2"])
-            got[cmd] = {"code": code, "files": _tables(out)}
+    with quick(name) if fast else contextlib.nullcontext():
+        for cmd in commands:
+            got[cmd] = _command(name, cmd, path, work)
     return got
+
+
+def _command(name: str, cmd: str, path: pathlib.Path, work: pathlib.Path) -> dict:
+    """What one command printed (``stdout``) or wrote (``files``), and its exit code."""
+    if cmd.startswith("export-"):
+        code, text = _cli(["export", path, "--to", cmd.split("-", 1)[1]])
+        return {"code": code, "stdout": text}
+    if cmd in ("states", "solve"):
+        code, text = _cli([cmd, path, "--format", "json"])
+        return {"code": code, "stdout": json.loads(text)}
+    if cmd == "validate":
+        code, text = _cli([cmd, path])
+        return {"code": code, "stdout": text.split(":", 1)[-1]}
+    out = work / f"{name}-{cmd}"
+    code, _ = _cli([cmd, path, "--out", out, "--no-cache", "-q", "--workers", "2"])
+    return {"code": code, "files": _tables(out)}
 
 
 def capture(folder: pathlib.Path, names=()) -> None:

@@ -145,3 +145,17 @@ def test_commands_match_the_golden_outputs(name, tmp_path, own_models):
     for cmd in commands:
         assert _diff(want[cmd], got[cmd], f"{name}:{cmd}") is None, _diff(want[cmd], got[cmd],
                                                                           f"{name}:{cmd}")
+
+
+def test_the_quick_route_changes_no_output(tmp_path, own_models):
+    """``golden.quick`` (jobs in process, figures not drawn) leaves the compared outputs as
+    they are: a seeded random case's ``run`` with worker processes and drawn figures gives
+    the golden outputs too."""
+    name = "random-2"
+    assert name not in golden.IN_WORKERS + golden.DRAWN
+    spec, _ = CASES[name]
+    want = json.loads((DATA / f"{name}.json").read_text())["run"]
+    got = json.loads(json.dumps(golden.run_case(name, spec, ["run"], tmp_path, fast=False)))
+    assert _diff(want, got["run"], f"{name}:run") is None, _diff(want, got["run"], name)
+    html = (tmp_path / f"{name}-run" / "report.html").read_text()
+    assert html.count("data:image/png;base64,") >= 2  # drawn figures are embedded
