@@ -34,14 +34,23 @@ import json
 import os
 import pathlib
 import random
+import re
 import sys
 import tempfile
 
 import yaml
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-VOLATILE = {"elapsed_s", "executor", "cache", "cache_path", "markovsys", "source", "files",
-            "elapsed"}
+#: Keys dropped from the JSON files, each for its reason: ``elapsed_s`` is a timing;
+#: ``executor`` says where the jobs ran (``processes (2 workers)``; the random cases run in
+#: process, see above); ``markovsys`` is the package's version, which every release moves.
+VOLATILE = {"elapsed_s", "executor", "markovsys"}
+#: The fields that hold a cache key (``jobs[].key``, and ``states[].job``: the key of the
+#: job that gave the state's result). A key is the SHA-256 of the job's recipe, and the
+#: recipe holds the fingerprint of the model's code (issue 11), so any edit of the code
+#: changes every key: the keys are compared by their order of first appearance (``key-0``,
+#: ``key-1``, ...), which pins which states share a job and which job each state got.
+KEY_FIELDS = ("key", "job")
 
 
 def random_spec(seed: int) -> dict:
@@ -118,11 +127,19 @@ def cases() -> dict:
     return out
 
 
-def _strip(obj):
+def _strip(obj, keys: dict[str, str], paths: dict[str, str]):
+    """``obj`` without :data:`VOLATILE`, its cache keys numbered (``keys``: key -> name, by
+    first appearance) and its paths written from the names of ``paths`` (path -> name)."""
     if isinstance(obj, dict):
-        return {k: _strip(v) for k, v in obj.items() if k not in VOLATILE}
+        return {k: (keys.setdefault(v, f"key-{len(keys)}") if k in KEY_FIELDS
+                    and isinstance(v, str) and re.fullmatch("[0-9a-f]{64}", v)
+                    else _strip(v, keys, paths))
+                for k, v in obj.items() if k not in VOLATILE}
     if isinstance(obj, list):
-        return [_strip(v) for v in obj]
+        return [_strip(v, keys, paths) for v in obj]
+    if isinstance(obj, str):
+        for path, label in paths.items():
+            obj = obj.replace(path, label)
     return obj
 
 
@@ -172,12 +189,15 @@ def _cli(argv):
     return code, out.getvalue()
 
 
-def _tables(folder: pathlib.Path) -> dict:
-    """The machine-readable files of a report folder (JSON and CSV), volatile keys dropped."""
+def _tables(folder: pathlib.Path, work: pathlib.Path) -> dict:
+    """The machine-readable files of a report folder (JSON and CSV), volatile keys dropped,
+    cache keys numbered, the paths of ``work`` and of the repository written ``<work>`` and
+    ``<root>`` (see :func:`_strip`)."""
     got = {}
+    paths = {str(work): "<work>", str(ROOT): "<root>"}
     for p in sorted(folder.iterdir()):
         if p.suffix == ".json":
-            got[p.name] = _strip(json.loads(p.read_text()))
+            got[p.name] = _strip(json.loads(p.read_text()), {}, paths)
         elif p.suffix == ".csv":
             got[p.name] = list(csv.reader(io.StringIO(p.read_text())))
     return got
@@ -213,7 +233,7 @@ def _command(name: str, cmd: str, path: pathlib.Path, work: pathlib.Path) -> dic
         return {"code": code, "stdout": text.split(":", 1)[-1]}
     out = work / f"{name}-{cmd}"
     code, _ = _cli([cmd, path, "--out", out, "--no-cache", "-q", "--workers", "2"])
-    return {"code": code, "files": _tables(out)}
+    return {"code": code, "files": _tables(out, work)}
 
 
 def capture(folder: pathlib.Path, names=()) -> None:

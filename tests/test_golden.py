@@ -1,19 +1,26 @@
-"""Every command behaves as it did before the package was re-laid out (issue 10).
+"""Every command behaves as it did when its outputs were captured.
 
-The files in ``tests/data/golden/`` were written by ``python tests/golden.py
-capture`` on the commit before the re-layout; here the same commands run on the
-code under test. Numbers agree to 1e-12 (relative, absolute below 1), text and
-exit codes exactly.
+The files in ``tests/data/golden/`` are written by ``python tests/golden.py
+capture``; here the same commands run on the code under test. Numbers agree to
+1e-12 (relative, absolute below 1; forward differences to :data:`FD_RTOL`), text,
+keys and exit codes exactly. What ``golden.py`` leaves out or rewrites before the
+comparison (timings, the executor's description, the package version; cache keys
+numbered by first appearance; the temporary folder and the repository written
+``<work>`` and ``<root>``) is listed there, each with its reason; nothing else is
+allowed to differ.
 
-The ``king-air`` case is a regression pin, not a re-layout check: its physics
-changed on purpose in issue 12 (the fin read from Table 1 as a two-sided area,
-the named corrections in place of a constant fin factor, CLmax from a method,
-a propeller map without the stall plateau, the engine failing at 10 s of the
-scenario clock), so it was captured again after those changes with
-``python tests/golden.py capture tests/data/golden king-air``. Recapture it the
-same way after a deliberate change to the King Air model, and say so in the
-commit. ``random-5`` was captured again when modes whose changes tie within the
-accuracy of EG came to share a rank in ``importance.csv`` (issue 13, item 4).
+History: the files were first captured on the commit before the package was
+re-laid out (issue 10). The ``king-air`` case is a regression pin, not a re-layout
+check: its physics changed on purpose in issue 12, and after each deliberate
+change of the King Air model it is captured again with ``python tests/golden.py
+capture tests/data/golden king-air`` (say so in the commit). ``random-5`` was
+captured again when modes whose changes tie within the accuracy of EG came to
+share a rank in ``importance.csv`` (issue 13, item 4). Every case was captured
+again in issue 26 (item 7) to drop the allow-lists this comparison had (keys a
+file had gained since, the old study's ``cached: true``, cache keys ignored
+wherever they appeared): the outputs then agreed with the earlier files everywhere
+but in what those lists allowed, to 6.5e-12 in the forward differences and
+1.8e-15 elsewhere.
 """
 
 import json
@@ -28,21 +35,6 @@ DATA = pathlib.Path(__file__).parent / "data" / "golden"
 CASES = golden.cases()
 
 
-#: Differences that are fixes, not regressions. The old study flew every design into a
-#: temporary cache and then read it back, so its study.json said ``cached: true`` for
-#: every state even on a cold run; it now says where each result came from.
-FIXED = ("study.json.designs",)
-#: Cache keys: their recipe now holds the fingerprint of the model's code (issue 11), so
-#: every key differs by design; what they key is compared everywhere else.
-KEYS = ("key", "job")
-#: Keys a file may have gained since (new measures, issue 13), by the name of the mapping:
-#: everything that was there must still be there and agree.
-ADDED = {"results.json": ("mean_time_to", "steady_state", "importance",
-                         "importance_note"),  # issue 28.4: why importance is skipped
-         # the study's tolerance (issue 15): null without one
-         "study.json.study": ("tolerance",)}
-
-
 #: Forward-difference derivatives (``*_fd`` columns and keys) divide the difference of two
 #: nearly equal results by a 10 % rate step, which turns the last bits of the solver's
 #: result (they differ between BLAS builds) into about 1e-11 of the derivative: they agree
@@ -53,13 +45,9 @@ FD_RTOL = 1e-9
 def _diff(want, got, path="$"):
     """The first difference between two JSON values, or None."""
     if isinstance(want, dict) and isinstance(got, dict):
-        added = [k for suffix, keys in ADDED.items() if path.endswith(suffix) for k in keys]
-        extra = {k for k in set(got) - set(want) if k in added}
-        if set(want) != set(got) - extra:
-            return f"{path}: keys {sorted(set(want) ^ (set(got) - extra))} differ"
+        if set(want) != set(got):
+            return f"{path}: keys {sorted(set(want) ^ set(got))} differ"
         for k in want:
-            if k == "cached" and any(f in path for f in FIXED) or k in KEYS:
-                continue
             d = _diff(want[k], got[k], f"{path}.{k}")
             if d:
                 return d
@@ -100,11 +88,23 @@ def _diff(want, got, path="$"):
     return None if want == got else f"{path}: {want!r} != {got!r}"
 
 
-def test_diff_allows_only_the_listed_new_keys():
-    assert _diff({"a": 1}, {"a": 1, "mean_time_to": 2}, "x:run.files.results.json") is None
-    assert _diff({"a": 1}, {"a": 1, "other": 2}, "x:run.files.results.json") is not None
-    assert _diff({"a": 1, "b": 2}, {"a": 1, "mean_time_to": 2},
-                 "x:run.files.results.json") is not None
+def test_diff_allows_no_new_or_missing_key():
+    assert _diff({"a": 1}, {"a": 1, "mean_time_to": 2}, "x:run.files.results.json") is not None
+    assert _diff({"a": 1, "b": 2}, {"a": 1}, "x:run.files.results.json") is not None
+    assert _diff({"cached": True}, {"cached": False}, "x:study.files.study.json.designs") \
+        is not None
+    assert _diff({"key": "key-0"}, {"key": "key-1"}) is not None
+
+
+def test_cache_keys_are_compared_by_their_order_of_first_appearance():
+    a, b = "ab" * 32, "cd" * 32
+    doc = {"jobs": [{"key": a}, {"key": b}], "states": [{"job": a}, {"job": b}, {"job": a}]}
+    assert golden._strip(doc, {}, {}) == {
+        "jobs": [{"key": "key-0"}, {"key": "key-1"}],
+        "states": [{"job": "key-0"}, {"job": "key-1"}, {"job": "key-0"}]}
+    shared = {"jobs": [{"key": a}, {"key": b}], "states": [{"job": a}, {"job": a}, {"job": a}]}
+    assert golden._strip(shared, {}, {}) != golden._strip(doc, {}, {})
+    assert golden._strip({"key": "not a key"}, {}, {}) == {"key": "not a key"}
 
 
 def test_diff_finds_a_planted_change():
