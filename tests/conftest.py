@@ -6,6 +6,11 @@ broken on purpose), so doctest collection must not import them.
 Shared spec fixtures: a spec text that several test files wrote out the same is a
 fixture here.
 
+Two fixtures make a test quicker without changing what it checks, for the tests that
+ask for them by name (never autouse): ``jobs_in_process`` (jobs of executors made by name
+run in the test's process) and ``undrawn_figures`` (figures made but not drawn); see
+``tests/quick.py`` for when each may be used.
+
 Markers (registered in pyproject.toml): ``jsbsim`` on the tests that fly the King Air in
 JSBSim, ``slow`` on those that took more than 5 s on the 2-core machine; both are set
 below by node id, so that a test file need not change to be marked. ``-m "not slow"``
@@ -13,6 +18,7 @@ gives the quick run.
 """
 
 import pytest
+import quick
 
 collect_ignore_glob = ["models/*", "data/*"]
 
@@ -28,6 +34,20 @@ def one_failure_chain():
     import markovsys as ms
 
     return ms.build_chain(ms.loads_spec(ONE_FAILURE))
+
+
+@pytest.fixture
+def jobs_in_process():
+    """:func:`quick.jobs_in_process` for the test."""
+    with quick.jobs_in_process():
+        yield
+
+
+@pytest.fixture
+def undrawn_figures():
+    """:func:`quick.undrawn_figures` for the test."""
+    with quick.undrawn_figures():
+        yield
 
 
 #: node-id prefixes of the tests that fly the King Air in JSBSim (in process or in the

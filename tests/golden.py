@@ -16,12 +16,12 @@ and the printed text; ``tests/test_golden.py`` checks that the outputs stay thos
 worker processes and of drawn figures):
 
 * the cases whose model is the built-in ``table`` or a pure-Python module (every case but
-  the King Air) run their jobs in the test's process (the ``inprocess`` executor) instead
+  the King Air) run their jobs in the test's process (``quick.jobs_in_process``) instead
   of starting worker processes: a result does not depend on where it was computed (the
   executors are compared with each other in ``tests/test_evaluation.py``); the King Air
   keeps its worker processes, the isolation JSBSim runs under;
-* the seeded random cases do not rasterise their figures (``Figure.savefig`` writes a
-  placeholder PNG): the plots are still made, but drawing them was two thirds of these
+* the seeded random cases do not rasterise their figures (``quick.undrawn_figures``:
+  a placeholder PNG): the plots are still made, but drawing them was two thirds of these
   cases' time and no PNG is compared; the shipped specs' cases draw theirs.
 """
 
@@ -38,6 +38,7 @@ import re
 import sys
 import tempfile
 
+import quick
 import yaml
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
@@ -147,37 +148,16 @@ def _strip(obj, keys: dict[str, str], paths: dict[str, str]):
 IN_WORKERS = ("king-air",)
 #: the cases whose figures are drawn (the others: a placeholder PNG, see above)
 DRAWN = ("king-air", "pumping-station", "readme")
-#: what the figures of the other cases are written as (a PNG signature)
-PLACEHOLDER_PNG = b"\x89PNG\r\n\x1a\n"
-
-
 @contextlib.contextmanager
-def quick(name: str):
+def shortcuts(name: str):
     """The in-process executor and undrawn figures where ``name`` allows them (see the
-    module's docstring); undone on exit."""
-    from matplotlib.figure import Figure
-
-    from markovsys.evaluation import executors
-
-    make, savefig = executors.make_executor, Figure.savefig
-
-    def inprocess(executor="processes", *, stderr=None, **_ignored):
-        return make("inprocess", stderr=stderr)
-
-    def placeholder(fig, fname, **_ignored):
-        if hasattr(fname, "write"):
-            fname.write(PLACEHOLDER_PNG)
-        else:
-            pathlib.Path(fname).write_bytes(PLACEHOLDER_PNG)
-
-    try:
+    module's docstring and ``tests/quick.py``); undone on exit."""
+    with contextlib.ExitStack() as stack:
         if name not in IN_WORKERS:
-            executors.make_executor = inprocess
+            stack.enter_context(quick.jobs_in_process())
         if name not in DRAWN:
-            Figure.savefig = placeholder
+            stack.enter_context(quick.undrawn_figures())
         yield
-    finally:
-        executors.make_executor, Figure.savefig = make, savefig
 
 
 def _cli(argv):
@@ -206,7 +186,7 @@ def _tables(folder: pathlib.Path, work: pathlib.Path) -> dict:
 def run_case(name: str, spec, commands, work: pathlib.Path, fast: bool = True) -> dict:
     """Every command of one case; returns {command: {"code", "stdout" or "files"}}.
 
-    ``fast``: by :func:`quick` (else every case in worker processes, figures drawn).
+    ``fast``: with :func:`shortcuts` (else every case in worker processes, figures drawn).
     """
     if isinstance(spec, (dict, str)):
         path = work / f"{name}.yaml"
@@ -214,7 +194,7 @@ def run_case(name: str, spec, commands, work: pathlib.Path, fast: bool = True) -
     else:
         path = pathlib.Path(spec)
     got = {}
-    with quick(name) if fast else contextlib.nullcontext():
+    with shortcuts(name) if fast else contextlib.nullcontext():
         for cmd in commands:
             got[cmd] = _command(name, cmd, path, work)
     return got

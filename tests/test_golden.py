@@ -148,7 +148,7 @@ def test_commands_match_the_golden_outputs(name, tmp_path, own_models):
 
 
 def test_the_quick_route_changes_no_output(tmp_path, own_models):
-    """``golden.quick`` (jobs in process, figures not drawn) leaves the compared outputs as
+    """``golden.shortcuts`` (jobs in process, figures not drawn) leaves the compared outputs as
     they are: a seeded random case's ``run`` with worker processes and drawn figures gives
     the golden outputs too."""
     name = "random-2"
