@@ -11,11 +11,28 @@ ask for them by name (never autouse): ``jobs_in_process`` (jobs of executors mad
 run in the test's process) and ``undrawn_figures`` (figures made but not drawn); see
 ``tests/quick.py`` for when each may be used.
 
+One BLAS thread per test process: ``pytest -n auto`` runs one process per core, and
+OpenBLAS would start a thread per core in each; on the small matrices of these tests
+those threads mostly wait for each other. On the 2-core machine under load a 3-state
+``run`` took 2.9 s with the default against 0.65 s with one thread, and
+``tests/test_tolerance.py`` 43 s of CPU against 16 s. Set before NumPy loads (the
+variables are inherited by the worker processes); a value set outside is kept.
+
 Markers (registered in pyproject.toml): ``jsbsim`` on the tests that fly the King Air in
 JSBSim, ``slow`` on those that took more than 5 s on the 2-core machine; both are set
 below by node id, so that a test file need not change to be marked. ``-m "not slow"``
 gives the quick run.
 """
+
+import os
+import sys
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+if "numpy" in sys.modules:  # loaded before this file (by a plugin): limit it in place
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(int(os.environ["OPENBLAS_NUM_THREADS"]))
 
 import pytest
 import quick
