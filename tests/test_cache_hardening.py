@@ -15,6 +15,9 @@ from markovsys.cli import main
 from markovsys.errors import EvaluationError
 from markovsys.evaluation.cache import CachedResult, CacheWriteWarning, ResultCache
 
+# no test here looks at a figure: the reports' PNGs are not drawn (tests/quick.py)
+pytestmark = pytest.mark.usefixtures("undrawn_figures")
+
 SPEC = """\
 markovsys: 1
 name: t
@@ -64,6 +67,7 @@ def readonly(monkeypatch):
     monkeypatch.setattr(ResultCache, "__init__", init)
 
 
+@pytest.mark.usefixtures("jobs_in_process")  # the cache is the parent's, not the workers'
 class TestUnwritableCache:
     """Item 6: a computed result is not lost when the cache cannot take it."""
 
@@ -225,6 +229,7 @@ class TestEnvironmentFailures:
         assert code == 0
 
 
+@pytest.mark.usefixtures("jobs_in_process")  # the cache is the parent's, not the workers'
 class TestCacheSideErrors:
     """Item 9: a damaged cache is one line and exit 2 in run, explain and cache clear."""
 
