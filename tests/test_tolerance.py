@@ -23,6 +23,9 @@ from markovsys.workflows.run import UnboundedMetricWarning, run
 from specgen import spec_mappings
 
 MODELS = pathlib.Path(__file__).parent / "models"
+# the models here are pure Python and no test looks at a figure: the command line's jobs
+# run in process, and the reports' PNGs are not drawn (tests/quick.py)
+pytestmark = pytest.mark.usefixtures("jobs_in_process", "undrawn_figures")
 CLASSES = [{"name": "loss", "when": {"metric": "flow", "below": 8}},
            {"name": "degraded", "when": {"metric": "g", "below": 50}}, {"name": "ok"}]
 
