@@ -41,11 +41,13 @@ classes:
 """
 
 
-@pytest.fixture
-def result(tmp_path):
-    path = tmp_path / "two.yaml"
+@pytest.fixture(scope="module")
+def result(tmp_path_factory):
+    """One run of :data:`SPEC`, its report written, for every test that reads it (a
+    ``RunResult`` is frozen: the tests derive variants with ``dataclasses.replace``)."""
+    path = tmp_path_factory.mktemp("two") / "two.yaml"
     path.write_text(SPEC)
-    return run(path, out=tmp_path / "out",
+    return run(path, out=path.parent / "out",
                execution=ms.Execution(executor="inprocess", progress=False))
 
 
@@ -204,8 +206,8 @@ classes:
 class TestReliabilityInTheReport:
     """Issue 13, items 1 and 2: MTTF, steady state and importance in every form."""
 
-    def test_results_json_carries_the_new_keys(self, result, tmp_path):
-        doc = json.loads((tmp_path / "out" / "results.json").read_text())
+    def test_results_json_carries_the_new_keys(self, result):
+        doc = json.loads(open(result.files["results.json"]).read())
         # loss needs both pumps (parallel): MTTF = 1/l_a + 1/l_b - 1/(l_a + l_b)
         assert doc["mean_time_to"] == {"loss": pytest.approx(1000 + 500 - 1 / 3.0e-3,
                                                              rel=1e-12)}
@@ -226,13 +228,13 @@ class TestReliabilityInTheReport:
         assert by[("pump_a.failed", t)]["diagnostic"] == pytest.approx(1.0, rel=1e-10)
 
     def test_every_form_shows_the_measures_and_their_definitions(self, result):
-        md = markdown(result)
-        for text in (md, run_report.summary_text(result), html_report(result)):
+        md, page = markdown(result), html_report(result)
+        for text in (md, run_report.summary_text(result), page):
             assert "Mean time to each class (MTTF)" in text
             assert "Importance of the failure modes for" in text
             assert "Birnbaum" in text and "Fussell" in text and "RRW" in text
             assert "1166.67 h" in text
-        assert "Reliability and unavailability over time" in html_report(result)
+        assert "Reliability and unavailability over time" in page
 
     def test_curves_carry_unreliability_and_unavailability(self, result):
         c = result.curves
