@@ -316,6 +316,9 @@ class TestStudy:
         assert "Design properties" not in (tmp_path / "out" / "report.html").read_text()
 
 
+# the hook runs in the parent and no test here looks at a figure: the command line's jobs
+# run in process, the PNGs are not drawn (tests/quick.py); the subprocess test is as it was
+@pytest.mark.usefixtures("jobs_in_process", "undrawn_figures")
 class TestBadHook:
     @pytest.mark.parametrize("cls", sorted(BAD))
     def test_library_error_names_model_and_design(self, cls, tmp_path):
