@@ -96,6 +96,7 @@ class TestRun:
         assert res.files == {} and res.curves is None and res.closed_form is None
         assert sorted(p.name for p in tmp_path.iterdir()) == ["tiny.yaml"]
 
+    @pytest.mark.usefixtures("jobs_in_process", "undrawn_figures")  # files and cache only
     def test_the_cli_defaults_out_dir_and_cache(self, tmp_path, monkeypatch, capsys):
         monkeypatch.chdir(tmp_path)
         path = write(tmp_path)
@@ -141,6 +142,9 @@ def _cli(capsys, *argv):
     return code, captured.out, captured.err
 
 
+# the models here are pure Python and the tests read text and files, not figures: the jobs
+# run in process and the PNGs are not drawn (tests/quick.py); the real entry point is as it was
+@pytest.mark.usefixtures("jobs_in_process", "undrawn_figures")
 class TestCli:
     """``markovsys run`` in-process through cli.main, plus the real entry point."""
 
