@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import quick
 from needs import require
 
 from markovsys.errors import MarkovsysError
@@ -65,11 +66,12 @@ def runs(tmp_path_factory, serial):
     spec = tmp / "table.yaml"
     spec.write_text(TABLE_SPEC)
     out = {}
-    for name, path in [("pumping-station", EXAMPLE / "station.yaml"), ("table", spec)]:
-        folder = tmp / name
-        res = run(path, out=folder,
-                  execution=Execution(executor=serial, cache=tmp / f"{name}.sqlite"))
-        out[name] = (res, folder)
+    with quick.undrawn_figures():  # the model files are checked here, not the PNGs
+        for name, path in [("pumping-station", EXAMPLE / "station.yaml"), ("table", spec)]:
+            folder = tmp / name
+            res = run(path, out=folder,
+                      execution=Execution(executor=serial, cache=tmp / f"{name}.sqlite"))
+            out[name] = (res, folder)
     return out
 
 
