@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import quick
 
 from markovsys import Evaluation
 from markovsys.cli import main
@@ -161,10 +162,11 @@ def ran(tmp_path_factory):
     """One run and one study of ``Noted`` (the study from the run's cache where it can)."""
     root = tmp_path_factory.mktemp("noted")
     spec = project(root)
-    r = run(spec, out=root / "run",
-            execution=Execution(executor="inprocess", cache=root / "c.sqlite"))
-    s = study(spec, out=root / "study",
-              execution=Execution(executor="processes", workers=2, cache=root / "c.sqlite"))
+    with quick.undrawn_figures():  # the notes are read from text and files, not from PNGs
+        r = run(spec, out=root / "run",
+                execution=Execution(executor="inprocess", cache=root / "c.sqlite"))
+        s = study(spec, out=root / "study",
+                  execution=Execution(executor="processes", workers=2, cache=root / "c.sqlite"))
     yield root, r, s
     from markovsys.evaluation import plugins
 
@@ -412,8 +414,9 @@ def quiet(request, tmp_path_factory):
     """A run and a study of a model that never says anything."""
     root = tmp_path_factory.mktemp(request.param)
     spec = project(root, request.param)
-    r = run(spec, out=root / "run", execution="inprocess")
-    s = study(spec, out=root / "study", execution="inprocess")
+    with quick.undrawn_figures():  # the tests read text and files, not PNGs
+        r = run(spec, out=root / "run", execution="inprocess")
+        s = study(spec, out=root / "study", execution="inprocess")
     yield root, r, s
     from markovsys.evaluation import plugins
 
