@@ -6,6 +6,7 @@ import html
 import json
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -207,7 +208,7 @@ class TestReliabilityInTheReport:
     """Issue 13, items 1 and 2: MTTF, steady state and importance in every form."""
 
     def test_results_json_carries_the_new_keys(self, result):
-        doc = json.loads(open(result.files["results.json"]).read())
+        doc = json.loads(Path(result.files["results.json"]).read_text())
         # loss needs both pumps (parallel): MTTF = 1/l_a + 1/l_b - 1/(l_a + l_b)
         assert doc["mean_time_to"] == {"loss": pytest.approx(1000 + 500 - 1 / 3.0e-3,
                                                              rel=1e-12)}
