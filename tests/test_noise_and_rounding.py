@@ -341,6 +341,9 @@ class TestRunReport:
             run_report.html_report(near_one)
 
 
+# pure-Python models, and the tests read text: the command line's jobs run in process and
+# the PNGs are not drawn (tests/quick.py)
+@pytest.mark.usefixtures("jobs_in_process", "undrawn_figures")
 class TestUncertainty:
     def test_values_near_one_show_their_distance(self, tmp_path):
         u = uncertainty(ms.loads_spec(NEAR_ONE), samples=50, execution="inprocess")
@@ -383,6 +386,7 @@ class Flaky:
                      "-q"]) == 0
 
 
+@pytest.mark.usefixtures("undrawn_figures")  # the text is read, not the PNGs
 def test_no_probability_in_a_report_reads_as_one(tmp_path):
     """Regression (the issue's ``operational 1.000000`` at 8 h): nothing in the text, the
     Markdown or the HTML is ``1.000000`` where the probability is below 1."""
