@@ -232,6 +232,7 @@ def models_on_path(monkeypatch):
     monkeypatch.syspath_prepend(str(MODELS))
 
 
+@pytest.mark.usefixtures("undrawn_figures")  # the log and the cache are read, no PNG
 def test_retry_failed_and_progress(tmp_path, models_on_path, capsys):
     log, cache = tmp_path / "log", tmp_path / "c.sqlite"
     spec = tmp_path / "s.yaml"
