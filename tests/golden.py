@@ -10,6 +10,19 @@ to 1e-12 (relative, or absolute below 1), text exactly, exit codes exactly.
 
 Timings, executor descriptions, paths and the package version are dropped: they
 are not behaviour.
+
+Two things make the cases quick without changing what is compared (JSON and CSV files
+and the printed text; ``tests/test_golden.py`` checks that the outputs stay those of the
+worker processes and of drawn figures):
+
+* the cases whose model is the built-in ``table`` or a pure-Python module (every case but
+  the King Air) run their jobs in the test's process (``quick.jobs_in_process``) instead
+  of starting worker processes: a result does not depend on where it was computed (the
+  executors are compared with each other in ``tests/test_evaluation.py``); the King Air
+  keeps its worker processes, the isolation JSBSim runs under;
+* the seeded random cases do not rasterise their figures (``quick.undrawn_figures``:
+  a placeholder PNG): the plots are still made, but drawing them was two thirds of these
+  cases' time and no PNG is compared; the shipped specs' cases draw theirs.
 """
 
 from __future__ import annotations
@@ -21,14 +34,24 @@ import json
 import os
 import pathlib
 import random
+import re
 import sys
 import tempfile
 
+import quick
 import yaml
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-VOLATILE = {"elapsed_s", "executor", "cache", "cache_path", "markovsys", "source", "files",
-            "elapsed"}
+#: Keys dropped from the JSON files, each for its reason: ``elapsed_s`` is a timing;
+#: ``executor`` says where the jobs ran (``processes (2 workers)``; the random cases run in
+#: process, see above); ``markovsys`` is the package's version, which every release moves.
+VOLATILE = {"elapsed_s", "executor", "markovsys"}
+#: The fields that hold a cache key (``jobs[].key``, and ``states[].job``: the key of the
+#: job that gave the state's result). A key is the SHA-256 of the job's recipe, and the
+#: recipe holds the fingerprint of the model's code (issue 11), so any edit of the code
+#: changes every key: the keys are compared by their order of first appearance (``key-0``,
+#: ``key-1``, ...), which pins which states share a job and which job each state got.
+KEY_FIELDS = ("key", "job")
 
 
 def random_spec(seed: int) -> dict:
@@ -90,6 +113,7 @@ def reduced_king_air() -> dict:
 
 #: case name -> (spec mapping or path, commands)
 def cases() -> dict:
+    """Every case: name -> (spec mapping, spec text or path, commands)."""
     plain = ["validate", "states", "solve", "export-prism", "export-graphml", "export-dot"]
     out = {
         "king-air": (reduced_king_air(), plain + ["run", "study"]),
@@ -104,12 +128,36 @@ def cases() -> dict:
     return out
 
 
-def _strip(obj):
+def _strip(obj, keys: dict[str, str], paths: dict[str, str]):
+    """``obj`` without :data:`VOLATILE`, its cache keys numbered (``keys``: key -> name, by
+    first appearance) and its paths written from the names of ``paths`` (path -> name)."""
     if isinstance(obj, dict):
-        return {k: _strip(v) for k, v in obj.items() if k not in VOLATILE}
+        return {k: (keys.setdefault(v, f"key-{len(keys)}") if k in KEY_FIELDS
+                    and isinstance(v, str) and re.fullmatch("[0-9a-f]{64}", v)
+                    else _strip(v, keys, paths))
+                for k, v in obj.items() if k not in VOLATILE}
     if isinstance(obj, list):
-        return [_strip(v) for v in obj]
+        return [_strip(v, keys, paths) for v in obj]
+    if isinstance(obj, str):
+        for path, label in paths.items():
+            obj = obj.replace(path, label)
     return obj
+
+
+#: the cases whose jobs run in worker processes (the others: in process, see above)
+IN_WORKERS = ("king-air",)
+#: the cases whose figures are drawn (the others: a placeholder PNG, see above)
+DRAWN = ("king-air", "pumping-station", "readme")
+@contextlib.contextmanager
+def shortcuts(name: str):
+    """The in-process executor and undrawn figures where ``name`` allows them (see the
+    module's docstring and ``tests/quick.py``); undone on exit."""
+    with contextlib.ExitStack() as stack:
+        if name not in IN_WORKERS:
+            stack.enter_context(quick.jobs_in_process())
+        if name not in DRAWN:
+            stack.enter_context(quick.undrawn_figures())
+        yield
 
 
 def _cli(argv):
@@ -121,40 +169,51 @@ def _cli(argv):
     return code, out.getvalue()
 
 
-def _tables(folder: pathlib.Path) -> dict:
-    """The machine-readable files of a report folder (JSON and CSV), volatile keys dropped."""
+def _tables(folder: pathlib.Path, work: pathlib.Path) -> dict:
+    """The machine-readable files of a report folder (JSON and CSV), volatile keys dropped,
+    cache keys numbered, the paths of ``work`` and of the repository written ``<work>`` and
+    ``<root>`` (see :func:`_strip`)."""
     got = {}
+    paths = {str(work): "<work>", str(ROOT): "<root>"}
     for p in sorted(folder.iterdir()):
         if p.suffix == ".json":
-            got[p.name] = _strip(json.loads(p.read_text()))
+            got[p.name] = _strip(json.loads(p.read_text()), {}, paths)
         elif p.suffix == ".csv":
             got[p.name] = list(csv.reader(io.StringIO(p.read_text())))
     return got
 
 
-def run_case(name: str, spec, commands, work: pathlib.Path) -> dict:
-    """Every command of one case; returns {command: {"code", "stdout" or "files"}}."""
+def run_case(name: str, spec, commands, work: pathlib.Path, fast: bool = True) -> dict:
+    """Every command of one case; returns {command: {"code", "stdout" or "files"}}.
+
+    ``fast``: with :func:`shortcuts` (else every case in worker processes, figures drawn).
+    """
     if isinstance(spec, (dict, str)):
         path = work / f"{name}.yaml"
         path.write_text(spec if isinstance(spec, str) else yaml.safe_dump(spec, sort_keys=False))
     else:
         path = pathlib.Path(spec)
     got = {}
-    for cmd in commands:
-        if cmd.startswith("export-"):
-            code, text = _cli(["export", path, "--to", cmd.split("-", 1)[1]])
-            got[cmd] = {"code": code, "stdout": text}
-        elif cmd in ("states", "solve"):
-            code, text = _cli([cmd, path, "--format", "json"])
-            got[cmd] = {"code": code, "stdout": json.loads(text)}
-        elif cmd == "validate":
-            code, text = _cli([cmd, path])
-            got[cmd] = {"code": code, "stdout": text.split(":", 1)[-1]}
-        else:
-            out = work / f"{name}-{cmd}"
-            code, _ = _cli([cmd, path, "--out", out, "--no-cache", "-q", "--workers", "2"])
-            got[cmd] = {"code": code, "files": _tables(out)}
+    with shortcuts(name) if fast else contextlib.nullcontext():
+        for cmd in commands:
+            got[cmd] = _command(name, cmd, path, work)
     return got
+
+
+def _command(name: str, cmd: str, path: pathlib.Path, work: pathlib.Path) -> dict:
+    """What one command printed (``stdout``) or wrote (``files``), and its exit code."""
+    if cmd.startswith("export-"):
+        code, text = _cli(["export", path, "--to", cmd.split("-", 1)[1]])
+        return {"code": code, "stdout": text}
+    if cmd in ("states", "solve"):
+        code, text = _cli([cmd, path, "--format", "json"])
+        return {"code": code, "stdout": json.loads(text)}
+    if cmd == "validate":
+        code, text = _cli([cmd, path])
+        return {"code": code, "stdout": text.split(":", 1)[-1]}
+    out = work / f"{name}-{cmd}"
+    code, _ = _cli([cmd, path, "--out", out, "--no-cache", "-q", "--workers", "2"])
+    return {"code": code, "files": _tables(out, work)}
 
 
 def capture(folder: pathlib.Path, names=()) -> None:
