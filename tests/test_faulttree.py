@@ -421,3 +421,16 @@ def test_state_space_truncation_is_refused_for_a_tree():
     with pytest.raises(SpecError, match=r"^t\.yaml:6:\d+: state_space\.max_events: .*not "
                                         "supported yet"):
         analyze_tree_spec(spec, [1.0])
+
+
+@pytest.mark.parametrize("seed", [10, 22, 24, 27])
+def test_refused_random_trees_are_nondeterministic_in_storm_dft(seed):
+    """Random trees (two dependents per fdep) that we refuse as order-dependent: Storm-dft's
+    minimum and maximum over the orders differ there, so the refusal is not spurious."""
+    data = random_tree(seed, kinds=("and", "or", "vot", "spare", "pand", "fdep"),
+                       fdep_dependents=2, n_events=7)
+    spec = spec_from_mapping(data)
+    with pytest.raises(ChainError, match="fail at the same instant"):
+        build_tree_chain(spec.fault_tree)
+    pairs, _ = storm_dft(to_galileo(spec), TIMES)
+    assert any(hi - lo > 1e-4 for lo, hi in pairs)
