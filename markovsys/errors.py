@@ -1,12 +1,41 @@
 """The exception hierarchy of markovsys.
 
 Every error that markovsys raises on purpose derives from :class:`MarkovsysError`,
-so callers (and the CLI, which turns these into exit code 2) can catch one class.
+so callers (and the CLI, which turns these into exit code 2) can catch one class;
+every warning it issues derives from :class:`MarkovsysWarning`. Every public
+exception and warning class of the package is defined here (the modules that
+raise them re-export them under their old names)::
+
+    MarkovsysError
+    ├── SpecError (ValueError)
+    │   └── ModelSpecError (also a BehaviorError)
+    ├── ChainError
+    ├── SolverError
+    │   └── SymbolicError
+    ├── MetricsError (ValueError)
+    ├── BehaviorError
+    │   ├── ModelSpecError
+    │   ├── DesignPropertiesError
+    │   ├── TableOptionError (ValueError)
+    │   └── InvalidResult (ValueError)
+    │       └── InvalidNote
+    ├── EvaluationError
+    │   └── ProtocolError
+    ├── SurrogateError
+    └── GlobalSensitivityError
+
+    MarkovsysWarning (UserWarning)
+    ├── CacheWriteWarning
+    ├── InsecureSchedulerWarning
+    └── UnboundedMetricWarning
 
 Examples
 --------
 >>> from markovsys.errors import MarkovsysError, SpecError
 >>> issubclass(SpecError, MarkovsysError)
+True
+>>> from markovsys.evaluation.plugins import InvalidResult
+>>> issubclass(InvalidResult, MarkovsysError) and issubclass(InvalidResult, ValueError)
 True
 """
 
@@ -17,11 +46,22 @@ __all__ = [
     "SpecError",
     "ChainError",
     "SolverError",
+    "SymbolicError",
     "MetricsError",
     "BehaviorError",
     "EvaluationError",
     "ModelSpecError",
     "DesignPropertiesError",
+    "TableOptionError",
+    "InvalidResult",
+    "InvalidNote",
+    "ProtocolError",
+    "SurrogateError",
+    "GlobalSensitivityError",
+    "MarkovsysWarning",
+    "CacheWriteWarning",
+    "InsecureSchedulerWarning",
+    "UnboundedMetricWarning",
 ]
 
 
@@ -44,7 +84,8 @@ class SpecError(MarkovsysError, ValueError):
         Path of the offending key, e.g. ``components[1].modes[0].rate``.
     """
 
-    def __init__(self, message, *, file=None, line=None, column=None, key_path=None):
+    def __init__(self, message: str, *, file: str | None = None, line: int | None = None,
+                 column: int | None = None, key_path: str | None = None) -> None:
         self.message = message
         self.file = file
         self.line = line
@@ -52,7 +93,7 @@ class SpecError(MarkovsysError, ValueError):
         self.key_path = key_path
         super().__init__(self._format())
 
-    def _format(self):
+    def _format(self) -> str:
         where = self.file or "<spec>"
         if self.line is not None:
             where += f":{self.line}"
@@ -69,6 +110,13 @@ class ChainError(MarkovsysError):
 
 class SolverError(MarkovsysError):
     """A numerical solution was asked for that cannot be given."""
+
+
+class SymbolicError(SolverError):
+    """A closed-form solution cannot be given (chain too large, or no closed form).
+
+    Raised by :mod:`markovsys.solvers.symbolic`.
+    """
 
 
 class MetricsError(MarkovsysError, ValueError):
@@ -107,8 +155,86 @@ class DesignPropertiesError(BehaviorError):
         here, without design properties), so that nothing is lost.
     """
 
-    def __init__(self, message, *, model=None, design=None, result=None):
+    def __init__(self, message: str, *, model: str | None = None, design: str | None = None,
+                 result: object = None) -> None:
         self.model = model
         self.design = design
         self.result = result
         super().__init__(message)
+
+
+class TableOptionError(BehaviorError, ValueError):
+    """A malformed table; ``key`` is the offending option, relative to ``options``.
+
+    A :class:`BehaviorError` (so a :class:`MarkovsysError`): the CLI reports it as bad
+    input, exit code 2, even when the table is used outside a spec. Raised by
+    :mod:`markovsys.evaluation.table_model`.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong with the table.
+    key : str, optional
+        The offending option, e.g. ``states.pump.failed*3``.
+    """
+
+    def __init__(self, message: str, key: str = "") -> None:
+        super().__init__(message)
+        self.key = key
+
+
+class InvalidResult(BehaviorError, ValueError):
+    """A model returned something that is not a valid result or valid design properties.
+
+    Raised by :func:`markovsys.evaluation.plugins.normalize_result` and
+    :func:`~markovsys.evaluation.plugins.normalize_properties`; the evaluation turns it
+    into a failed state (``failure="invalid"``), never into an error of the run.
+    """
+
+
+class InvalidNote(InvalidResult):
+    """A model returned an :class:`~markovsys.evaluation.plugins.Evaluation` whose ``note``
+    is not a valid note.
+
+    Unlike a bad metric, which fails its state, a bad note is an error of the model's
+    code that every run would repeat: it stops the evaluation.
+    """
+
+
+class ProtocolError(EvaluationError):
+    """Something that is not a frame of the worker protocol arrived.
+
+    Raised by :func:`markovsys.evaluation.protocol.read_frame`; the executor turns it into
+    a failed job (internal to evaluation).
+    """
+
+
+class SurrogateError(MarkovsysError):
+    """A surrogate cannot be built (no designs, a missing library, a bad kind).
+
+    Raised by :mod:`markovsys.assessment.surrogate`.
+    """
+
+
+class GlobalSensitivityError(MarkovsysError):
+    """Sobol indices cannot be computed (bad samples or ranges, no SALib, a bad function).
+
+    Raised by :mod:`markovsys.assessment.globalsens`.
+    """
+
+
+class MarkovsysWarning(UserWarning):
+    """Root of every warning markovsys issues."""
+
+
+class CacheWriteWarning(MarkovsysWarning):
+    """The result cache cannot be written (read-only, disk full): the run goes on, its
+    results stay in memory and in its reports, later runs evaluate them again."""
+
+
+class InsecureSchedulerWarning(MarkovsysWarning):
+    """A Dask scheduler on another host is reached without TLS."""
+
+
+class UnboundedMetricWarning(MarkovsysWarning):
+    """A tolerance met a metric whose range the model does not declare."""

@@ -72,7 +72,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ..errors import MarkovsysError
+from ..errors import GlobalSensitivityError
 
 __all__ = ["DEFAULT_SAMPLES", "INTERACTION_MIN", "IMPORTANT_MIN", "ONE_AT_A_TIME_SMALL",
            "GlobalSensitivityError", "SobolIndex", "SobolIndices", "SobolAnalysis",
@@ -91,10 +91,6 @@ ONE_AT_A_TIME_SMALL = 0.05
 
 #: The flags of :func:`disagreements`.
 INTERACTIONS, THRESHOLD, RANK = "interactions", "threshold/nonlinear", "rank vs"
-
-
-class GlobalSensitivityError(MarkovsysError):
-    """Sobol indices cannot be computed (bad samples or ranges, no SALib, a bad function)."""
 
 
 @dataclass(frozen=True)

@@ -63,16 +63,12 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from ..errors import MarkovsysError
+from ..errors import SurrogateError
 
 __all__ = ["SURROGATE_KINDS", "DesignSurrogate", "SurrogateError"]
 
 #: The kinds of surrogate (``optimize.surrogate``).
 SURROGATE_KINDS = ("rbf", "gp")
-
-
-class SurrogateError(MarkovsysError):
-    """A surrogate cannot be built (no designs, a missing library, a bad kind)."""
 
 
 class _Constant:

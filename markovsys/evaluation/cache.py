@@ -58,7 +58,7 @@ import warnings
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping, Sequence
 
-from ..errors import EvaluationError
+from ..errors import CacheWriteWarning, EvaluationError
 from .record import Record
 
 __all__ = ["CachedResult", "default_cache_path", "CacheEntries", "ResultCache", "job_key", "canonical_json",
@@ -75,11 +75,6 @@ SCHEMA_VERSION = 1
 #: verdict on the state but on the machine it ran on: :meth:`ResultCache.put` does not
 #: store them, so the next run evaluates the state again.
 UNCACHED_FAILURES = ("environment",)
-
-
-class CacheWriteWarning(UserWarning):
-    """The result cache cannot be written (read-only, disk full): the run goes on, its
-    results stay in memory and in its reports, later runs evaluate them again."""
 
 
 def _canonical(obj, path="value"):

@@ -61,7 +61,7 @@ from collections import deque
 from typing import Any, Iterable, Iterator
 from urllib.parse import urlsplit
 
-from ..errors import EvaluationError
+from ..errors import EvaluationError, InsecureSchedulerWarning
 from .defaults import EXECUTORS
 from .plugins import ModelRef
 from .protocol import (Outcome, ProtocolError, Task, checked_message, failed as _failed,
@@ -441,10 +441,6 @@ def _dask_task(ref: ModelRef, task: Task, timeout_s: float | None) -> Outcome:
     if not w.alive():
         _LOCAL.worker = None
     return out
-
-
-class InsecureSchedulerWarning(UserWarning):
-    """A Dask scheduler on another host is reached without TLS."""
 
 
 def _is_loopback(address: str) -> bool:

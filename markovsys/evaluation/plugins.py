@@ -114,7 +114,7 @@ from dataclasses import dataclass, field
 from importlib import metadata
 from typing import Any, Mapping, Protocol, Sequence, runtime_checkable
 
-from ..errors import BehaviorError, DesignPropertiesError
+from ..errors import BehaviorError, DesignPropertiesError, InvalidNote, InvalidResult
 from ..suggest import did_you_mean
 from .contract import full_design
 from .progress import Progress
@@ -205,18 +205,6 @@ class ModelRef:
             if p not in sys.path:
                 sys.path.append(p)
         return load_model(self.name, search_path=self.search_path)
-
-
-class InvalidResult(Exception):
-    """A model returned something that is not a valid result (internal to evaluation)."""
-
-
-class InvalidNote(InvalidResult):
-    """A model returned an :class:`Evaluation` whose ``note`` is not a valid note.
-
-    Unlike a bad metric, which fails its state, a bad note is an error of the model's
-    code that every run would repeat: it stops the evaluation (internal to evaluation).
-    """
 
 
 def available_models() -> dict[str, str]:
@@ -483,7 +471,7 @@ def normalize_result(raw) -> Evaluation:
     >>> normalize_result({"flow": float("nan")})
     Traceback (most recent call last):
     ...
-    markovsys.evaluation.plugins.InvalidResult: metric 'flow' is nan (metrics must be finite numbers)
+    markovsys.errors.InvalidResult: metric 'flow' is nan (metrics must be finite numbers)
     """
     series, note = None, None
     if isinstance(raw, Evaluation):
@@ -585,7 +573,7 @@ def normalize_properties(raw) -> dict[str, float | int]:
     >>> normalize_properties({"mass_kg": float("inf")})
     Traceback (most recent call last):
     ...
-    markovsys.evaluation.plugins.InvalidResult: property 'mass_kg' is inf (properties must be finite numbers)
+    markovsys.errors.InvalidResult: property 'mass_kg' is inf (properties must be finite numbers)
     """
     if not isinstance(raw, Mapping):
         raise InvalidResult(f"it returned {type(raw).__name__}, expected a mapping of property "

@@ -36,7 +36,7 @@ import traceback
 from dataclasses import dataclass, field, replace
 from typing import Any, Mapping
 
-from ..errors import BehaviorError
+from ..errors import BehaviorError, ProtocolError
 from .defaults import LOG_CAP_BYTES
 from .plugins import InvalidNote, InvalidResult, is_environment_error, normalize_result
 from .record import Record
@@ -82,10 +82,6 @@ class Outcome(Record):
     job_id: int = field(kw_only=True)
     fatal: bool = field(default=False, kw_only=True)
     fingerprint: str = field(default="", kw_only=True)
-
-
-class ProtocolError(Exception):
-    """Something that is not a frame of the protocol arrived (internal to evaluation)."""
 
 
 def failed(job_id, failure, message, elapsed_s=0.0, fatal=False, fingerprint="") -> Outcome:

@@ -42,7 +42,7 @@ import math
 
 from typing import Any, Callable, Mapping
 
-from ..errors import BehaviorError
+from ..errors import TableOptionError
 from ..labels import format_failed, parse_label
 from ..suggest import did_you_mean
 
@@ -93,18 +93,6 @@ def _table(options: Mapping[str, Any]):
     return rows, (None if default is None else _metrics(default, "default", "default"))
 
 
-class TableOptionError(BehaviorError, ValueError):
-    """A malformed table; ``key`` is the offending option, relative to ``options``.
-
-    A :class:`~markovsys.errors.BehaviorError` (so a :class:`~markovsys.errors.MarkovsysError`):
-    the CLI reports it as bad input, exit code 2, even when the table is used outside a spec.
-    """
-
-    def __init__(self, message: str, key: str = ""):
-        super().__init__(message)
-        self.key = key
-
-
 def check_table_options(options: Mapping[str, Any], modes: Mapping[str, int]) -> None:
     """Check the table against the modes of a spec before any evaluation.
 
@@ -126,7 +114,7 @@ def check_table_options(options: Mapping[str, Any], modes: Mapping[str, int]) ->
     >>> check_table_options({"states": {"valve.stuck": {"g": 1}}}, {"pump.failed": 2})
     Traceback (most recent call last):
     ...
-    markovsys.evaluation.table_model.TableOptionError: state 'valve.stuck' names the mode \
+    markovsys.errors.TableOptionError: state 'valve.stuck' names the mode \
 'valve.stuck', which the spec does not define; modes: pump.failed
     """
     try:

@@ -79,7 +79,7 @@ from sympy import QQ
 from sympy.polys.matrices import DomainMatrix
 
 from ..chain.generator import Chain, build_chain
-from ..errors import SolverError
+from ..errors import SymbolicError
 from .numeric import product_obstacle, product_parts
 
 __all__ = [
@@ -103,10 +103,6 @@ MAX_REPAIR_STATES = 16
 T = sympy.Symbol("t", nonnegative=True)
 
 _FORMATS = ("text", "latex", "markdown")
-
-
-class SymbolicError(SolverError):
-    """A closed-form solution cannot be given (chain too large, or no closed form)."""
 
 
 @dataclass(frozen=True)

@@ -53,7 +53,7 @@ from ..assessment.assess import Assessment, IntervalResult, assess, mission_aver
 from ..assessment.classify import check_metrics
 from ..assessment.curves import ClassCurves, ClosedForm, class_curves, closed_form_of
 from ..chain.generator import Chain, build_chain
-from ..errors import MarkovsysError, SpecError
+from ..errors import MarkovsysError, SpecError, UnboundedMetricWarning
 from ..evaluation.cache import default_cache_path
 from ..evaluation.execution import Execution
 from ..evaluation.runner import EvaluationResult, evaluate, evaluate_within, spec_model
@@ -172,10 +172,6 @@ def _warn_unbounded(ev: EvaluationResult) -> None:
                       f"{', '.join(ev.unbounded_metrics)}: the tolerance stops on the "
                       "unevaluated probability alone, and their EG bounds are infinite",
                       UnboundedMetricWarning, stacklevel=3)
-
-
-class UnboundedMetricWarning(UserWarning):
-    """A tolerance met a metric whose range the model does not declare."""
 
 
 def run(spec_or_path: Spec | str | os.PathLike, *, out: str | os.PathLike | None = None,
