@@ -469,7 +469,8 @@ def _uncertainty(args) -> int:
     result = uncertainty(spec, samples=args.samples, seed=args.seed, **options)
     if not args.quiet:
         print(result.summary())
-    return EXIT_FAILURE if args.strict and result.evaluation.n_failed else EXIT_OK
+    failed = result.evaluation is not None and result.evaluation.n_failed > 0
+    return EXIT_FAILURE if args.strict and failed else EXIT_OK
 
 
 def _study_add(p) -> None:

@@ -53,7 +53,7 @@ from ..labels import TRUNCATED, UNKNOWN
 from ..solvers.numeric import IntervalAverages, Solution, interval_averages
 from .classify import class_names, classify
 from .importance import ImportanceMeasures, importance_measures, importance_note, loss_class_of
-from .metrics import (class_probabilities, expected_availability, expected_performance,
+from .metrics import (class_probability_rows, expected_availability, expected_performance,
                       unknown_probability)
 from .reliability import SteadyState, mean_time_to, steady_state_measures
 
@@ -299,7 +299,7 @@ def assess(chain: Chain, solution: Solution, evaluation: EvaluationResult, *,
     if evaluation.tolerance is not None:
         names = names[:-2] + (UNEVALUATED,) + names[-2:]
     p = solution.probabilities
-    cp = class_probabilities(p, state_classes, names)
+    cp = class_probability_rows(p, state_classes, names)
     eg, eg_unknown = {}, {}
     if metrics is None:  # with a tolerance, every declared metric is bounded, evaluated or not
         metrics = sorted(set(evaluation.metric_names) | set(evaluation.bounds))
@@ -309,10 +309,13 @@ def assess(chain: Chain, solution: Solution, evaluation: EvaluationResult, *,
         eg_unknown[metric] = unknown_probability(p, g)
     ea, intervals = None, ()
     if spec.mission.intervals:
-        ea, intervals = _intervals(spec, evaluation,
-                                   mission_averages(chain) if averages is None else averages)
+        averages = mission_averages(chain) if averages is None else averages
+        assert averages is not None  # None only for a mission without intervals
+        ea, intervals = _intervals(spec, evaluation, averages)
     ordered = [c.name for c in spec.classes]
-    mtt, ss, imp = {}, None, ()
+    mtt: Mapping[str, float | None] = {}
+    ss: SteadyState | None = None
+    imp: tuple[ImportanceMeasures, ...] = ()
     if reliability:
         mtt = mean_time_to(chain, state_classes, ordered)
         ss = steady_state_measures(chain, state_classes, names, ordered)

@@ -46,7 +46,7 @@ import numpy as np
 
 from ..chain.generator import Chain
 from ..solvers.numeric import DENSE_MAX_STATES, solve
-from .metrics import class_probabilities
+from .metrics import class_probability_rows
 from .reliability import failure_sets, first_passage_probability
 
 if TYPE_CHECKING:  # sympy loads only when a closed form is asked for
@@ -155,7 +155,7 @@ def class_curves(chain: Chain, state_classes: Sequence[str], class_names: Sequen
     """
     grid = curve_times(times, chain.n_states, points)
     sol = solve(chain, grid)
-    cp = class_probabilities(sol.probabilities, state_classes, class_names)
+    cp = class_probability_rows(sol.probabilities, state_classes, class_names)
     curves = {name: np.asarray(cp[name], dtype=float) for name in class_names}
     if not ordered:
         return ClassCurves(grid, curves)

@@ -5,7 +5,8 @@ table or a user's own numbers alike:
 
 * :func:`performance_vector` turns ``{state label: value}`` into one value per
   state index (``nan`` where unknown);
-* :func:`class_probabilities` sums probabilities per class;
+* :func:`class_probabilities` sums probabilities per class (:func:`class_probability_rows`
+  always gives arrays);
 * :func:`reliability` is the probability of the classes counted as up;
 * :func:`expected_performance` is EG, eq. (2): ``EG = Σ_k p_k G_k``;
 * :func:`expected_availability` is EA, eq. (1), after Levitin & Lisnianski:
@@ -37,6 +38,7 @@ from ..errors import MetricsError
 __all__ = [
     "performance_vector",
     "class_probabilities",
+    "class_probability_rows",
     "reliability",
     "unknown_probability",
     "expected_performance",
@@ -87,7 +89,7 @@ def _as2d(p) -> tuple[np.ndarray, bool]:
 
 
 def class_probabilities(probabilities, state_classes: Sequence[str],
-                        class_names: Iterable[str] | None = None) -> dict[str, np.ndarray]:
+                        class_names: Iterable[str] | None = None) -> dict[str, float | np.ndarray]:
     """Probability of each class: the sum of ``p_k`` over its states.
 
     Parameters
@@ -107,16 +109,40 @@ def class_probabilities(probabilities, state_classes: Sequence[str],
     >>> class_probabilities([0.5, 0.3, 0.2], ["ok", "loss", "ok"])
     {'ok': 0.7, 'loss': 0.3}
     """
-    p, flat = _as2d(probabilities)
+    rows = class_probability_rows(probabilities, state_classes, class_names)
+    if np.ndim(probabilities) == 1:
+        return {name: float(v[0]) for name, v in rows.items()}
+    return dict(rows)
+
+
+def class_probability_rows(probabilities, state_classes: Sequence[str],
+                           class_names: Iterable[str] | None = None) -> dict[str, np.ndarray]:
+    """Probability of each class at each time: :func:`class_probabilities`, always arrays.
+
+    Parameters
+    ----------
+    probabilities : array, shape (n_states,) or (n_times, n_states)
+    state_classes : sequence of str
+        Class of each state, by index.
+    class_names : iterable of str, optional
+        Classes to report (in this order), including those with no state.
+
+    Returns
+    -------
+    dict of str to ndarray
+        One value per row of ``probabilities`` (one for 1-D input).
+
+    Examples
+    --------
+    >>> class_probability_rows([[0.5, 0.5], [0.2, 0.8]], ["ok", "loss"])
+    {'ok': array([0.5, 0.2]), 'loss': array([0.5, 0.8])}
+    """
+    p, _ = _as2d(probabilities)
     if len(state_classes) != p.shape[1]:
         raise MetricsError(f"{len(state_classes)} classes given for {p.shape[1]} states")
     names = list(dict.fromkeys(class_names if class_names is not None else state_classes))
     cls = np.asarray(state_classes, dtype=object)
-    out = {}
-    for name in names:
-        v = p[:, cls == name].sum(axis=1)
-        out[name] = float(v[0]) if flat else v
-    return out
+    return {name: p[:, cls == name].sum(axis=1) for name in names}
 
 
 def reliability(probabilities, state_classes: Sequence[str], up: Iterable[str]):

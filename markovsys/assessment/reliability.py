@@ -221,7 +221,7 @@ def _collapsed(chain: Chain, target: np.ndarray) -> tuple[sp.csr_matrix, np.ndar
 
 
 def first_passage_probability(chain: Chain, target: np.ndarray,
-                              times: Sequence[float]) -> np.ndarray:
+                              times: Sequence[float] | np.ndarray) -> np.ndarray:
     """``F(t) = P(T <= t)``: the probability of having entered ``target`` by each time.
 
     ``1 - F`` is the reliability ``R(t)`` with respect to ``target``.
@@ -336,7 +336,7 @@ def steady_state_measures(chain: Chain, state_classes: Sequence[str], class_name
         return None
     if chain.truncated is not None and pi[chain.truncated] > 0:
         return None
-    cp = class_probabilities(pi, state_classes, class_names)
+    cp = {k: float(v) for k, v in class_probabilities(pi, state_classes, class_names).items()}
     ordered = list(ordered)
     if not ordered:
         return SteadyState(cp, None, None, None, {})

@@ -238,10 +238,11 @@ class ResultCache:
         self.write_error: str | None = None  # why a put failed (the first time), if one did
         self.n_unsaved = 0  # results put since then that are not stored
         folder = os.path.dirname(os.path.abspath(self.path))
-        self._db = None
+        db: sqlite3.Connection | None = None
         try:
             os.makedirs(folder, exist_ok=True)
-            self._db = sqlite3.connect(self.path, timeout=timeout_s, isolation_level=None)
+            db = sqlite3.connect(self.path, timeout=timeout_s, isolation_level=None)
+            self._db: sqlite3.Connection = db
             self._db.execute(f"PRAGMA busy_timeout = {int(timeout_s * 1000)}")
             if not self._tables():  # a new (empty) file: make it a cache, in one transaction
                 self._retry(lambda: self._db.execute("PRAGMA journal_mode = WAL"))
@@ -249,8 +250,8 @@ class ResultCache:
             self._check_layout()
             self._add_columns()
         except (sqlite3.DatabaseError, OSError, EvaluationError) as exc:
-            if self._db is not None:
-                self._db.close()
+            if db is not None:
+                db.close()
             if isinstance(exc, EvaluationError):
                 raise
             raise EvaluationError(f"cannot use {self.path} as a result cache: {exc}") from None

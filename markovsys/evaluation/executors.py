@@ -58,7 +58,7 @@ import time
 import warnings
 import weakref
 from collections import deque
-from typing import Any, Iterable, Iterator
+from typing import IO, Any, Iterable, Iterator
 from urllib.parse import urlsplit
 
 from ..errors import EvaluationError, InsecureSchedulerWarning
@@ -125,6 +125,10 @@ class _Worker:
             [sys.executable, "-m", "markovsys.evaluation._worker"], stdin=subprocess.PIPE,
             stdout=subprocess.PIPE, stderr=stderr, bufsize=0, env=_worker_env(), close_fds=True,
             start_new_session=True)
+        # both are pipes (stdin=PIPE, stdout=PIPE above), never None
+        assert self.proc.stdin is not None and self.proc.stdout is not None
+        self.stdin: IO[bytes] = self.proc.stdin
+        self.stdout: IO[bytes] = self.proc.stdout
         self.task: Task | None = None
         self.jobs_done = 0
         self.deadline: float | None = None
@@ -135,7 +139,7 @@ class _Worker:
         _ALL_WORKERS.add(self)
 
     def fileno(self) -> int:
-        return self.proc.stdout.fileno()
+        return self.stdout.fileno()
 
     def alive(self) -> bool:
         return self.proc.returncode is None and not _exited(self.proc.pid)
@@ -145,7 +149,7 @@ class _Worker:
         self.deadline = (time.monotonic() + STARTUP_ALLOWANCE_S + timeout_s
                          if timeout_s is not None else None)
         try:
-            _write_frame(self.proc.stdin, (ref, task))
+            _write_frame(self.stdin, (ref, task))
         except (BrokenPipeError, OSError):
             return False
         return True
@@ -154,9 +158,9 @@ class _Worker:
         """Read one message; ``None`` if the worker died or wrote something that is not
         the protocol (then :attr:`garbage` says what, and :meth:`died` fails the job)."""
         try:
-            msg = _read_frame(self.proc.stdout)
+            msg = _read_frame(self.stdout)
             if msg is not None:
-                msg = checked_message(msg, self.task.job_id)
+                msg = checked_message(msg, self._job_id)
         except ProtocolError as exc:
             self.garbage = str(exc)
             self.kill()
@@ -170,12 +174,18 @@ class _Worker:
                 self.deadline = self.started + self.timeout_s
         return msg
 
+    @property
+    def _job_id(self) -> int:
+        """The id of the job the worker runs (only asked for while it runs one)."""
+        assert self.task is not None, "internal: the worker runs no job"
+        return self.task.job_id
+
     def elapsed(self) -> float:
         return time.monotonic() - self.started if self.started is not None else 0.0
 
     def _failed(self, failure: str, message: str, elapsed_s: float = 0.0,
                 fatal: bool = False) -> Outcome:
-        return _failed(self.task.job_id, failure, message, elapsed_s, fatal, self.fingerprint)
+        return _failed(self._job_id, failure, message, elapsed_s, fatal, self.fingerprint)
 
     def died(self) -> Outcome:
         if self.garbage:
@@ -234,7 +244,7 @@ class _Worker:
                 os.killpg(self.proc.pid, signal.SIGKILL)  # not yet reaped: still its group
             except OSError:
                 pass
-        for fh in (self.proc.stdin, self.proc.stdout):
+        for fh in (self.stdin, self.stdout):
             try:
                 fh.close()
             except OSError:
@@ -248,7 +258,7 @@ class _Worker:
     def close(self) -> None:
         """Let an idle worker exit (end of input), then kill what is left of its group."""
         try:
-            self.proc.stdin.close()
+            self.stdin.close()
         except OSError:
             pass
         deadline = time.monotonic() + 2
@@ -413,7 +423,7 @@ class ProcessExecutor(Executor):
         idle, self._idle = self._idle, []
         for w in idle:
             try:
-                w.proc.stdin.close()
+                w.stdin.close()
             except OSError:
                 pass
         for w in idle:
@@ -535,7 +545,9 @@ class DaskExecutor(Executor):
                                   f"{_connect_error(exc)}") from None
         info = self._client.scheduler_info()
         self.workers = sum(w.get("nthreads", 1) for w in info.get("workers", {}).values()) or 1
-        self.address = self._client.scheduler.address
+        rpc = self._client.scheduler
+        assert rpc is not None  # a client that gave scheduler_info is connected
+        self.address = rpc.address
         self._as_completed = distributed.as_completed
 
     def describe(self) -> str:

@@ -50,6 +50,7 @@ import sys
 import weakref
 from importlib import metadata
 from pathlib import Path
+from typing import Iterable
 
 from ..errors import BehaviorError
 
@@ -187,6 +188,7 @@ def _imported_sources(files: set[Path], roots: set[Path]) -> set[Path]:
             continue
         seen.add(path)
         for level, dotted in _imported_names(path):
+            bases: Iterable[Path]
             if level:
                 bases = [path.parents[level - 1]] if level <= len(path.parents) else []
             else:

@@ -397,12 +397,13 @@ def is_environment_error(exc: BaseException) -> bool:
     ...     is_environment_error(exc)
     True
     """
-    seen = set()
-    while exc is not None and id(exc) not in seen:
-        if isinstance(exc, ENVIRONMENT_ERRORS):
+    seen: set[int] = set()
+    link: BaseException | None = exc
+    while link is not None and id(link) not in seen:
+        if isinstance(link, ENVIRONMENT_ERRORS):
             return True
-        seen.add(id(exc))
-        exc = exc.__cause__ or exc.__context__
+        seen.add(id(link))
+        link = link.__cause__ or link.__context__
     return False
 
 

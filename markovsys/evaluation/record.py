@@ -25,7 +25,7 @@ False
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
-from typing import Mapping
+from typing import Mapping, Sequence
 
 __all__ = ["Record", "STATUSES", "FAILURES"]
 
@@ -46,7 +46,7 @@ class Record:
     status : {"ok", "failed", "truncated"}
     metrics : mapping of str to float
         Empty unless ``ok``.
-    series : mapping of str to list of float, or None
+    series : mapping of str to sequence of float, or None
         Time series for plots.
     message : str
         Why the run failed (empty when ``ok``).
@@ -61,7 +61,7 @@ class Record:
 
     status: str
     metrics: Mapping[str, float]
-    series: Mapping[str, list] | None = None
+    series: Mapping[str, Sequence[float]] | None = None
     message: str = ""
     failure: str = ""
     elapsed_s: float = 0.0

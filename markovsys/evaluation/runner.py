@@ -318,7 +318,7 @@ def model_ref(name_or_model, spec=None) -> tuple[BehaviorModel, ModelRef]:
         If the model cannot be loaded, or an object's class cannot be
         re-imported by a worker.
     """
-    search = ()
+    search: tuple[str, ...] = ()
     if spec is not None and spec.source and os.path.isfile(spec.source):
         search = (os.path.dirname(os.path.abspath(spec.source)),)
     extra = tuple(os.path.abspath(p) for p in sys.path if p and os.path.isdir(p))
@@ -450,8 +450,9 @@ def check_inputs(model: BehaviorModel, spec, options: Mapping[str, Any] | None =
         try:
             _call_check_options(check, options, spec)
         except Exception as exc:  # any error of the model's own check is an options error
-            if getattr(exc, "key", None):  # the model says which option, relative to options
-                raise spec.error(f"{options_key}.{exc.key}", str(exc)) from None
+            key = getattr(exc, "key", None)
+            if key:  # the model says which option, relative to options
+                raise spec.error(f"{options_key}.{key}", str(exc)) from None
             raise spec.error(_named_key(exc, options, options_key, options_key),
                              f"model {model.name!r} rejects the options: {exc}") from None
     check_contract(model, spec, options)

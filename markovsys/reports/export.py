@@ -60,7 +60,7 @@ from __future__ import annotations
 import io
 import math
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -264,13 +264,13 @@ def _disjunction(exprs: Sequence[str]) -> str:
     return " | ".join(f"({e})" for e in exprs)
 
 
-def class_label_names(class_names: Sequence[str], taken: Sequence[str] = ()) -> dict[str, str]:
+def class_label_names(class_names: Sequence[str], taken: Iterable[str] = ()) -> dict[str, str]:
     """The PRISM label of each class (:func:`prism_name`; ``truncated`` keeps its name).
 
     Parameters
     ----------
     class_names : sequence of str
-    taken : sequence of str
+    taken : iterable of str
         Labels the export already has (a class gets ``class_<name>`` instead).
 
     Returns
@@ -283,10 +283,10 @@ def class_label_names(class_names: Sequence[str], taken: Sequence[str] = ()) -> 
     MarkovsysError
         If two classes get the same label.
     """
-    taken = set(taken) - {"truncated"}
+    used = set(taken) - {"truncated"}
     out: dict[str, str] = {}
     for name in class_names:
-        label = prism_name(name, taken)
+        label = prism_name(name, used)
         clash = next((k for k, v in out.items() if v == label), None)
         if clash is not None:
             raise MarkovsysError(f"classes {clash!r} and {name!r} both become the PRISM label "
@@ -358,13 +358,14 @@ def _reward_lines(metrics: Mapping[str, np.ndarray], exprs: Sequence[str],
         known = np.isfinite(g)
         unknown = prism_name(f"unknown_{name}", taken, prefix="metric_")
         taken.add(unknown)
-        missing = _disjunction([exprs[i] for i in np.flatnonzero(~known)])
+        missing = _disjunction([exprs[i] for i in np.flatnonzero(~known).tolist()])
         lines += ["", f"// metric {metric!r}: state rewards = its value in each state; the "
                   f"{int((~known).sum())} states where it is unknown get 0 and the label "
                   f'"{unknown}"',
                   f'label "{unknown}" = {missing};',
                   f'rewards "{name}"']
-        lines += [f"  {exprs[i]} : {_num(g[i])};" for i in np.flatnonzero(known) if g[i] != 0]
+        lines += [f"  {exprs[i]} : {_num(g[i])};" for i in np.flatnonzero(known).tolist()
+                  if g[i] != 0]
         lines.append("endrewards")
     return lines
 
@@ -395,8 +396,8 @@ def prism_properties(class_labels: Mapping[str, str], times: Sequence[float],
     """
     lines = []
     for name, label in class_labels.items():
-        for t in times:
-            t = _num(t)
+        for time in times:
+            t = _num(time)
             lines.append(f"// P(class {name!r}) at t = {t} {time_unit}".rstrip())
             lines.append(f'P=? [ F[{t},{t}] "{label}" ]')
     return "\n".join(lines) + "\n"

@@ -130,7 +130,7 @@ def remove_stale_temps(folder, now: float | None = None) -> list[str]:
     is not running. Returns the names removed; any other file is left alone."""
     folder = os.fspath(folder)
     now = time.time() if now is None else now
-    removed = []
+    removed: list[str] = []
     try:
         entries = list(os.scandir(folder))
     except OSError:

@@ -504,15 +504,15 @@ def _tornado_rows(result, t):
         if s.time == t:
             rows.append((f"rate {s.parameter}", s.delta_eg_fd * (0.1 / s.perturbation), None,
                          is_noise(s.delta_eg_fd, eg_acc)))
-    rows = [(f"{label} ({NOISE_TEXT})" if noise else label, 0.0 if noise else eg, gn)
-            for label, eg, gn, noise in rows]
+    drawn = [(f"{label} ({NOISE_TEXT})" if noise else label, 0.0 if noise else eg, gn)
+             for label, eg, gn, noise in rows]
 
     def size(r):
         return abs(r[1]) if math.isfinite(r[1]) else 0.0
 
-    rows.sort(key=lambda r: (-size(r), r[0]))
-    ranks = competition_ranks([(size(r),) for r in rows], (eg_acc,))
-    ordered = [r for _, r in sorted(zip(ranks, rows), key=lambda x: (x[0], x[1][0]))]
+    drawn.sort(key=lambda r: (-size(r), r[0]))
+    ranks = competition_ranks([(size(r),) for r in drawn], (eg_acc,))
+    ordered = [r for _, r in sorted(zip(ranks, drawn), key=lambda x: (x[0], x[1][0]))]
     return ordered[::-1]
 
 

@@ -535,7 +535,7 @@ def _components(raw, time_unit, fail) -> tuple[Component, ...]:
 
 
 def _component(c, cpath, time_unit, fail) -> Component:
-    modes = []
+    modes: list[Mode] = []
     for mi, m in enumerate(c["modes"]):
         mpath = f"{cpath}.modes[{mi}]"
         if m["name"] in {x.name for x in modes}:
@@ -686,7 +686,7 @@ def _behavior(b) -> BehaviorSpec | None:
 
 
 def _classes(raw, behavior, fail, components=()) -> tuple[ClassSpec, ...]:
-    classes = []
+    classes: list[ClassSpec] = []
     for qi, q in enumerate(raw):
         qpath = f"classes[{qi}]"
         if q["name"] in {c.name for c in classes}:

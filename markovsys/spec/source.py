@@ -246,7 +246,7 @@ def _collect_marks(node, path, marks, source, seen_nodes):
             if isinstance(part, yaml.MappingNode):
                 _collect_marks(part, path, marks, source, seen_nodes)
     marks[path] = own
-    seen = {}
+    seen: dict[str, int] = {}
     for knode, vnode in node.value:
         if knode.tag == _MERGE:
             continue

@@ -48,7 +48,7 @@ def rule_metrics(classes: Sequence, prefix: str = "classes") -> list[tuple[str, 
     >>> rule_metrics([ClassSpec("x", {"any": [{"metric": "a", "below": 1}]}), ClassSpec("y")])
     [('classes[0].when.any[0].metric', 'a')]
     """
-    out = []
+    out: list[tuple[str, str]] = []
     for i, c in enumerate(classes):
         if c.when is not None:
             out.extend(_leaves(c.when, f"{prefix}[{i}].when"))

@@ -257,11 +257,13 @@ def global_sensitivity(chain, config: StudyConfig, designs: Sequence, evaluation
     outputs = _outputs(config, config.loss_class)
     p = np.asarray(solution.probabilities, dtype=float)
 
+    loss_class = config.loss_class or ""  # only read for a LOSS output: then it is set
+
     def measures(x):
         classes, values = surrogate.predict(x)
         g = np.nan_to_num(values[config.metric], nan=0.0)  # unknown states left out of EG
         cols = [DesignSurrogate.expected(g, p[i]) if measure == EG
-                else DesignSurrogate.class_probability(classes, config.loss_class, p[i])
+                else DesignSurrogate.class_probability(classes, loss_class, p[i])
                 for measure, _, i in outputs]
         return np.column_stack(cols)
 
