@@ -117,15 +117,8 @@ def class_probabilities(probabilities, state_classes: Sequence[str],
 
 def class_probability_rows(probabilities, state_classes: Sequence[str],
                            class_names: Iterable[str] | None = None) -> dict[str, np.ndarray]:
-    """Probability of each class at each time: :func:`class_probabilities`, always arrays.
-
-    Parameters
-    ----------
-    probabilities : array, shape (n_states,) or (n_times, n_states)
-    state_classes : sequence of str
-        Class of each state, by index.
-    class_names : iterable of str, optional
-        Classes to report (in this order), including those with no state.
+    """Probability of each class at each time: :func:`class_probabilities` (the same
+    parameters), always as arrays.
 
     Returns
     -------
