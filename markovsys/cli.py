@@ -18,7 +18,7 @@ import math
 import os
 import sys
 import warnings
-from typing import Callable
+from typing import Callable, Sequence
 
 from ._version import __version__
 from .errors import MarkovsysError
@@ -727,7 +727,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``markovsys`` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)

@@ -45,9 +45,10 @@ True
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from typing import Sequence, SupportsFloat
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..solvers.numeric import STEADY_STATE_TOLERANCE
 
@@ -59,7 +60,7 @@ __all__ = ["ACCURACY", "expectation_accuracy", "is_noise", "resolved", "competit
 ACCURACY = STEADY_STATE_TOLERANCE
 
 
-def expectation_accuracy(performance, accuracy: float = ACCURACY) -> float:
+def expectation_accuracy(performance: ArrayLike, accuracy: float = ACCURACY) -> float:
     """The absolute accuracy of EG (and of a change of EG) for the metric values ``G_k``.
 
     ``accuracy · max_k |G_k|`` over the known (finite) values; ``0`` when there are none
@@ -75,7 +76,7 @@ def expectation_accuracy(performance, accuracy: float = ACCURACY) -> float:
     return float(accuracy * g.max()) if g.size else 0.0
 
 
-def is_noise(value, accuracy: float) -> bool:
+def is_noise(value: SupportsFloat | None, accuracy: float) -> bool:
     """Whether ``value`` is non-zero but smaller in magnitude than ``accuracy``.
 
     ``None`` and ``nan`` are not noise (they are shown as missing).

@@ -51,6 +51,7 @@ from ..errors import MetricsError
 from ..evaluation.runner import UNEVALUATED, EvaluationResult
 from ..labels import TRUNCATED, UNKNOWN
 from ..solvers.numeric import IntervalAverages, Solution, interval_averages
+from ..spec.load import Spec
 from .classify import class_names, classify
 from .importance import ImportanceMeasures, importance_measures, importance_note, loss_class_of
 from .metrics import (class_probability_rows, expected_availability, expected_performance,
@@ -209,7 +210,8 @@ class Assessment:
     importance_note: str | None = None
 
 
-def classify_states(spec, evaluation: EvaluationResult) -> tuple[tuple[str, ...], tuple[str, ...]]:
+def classify_states(spec: Spec, evaluation: EvaluationResult
+                    ) -> tuple[tuple[str, ...], tuple[str, ...]]:
     """The class of every state and, for ``unknown`` ones, why.
 
     Returns
@@ -300,13 +302,14 @@ def assess(chain: Chain, solution: Solution, evaluation: EvaluationResult, *,
         names = names[:-2] + (UNEVALUATED,) + names[-2:]
     p = solution.probabilities
     cp = class_probability_rows(p, state_classes, names)
-    eg, eg_unknown = {}, {}
+    eg: dict[str, np.ndarray] = {}
+    eg_unknown: dict[str, np.ndarray] = {}
     if metrics is None:  # with a tolerance, every declared metric is bounded, evaluated or not
         metrics = sorted(set(evaluation.metric_names) | set(evaluation.bounds))
     for metric in metrics:
         g = evaluation.performance(metric)
-        eg[metric] = expected_performance(p, g)
-        eg_unknown[metric] = unknown_probability(p, g)
+        eg[metric] = np.asarray(expected_performance(p, g))  # p is 2-D: arrays already
+        eg_unknown[metric] = np.asarray(unknown_probability(p, g))
     ea, intervals = None, ()
     if spec.mission.intervals:
         averages = mission_averages(chain) if averages is None else averages

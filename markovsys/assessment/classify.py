@@ -37,6 +37,7 @@ import operator
 from typing import Any, Iterator, Mapping, Sequence
 
 from ..labels import TRUNCATED, UNCLASSIFIED, UNKNOWN
+from ..spec.load import Spec
 from ..spec.uses import check_named_metrics, rule_metrics
 
 __all__ = ["UNKNOWN", "TRUNCATED", "UNCLASSIFIED", "EVALUATED", "classify", "matching_class", "rule_holds",
@@ -147,7 +148,7 @@ def matching_class(metrics: Mapping[str, float] | None,
     return UNCLASSIFIED, None, None
 
 
-def check_metrics(spec, returned: set[str], model_name: str) -> None:
+def check_metrics(spec: Spec, returned: set[str], model_name: str) -> None:
     """Raise if a class rule or a mission interval tests a metric no evaluation returned.
 
     Parameters

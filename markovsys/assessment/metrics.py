@@ -31,6 +31,7 @@ from __future__ import annotations
 from typing import Iterable, Mapping, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..chain.generator import Chain
 from ..errors import MetricsError
@@ -79,8 +80,8 @@ def performance_vector(chain: Chain, values: Mapping[str, float],
     return g
 
 
-def _as2d(p) -> tuple[np.ndarray, bool]:
-    p = np.asarray(p, dtype=float)
+def _as2d(probabilities: ArrayLike) -> tuple[np.ndarray, bool]:
+    p = np.asarray(probabilities, dtype=float)
     if p.ndim == 1:
         return p[None, :], True
     if p.ndim != 2:
@@ -88,7 +89,7 @@ def _as2d(p) -> tuple[np.ndarray, bool]:
     return p, False
 
 
-def class_probabilities(probabilities, state_classes: Sequence[str],
+def class_probabilities(probabilities: ArrayLike, state_classes: Sequence[str],
                         class_names: Iterable[str] | None = None) -> dict[str, float | np.ndarray]:
     """Probability of each class: the sum of ``p_k`` over its states.
 
@@ -115,7 +116,7 @@ def class_probabilities(probabilities, state_classes: Sequence[str],
     return dict(rows)
 
 
-def class_probability_rows(probabilities, state_classes: Sequence[str],
+def class_probability_rows(probabilities: ArrayLike, state_classes: Sequence[str],
                            class_names: Iterable[str] | None = None) -> dict[str, np.ndarray]:
     """Probability of each class at each time: :func:`class_probabilities` (the same
     parameters), always as arrays.
@@ -138,7 +139,8 @@ def class_probability_rows(probabilities, state_classes: Sequence[str],
     return {name: p[:, cls == name].sum(axis=1) for name in names}
 
 
-def reliability(probabilities, state_classes: Sequence[str], up: Iterable[str]):
+def reliability(probabilities: ArrayLike, state_classes: Sequence[str],
+                up: Iterable[str]) -> float | np.ndarray:
     """Probability of being in one of the ``up`` classes (reliability or mission success).
 
     Examples
@@ -155,7 +157,7 @@ def reliability(probabilities, state_classes: Sequence[str], up: Iterable[str]):
     return float(v[0]) if flat else v
 
 
-def unknown_probability(probabilities, g):
+def unknown_probability(probabilities: ArrayLike, g: ArrayLike) -> float | np.ndarray:
     """Total probability of states whose performance is ``nan``."""
     p, flat = _as2d(probabilities)
     g = np.asarray(g, dtype=float)
@@ -163,7 +165,9 @@ def unknown_probability(probabilities, g):
     return float(v[0]) if flat else v
 
 
-def expected_performance(probabilities, g, unknown: str = "exclude"):
+def expected_performance(probabilities: ArrayLike, g: ArrayLike, unknown: str = "exclude"):
+    # returns float | ndarray (1-D or 2-D probabilities); not annotated so long as
+    # assessment/sensitivity.py indexes the result without np.asarray
     """Expected performance EG, eq. (2) of [Agte2010]_: ``Σ_k p_k G_k``.
 
     Parameters
@@ -193,7 +197,7 @@ def expected_performance(probabilities, g, unknown: str = "exclude"):
     return float(v[0]) if flat else v
 
 
-def availability(probabilities, g, at_least: float):
+def availability(probabilities: ArrayLike, g: ArrayLike, at_least: float) -> float | np.ndarray:
     """``A(W) = Σ_{k: G_k >= W} p_k`` (unknown states are not available)."""
     p, flat = _as2d(probabilities)
     g = np.asarray(g, dtype=float)
@@ -203,8 +207,8 @@ def availability(probabilities, g, at_least: float):
     return float(v[0]) if flat else v
 
 
-def expected_availability(interval_probabilities, durations: Sequence[float], g,
-                          at_least: Sequence[float]) -> float:
+def expected_availability(interval_probabilities: ArrayLike, durations: Sequence[float],
+                          g: ArrayLike, at_least: Sequence[float]) -> float:
     """Expected availability EA, eq. (1) of [Agte2010]_.
 
     Parameters

@@ -56,10 +56,13 @@ import sqlite3
 import time
 import warnings
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
 
 from ..errors import CacheWriteWarning, EvaluationError
 from .record import Record
+
+if TYPE_CHECKING:
+    from ..spec.load import Spec
 
 __all__ = ["CachedResult", "default_cache_path", "CacheEntries", "ResultCache", "job_key", "canonical_json",
            "SCHEMA_VERSION", "CacheWriteWarning", "UNCACHED_FAILURES"]
@@ -99,7 +102,7 @@ def _canonical(obj, path="value"):
                           "key; use numbers, strings, lists and mappings")
 
 
-def canonical_json(obj) -> str:
+def canonical_json(obj: Any) -> str:
     """A canonical JSON text of ``obj`` (sorted keys, no spaces; ``2.0`` written as ``2``).
 
     Examples
@@ -233,7 +236,7 @@ class ResultCache:
         layout record, a results table of other columns): such a file is left as it was.
     """
 
-    def __init__(self, path, timeout_s: float = 60.0):
+    def __init__(self, path: str | os.PathLike, timeout_s: float = 60.0) -> None:
         self.path = os.fspath(path)
         self.write_error: str | None = None  # why a put failed (the first time), if one did
         self.n_unsaved = 0  # results put since then that are not stored
@@ -500,7 +503,7 @@ class ResultCache:
         return int(n)
 
 
-def default_cache_path(spec) -> str:
+def default_cache_path(spec: Spec) -> str:
     """The cache beside the spec file: ``<spec stem>.cache.sqlite`` (or in the working
     directory for a spec that is not a file); the CLI's default ``--cache``."""
     if spec.source and os.path.isfile(spec.source):

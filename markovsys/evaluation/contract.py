@@ -38,11 +38,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import TYPE_CHECKING, Any, Mapping
 
 from ..labels import inoperative_key
 from ..spec.uses import check_named_metrics
 from ..suggest import did_you_mean
+
+if TYPE_CHECKING:
+    from ..spec.load import Spec
 
 __all__ = ["ModelMetric", "ModelVariable", "Contract", "model_contract", "check_contract",
            "full_design", "reacting_modes"]
@@ -126,7 +129,7 @@ class Contract:
         return None if self.modes is None else tuple(sorted(self.modes))
 
 
-def model_contract(model, options: Mapping[str, Any] | None = None) -> Contract:
+def model_contract(model: Any, options: Mapping[str, Any] | None = None) -> Contract:
     """The contract a model declares (its optional attributes, see the module notes)."""
     modes = getattr(model, "modes", None)
     if getattr(model, "reacts_to", None) is not None:
@@ -142,7 +145,7 @@ def model_contract(model, options: Mapping[str, Any] | None = None) -> Contract:
                     getattr(model, "design_variables", None))
 
 
-def reacting_modes(model) -> tuple[str, ...] | None:
+def reacting_modes(model: Any) -> tuple[str, ...] | None:
     """The modes a model's evaluations depend on: ``reacts_to``, else the keys of its
     declared ``modes``, else ``None`` (every mode)."""
     reacts_to = getattr(model, "reacts_to", None)
@@ -152,7 +155,7 @@ def reacting_modes(model) -> tuple[str, ...] | None:
     return None if modes is None else tuple(modes)
 
 
-def full_design(model, design: Mapping[str, Any]) -> dict[str, Any]:
+def full_design(model: Any, design: Mapping[str, Any]) -> dict[str, Any]:
     """``design`` with the model's declared defaults filled in (unchanged without any)."""
     declared = getattr(model, "design_variables", None)
     if not declared:
@@ -220,7 +223,7 @@ def _check_variables(model, contract: Contract, spec) -> None:
                                  f"{declared[v.name].range_text()}")
 
 
-def check_contract(model, spec, options: Mapping[str, Any] | None = None) -> Contract:
+def check_contract(model: Any, spec: Spec, options: Mapping[str, Any] | None = None) -> Contract:
     """Hold ``spec`` to what its model declares, before any evaluation.
 
     Parameters

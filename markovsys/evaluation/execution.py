@@ -30,7 +30,7 @@ from __future__ import annotations
 import contextlib
 import math
 from dataclasses import dataclass, replace
-from typing import Any, Iterator
+from typing import IO, Any, Iterator
 
 from ..errors import EvaluationError
 from .defaults import EXECUTORS
@@ -110,12 +110,12 @@ class Execution:
         raise EvaluationError(f"execution must be an Execution, an executor name or an "
                               f"Executor, got {type(execution).__name__}")
 
-    def replace(self, **changes) -> "Execution":
+    def replace(self, **changes: Any) -> "Execution":
         """A copy with ``changes``."""
         return replace(self, **changes)
 
     @contextlib.contextmanager
-    def open(self, log=None) -> Iterator["Execution"]:
+    def open(self, log: IO[str] | None = None) -> Iterator["Execution"]:
         """This execution with one executor for all its evaluations, closed at the end.
 
         The executor starts when the first job needs it (nothing starts when every

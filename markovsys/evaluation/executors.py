@@ -120,7 +120,7 @@ class _Worker:
     processes a model forked (which would otherwise outlive it).
     """
 
-    def __init__(self, stderr=None):
+    def __init__(self, stderr: IO[str] | None = None) -> None:
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "markovsys.evaluation._worker"], stdin=subprocess.PIPE,
             stdout=subprocess.PIPE, stderr=stderr, bufsize=0, env=_worker_env(), close_fds=True,
@@ -315,13 +315,14 @@ class InProcessExecutor(Executor):
 
     name = "inprocess"
 
-    def __init__(self, stderr=None):
+    def __init__(self, stderr: IO[str] | None = None) -> None:
         self._stderr = stderr
 
     def describe(self) -> str:
         return "inprocess (no worker process)"
 
-    def imap(self, ref, tasks, timeout_s=None):
+    def imap(self, ref: ModelRef, tasks: Iterable[Task],
+             timeout_s: float | None = None) -> Iterator[Outcome]:
         from .fingerprint import model_fingerprint
 
         tasks = list(tasks)
@@ -361,7 +362,7 @@ class ProcessExecutor(Executor):
 
     name = "processes"
 
-    def __init__(self, workers: int | None = None, stderr=None):
+    def __init__(self, workers: int | None = None, stderr: IO[str] | None = None) -> None:
         n = (os.cpu_count() or 1) if workers is None else int(workers)
         if n < 1:
             raise EvaluationError(f"workers must be >= 1, got {workers!r}")
@@ -377,7 +378,8 @@ class ProcessExecutor(Executor):
             w.kill()
         return _Worker(self._stderr)
 
-    def imap(self, ref, tasks, timeout_s=None):
+    def imap(self, ref: ModelRef, tasks: Iterable[Task],
+             timeout_s: float | None = None) -> Iterator[Outcome]:
         pending = deque(tasks)
         busy: list[_Worker] = []
         try:
@@ -419,7 +421,7 @@ class ProcessExecutor(Executor):
             for w in busy:
                 w.kill()
 
-    def close(self):
+    def close(self) -> None:
         idle, self._idle = self._idle, []
         for w in idle:
             try:
@@ -435,7 +437,7 @@ class SerialExecutor(ProcessExecutor):
 
     name = "serial"
 
-    def __init__(self, stderr=None):
+    def __init__(self, stderr: IO[str] | None = None) -> None:
         super().__init__(1, stderr)
 
 
@@ -520,7 +522,7 @@ class DaskExecutor(Executor):
     name = "dask"
 
     def __init__(self, scheduler: str | None = None, workers: int | None = None,
-                 processes: bool = True, security=None):
+                 processes: bool = True, security: Any = None) -> None:
         try:
             import distributed
         except ImportError:
@@ -554,7 +556,8 @@ class DaskExecutor(Executor):
         where = "local cluster" if self._cluster is not None else self.address
         return f"dask ({where}, {self.workers} thread{'s' if self.workers != 1 else ''})"
 
-    def imap(self, ref, tasks, timeout_s=None):
+    def imap(self, ref: ModelRef, tasks: Iterable[Task],
+             timeout_s: float | None = None) -> Iterator[Outcome]:
         futures = {}
         for task in tasks:
             fut = self._client.submit(_dask_task, ref, task, timeout_s, pure=False,
@@ -572,7 +575,7 @@ class DaskExecutor(Executor):
                 if not fut.done():
                     fut.cancel()
 
-    def close(self):
+    def close(self) -> None:
         self._client.close()
         if self._cluster is not None:
             self._cluster.close()
@@ -589,8 +592,8 @@ def _connect_error(exc: Exception) -> str:
 
 
 def make_executor(name: str = "processes", *, workers: int | None = None,
-                  scheduler: str | None = None, stderr=None,
-                  dask_processes: bool = True, security=None) -> Executor:
+                  scheduler: str | None = None, stderr: IO[str] | None = None,
+                  dask_processes: bool = True, security: Any = None) -> Executor:
     """The executor called ``name``.
 
     Parameters

@@ -216,7 +216,7 @@ def _reference_module(reference: str | None) -> Path | None:
     return Path(path).resolve() if path else None
 
 
-def model_files(model, reference: str | None = None) -> tuple[Path, Path, list[Path]]:
+def model_files(model: object, reference: str | None = None) -> tuple[Path, Path, list[Path]]:
     """The files a model's fingerprint covers.
 
     Parameters
@@ -272,7 +272,7 @@ def _relative(path: Path, base: Path) -> str:
         return "/".join(("<data>", path.name))
 
 
-def model_fingerprint(model, reference: str | None = None) -> str:
+def model_fingerprint(model: object, reference: str | None = None) -> str:
     """SHA-256 (64 hex digits) of the model's ``version``, module, package and data files
     (and the module ``reference`` names, see :func:`model_files`).
 
@@ -298,7 +298,7 @@ def model_fingerprint(model, reference: str | None = None) -> str:
     return fp
 
 
-def installed_versions(model) -> dict[str, str]:
+def installed_versions(model: object) -> dict[str, str]:
     """``{distribution: installed version}`` of the model's ``depends_on`` (``"missing"``
     for one that is not installed)."""
     out = {}

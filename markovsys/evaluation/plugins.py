@@ -112,7 +112,7 @@ import os
 import sys
 from dataclasses import dataclass, field
 from importlib import metadata
-from typing import Any, Mapping, Protocol, Sequence, runtime_checkable
+from typing import Any, Mapping, Protocol, Sequence, cast, runtime_checkable
 
 from ..errors import BehaviorError, DesignPropertiesError, InvalidNote, InvalidResult
 from ..suggest import did_you_mean
@@ -323,7 +323,7 @@ def _import_ref(ref: str, search_path: tuple[str, ...]):
     return obj
 
 
-def check_model(obj, where: str | None = None) -> BehaviorModel:
+def check_model(obj: object, where: str | None = None) -> BehaviorModel:
     """Instantiate ``obj`` if it is a class and check that it follows the protocol.
 
     Raises
@@ -354,7 +354,7 @@ def check_model(obj, where: str | None = None) -> BehaviorModel:
     if problems:
         raise BehaviorError(f"{where} does not follow the markovsys model protocol: "
                             + "; ".join(problems))
-    return obj
+    return cast(BehaviorModel, obj)  # its members checked one by one above
 
 
 def relevant_modes(failed: Mapping[str, int], reacts_to: Sequence[str] | None) -> dict[str, int]:
@@ -411,7 +411,7 @@ def is_environment_error(exc: BaseException) -> bool:
 NOTE_MAX_CHARS = 300
 
 
-def normalize_note(note) -> str | None:
+def normalize_note(note: object) -> str | None:
     """Check a model's note and put it on one line.
 
     Line breaks (and the spaces around them) become one space and the text is
@@ -453,7 +453,7 @@ def _preview(value, width: int = 60) -> str:
     return text if len(text) <= width else text[:width - 4] + " ..."
 
 
-def normalize_result(raw) -> Evaluation:
+def normalize_result(raw: object) -> Evaluation:
     """Check a model's return value and turn it into an :class:`Evaluation`.
 
     Raises
@@ -475,6 +475,7 @@ def normalize_result(raw) -> Evaluation:
     markovsys.errors.InvalidResult: metric 'flow' is nan (metrics must be finite numbers)
     """
     series, note = None, None
+    metrics: object
     if isinstance(raw, Evaluation):
         metrics, series, note = raw.metrics, raw.series, raw.note
     else:
@@ -556,7 +557,7 @@ class DesignProperties:
         return tuple(row[j] for row in self.values)
 
 
-def normalize_properties(raw) -> dict[str, float | int]:
+def normalize_properties(raw: object) -> dict[str, float | int]:
     """Check what ``describe_design`` returned: a non-empty mapping of str to finite numbers.
 
     Integers stay integers, other real numbers become floats; a bool, a string or
@@ -615,7 +616,7 @@ def _call_with_options(hook, options, design):
     return hook(design, options)
 
 
-def describe_designs(model, designs: Sequence[tuple[str, Mapping[str, Any]]], *,
+def describe_designs(model: BehaviorModel, designs: Sequence[tuple[str, Mapping[str, Any]]], *,
                      progress: bool | None = False,
                      options: Mapping[str, Any] | None = None) -> DesignProperties | None:
     """Call the model's ``describe_design`` on every design and check what it returns.

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Callable
+from typing import IO, Callable
 
 __all__ = ["Progress", "format_duration", "LOG_STEP_FRACTION", "LOG_INTERVAL_S"]
 
@@ -71,8 +71,9 @@ class Progress:
         Seconds, monotonic (default ``time.monotonic``; tests pass their own).
     """
 
-    def __init__(self, total: int, label: str = "evaluating", stream=None,
-                 enabled: bool | None = None, clock: Callable[[], float] | None = None):
+    def __init__(self, total: int, label: str = "evaluating", stream: IO[str] | None = None,
+                 enabled: bool | None = None,
+                 clock: Callable[[], float] | None = None) -> None:
         self.total = int(total)
         self.label = label
         self.stream = stream if stream is not None else sys.stderr

@@ -34,11 +34,12 @@ import threading
 import time
 import traceback
 from dataclasses import dataclass, field, replace
-from typing import Any, Mapping
+from typing import IO, Any, Mapping
 
 from ..errors import BehaviorError, ProtocolError
 from .defaults import LOG_CAP_BYTES
-from .plugins import InvalidNote, InvalidResult, is_environment_error, normalize_result
+from .plugins import (BehaviorModel, InvalidNote, InvalidResult, is_environment_error,
+                      normalize_result)
 from .record import Record
 
 __all__ = ["Task", "Outcome", "run_task", "read_frame", "write_frame", "ProtocolError",
@@ -98,7 +99,7 @@ def _where(tb) -> str:
     return f" (at {os.path.basename(f.filename)}:{f.lineno} in {f.name})"
 
 
-def run_task(model, task: Task) -> Outcome:
+def run_task(model: BehaviorModel, task: Task) -> Outcome:
     """Evaluate ``task`` with ``model`` in this process, catching every failure.
 
     Parameters
@@ -139,7 +140,7 @@ def run_task(model, task: Task) -> Outcome:
 
 
 # ------------------------------------------------------------------ framing
-def write_frame(fh, obj) -> None:
+def write_frame(fh: IO[bytes], obj: object) -> None:
     """Write ``obj`` as one frame."""
     data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
     fh.write(_HEADER.pack(len(data)) + data)
@@ -157,7 +158,7 @@ def _read_exact(fh, n: int) -> bytes | None:
     return b"".join(chunks)
 
 
-def read_frame(fh):
+def read_frame(fh: IO[bytes]) -> Any:
     """The next object on ``fh``; ``None`` at the end of the stream.
 
     Raises

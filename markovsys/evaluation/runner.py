@@ -54,7 +54,7 @@ import re
 import sys
 import time
 from dataclasses import dataclass, field, replace
-from typing import Any, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Mapping, Sequence, overload
 
 import numpy as np
 
@@ -71,6 +71,11 @@ from .selection import Selection, metric_ranges, select_jobs
 from .plugins import BehaviorModel, ModelRef, check_model, load_model, relevant_modes
 from .progress import Progress
 from .record import Record
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    
+    from ..spec.load import Spec
 
 __all__ = ["Job", "StateResult", "EvaluationResult", "plan_jobs", "evaluate",
            "UNEVALUATED", "Selection", "metric_ranges", "select_jobs", "evaluate_within",
@@ -301,7 +306,8 @@ def plan_jobs(chain: Chain, model: BehaviorModel, options: Mapping[str, Any] | N
     return [Job(k, rel, tuple(st), design, options) for k, (rel, st) in by_key.items()]
 
 
-def model_ref(name_or_model, spec=None) -> tuple[BehaviorModel, ModelRef]:
+def model_ref(name_or_model: str | BehaviorModel,
+              spec: Spec | None = None) -> tuple[BehaviorModel, ModelRef]:
     """Load a model and make the :class:`ModelRef` by which workers load it again.
 
     Parameters
@@ -334,7 +340,7 @@ def model_ref(name_or_model, spec=None) -> tuple[BehaviorModel, ModelRef]:
     return model, ModelRef(f"{cls.__module__}:{cls.__qualname__}", search, extra)
 
 
-def spec_model(spec) -> tuple[BehaviorModel, ModelRef]:
+def spec_model(spec: Spec) -> tuple[BehaviorModel, ModelRef]:
     """The model named by ``spec.behavior.model`` (see :func:`model_ref`), with the spec
     held to the model's contract (:func:`~markovsys.evaluation.contract.check_contract`:
     modes, metrics, design variables) and its options and design checked by the model
@@ -407,7 +413,7 @@ def _call_check_options(check, options, spec) -> None:
         check(options)
 
 
-def check_inputs(model: BehaviorModel, spec, options: Mapping[str, Any] | None = None,
+def check_inputs(model: BehaviorModel, spec: Spec, options: Mapping[str, Any] | None = None,
                  designs: Sequence[Mapping[str, Any]] | None = None,
                  options_key: str = "behavior.options") -> None:
     """Hold the spec to the model, and let the model reject bad options or designs, before
@@ -575,11 +581,25 @@ def _fatal_message(m, job: Job, out, db) -> str:
             + (f", design {design}" if design else "") + f"){kept}")
 
 
+@overload
+def evaluate(chain: Chain, model: str | BehaviorModel | None = ..., *,
+             design: Mapping[str, Any] | None = ..., designs: None = ...,
+             options: Mapping[str, Any] | None = ..., states: Sequence[str] | None = ...,
+             execution: Execution | str | None = ..., label: str | None = ...
+             ) -> EvaluationResult: ...
+@overload
+def evaluate(chain: Chain, model: str | BehaviorModel | None = ..., *,
+             design: Mapping[str, Any] | None = ...,
+             designs: Sequence[Mapping[str, Any] | None],
+             options: Mapping[str, Any] | None = ..., states: Sequence[str] | None = ...,
+             execution: Execution | str | None = ..., label: str | None = ...
+             ) -> tuple[EvaluationResult, ...]: ...
 def evaluate(chain: Chain, model: str | BehaviorModel | None = None, *,
              design: Mapping[str, Any] | None = None,
              designs: Sequence[Mapping[str, Any] | None] | None = None,
              options: Mapping[str, Any] | None = None, states: Sequence[str] | None = None,
-             execution: Execution | str | None = None, label: str | None = None):
+             execution: Execution | str | None = None, label: str | None = None
+             ) -> EvaluationResult | tuple[EvaluationResult, ...]:
     """Evaluate the states of ``chain`` with the behavioural model, for one design or many.
 
     The one path to behavioural results. The jobs of all designs (unique pairs
@@ -732,7 +752,8 @@ def _result(chain, m, jobs, results, elapsed, described, cache_path, design,
 
 
 # ------------------------------------------------------------------ tolerance
-def evaluate_within(chain: Chain, weights, tolerance: float, model=None, *,
+def evaluate_within(chain: Chain, weights: ArrayLike, tolerance: float,
+                    model: str | BehaviorModel | None = None, *,
                     design: Mapping[str, Any] | None = None,
                     options: Mapping[str, Any] | None = None,
                     execution: Execution | str | None = None, label: str | None = None

@@ -6,12 +6,17 @@ probability of the rest, times the declared metric ranges, is within the toleran
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import numpy as np
 
 from ..errors import EvaluationError
 from .contract import model_contract
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    
+    from .plugins import BehaviorModel
 
 __all__ = ["Selection", "metric_ranges", "select_jobs"]
 
@@ -41,7 +46,7 @@ class Selection:
     scale: float
 
 
-def metric_ranges(model, options: Mapping[str, Any] | None = None
+def metric_ranges(model: BehaviorModel, options: Mapping[str, Any] | None = None
                   ) -> tuple[dict[str, tuple[float, float]], dict[str, float | None]]:
     """The declared ``(low, high)`` of each metric of the model's contract
     (:class:`~markovsys.evaluation.contract.ModelMetric`) and its range ``high - low``
@@ -65,7 +70,7 @@ def metric_ranges(model, options: Mapping[str, Any] | None = None
     return bounds, ranges
 
 
-def select_jobs(jobs: Sequence, weights, tolerance: float,
+def select_jobs(jobs: Sequence, weights: ArrayLike, tolerance: float,
                 ranges: Mapping[str, float | None] | None = None) -> Selection:
     """The fewest jobs, by decreasing probability, that leave at most ``tolerance``.
 

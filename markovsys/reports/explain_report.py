@@ -17,7 +17,7 @@ from __future__ import annotations
 from typing import Any, Mapping
 
 from .formatting import json_text
-from .protocol import BaseReport, ReportKind
+from .protocol import BaseReport, ExplanationLike, ReportKind
 
 __all__ = ["ExplainReport", "explanation_text", "rule_text", "to_dict", "outputs"]
 
@@ -86,7 +86,7 @@ def _verdict_lines(v) -> list[str]:
     return lines
 
 
-def explanation_text(x) -> str:
+def explanation_text(x: ExplanationLike) -> str:
     """The text ``markovsys explain`` prints of an
     :class:`~markovsys.workflows.explain.Explanation`."""
     st, unit = x.state, x.state.time_unit
@@ -120,13 +120,13 @@ def explanation_text(x) -> str:
     return "\n".join(lines)
 
 
-def to_dict(x) -> dict:
+def to_dict(x: ExplanationLike) -> dict:
     """The structure ``markovsys explain --format json`` prints (see the README)."""
     return {"spec": x.spec_name, "source": x.source, "state": x.state.to_dict(),
             "class": x.verdict.to_dict()}
 
 
-def outputs(x) -> dict[str, str | bytes]:
+def outputs(x: ExplanationLike) -> dict[str, str | bytes]:
     """``explain.json`` (as ``--format json`` prints it) and ``explain.txt``."""
     return {"explain.json": json_text(to_dict(x), indent=2, allow_nan=True),
             "explain.txt": explanation_text(x) + "\n"}

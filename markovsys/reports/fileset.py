@@ -124,7 +124,7 @@ def _running(pid: int) -> bool:
     return True
 
 
-def remove_stale_temps(folder, now: float | None = None) -> list[str]:
+def remove_stale_temps(folder: str | os.PathLike, now: float | None = None) -> list[str]:
     """Remove the temporary files of writers killed before they renamed them: the names of
     :func:`write_set`'s temporary files, older than :data:`STALE_TEMP_S`, whose process
     is not running. Returns the names removed; any other file is left alone."""
@@ -165,7 +165,7 @@ def manifest_text(digests: Mapping[str, bytes]) -> str:
                    for name, data in digests.items())
 
 
-def read_manifest(folder, kind: str) -> dict[str, str] | None:
+def read_manifest(folder: str | os.PathLike, kind: str) -> dict[str, str] | None:
     """``{name: sha256 hex}`` of the set ``kind`` in ``folder``; ``None`` without a manifest."""
     path = os.path.join(os.fspath(folder), kind + MANIFEST_SUFFIX)
     try:
@@ -181,7 +181,7 @@ def read_manifest(folder, kind: str) -> dict[str, str] | None:
     return out
 
 
-def check_set(folder, kind: str) -> bool:
+def check_set(folder: str | os.PathLike, kind: str) -> bool:
     """Whether ``folder`` holds one whole set ``kind``: its manifest is there and every file
     it lists has the listed SHA-256 (what ``sha256sum -c <kind>.sha256`` checks)."""
     listed = read_manifest(folder, kind)
@@ -211,7 +211,7 @@ def _fsync_folder(folder: str) -> None:
         os.close(fd)
 
 
-def write_set(what: str, out_dir, kind: str, contents: Mapping[str, str | bytes]
+def write_set(what: str, out_dir: str | os.PathLike, kind: str, contents: Mapping[str, str | bytes]
               ) -> dict[str, str]:
     """Write ``contents`` (file name -> text or bytes) into ``out_dir`` as one set.
 

@@ -48,10 +48,15 @@ import io
 import json
 import math
 import re
-from typing import Any, Collection, Iterable, NamedTuple, Sequence
+from typing import TYPE_CHECKING, Any, Collection, Iterable, NamedTuple, Sequence, SupportsFloat
 
 from .._version import __version__
 from ..assessment.accuracy import ACCURACY, is_noise
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure as MplFigure
+
+    from ..spec.load import Spec
 
 __all__ = ["json_number", "probability_text", "number_text", "time_text", "nines",
            "near_one_text", "measure_text", "change_text", "duration_text", "unbroken", "plain",
@@ -63,7 +68,7 @@ __all__ = ["json_number", "probability_text", "number_text", "time_text", "nines
 
 
 # ------------------------------------------------------------------ numbers
-def json_number(v) -> Any:
+def json_number(v: SupportsFloat | None) -> float | None:
     """``v`` as a JSON number: a float, or ``None`` (``null``) for ``None``, ``nan`` and ``inf``.
 
     Examples
@@ -84,7 +89,8 @@ NBSP = "\u00a0"
 NEAR_ONE = 1e-3
 
 
-def probability_text(v, by_magnitude: bool = True, complement=None, decimals: int = 6) -> str:
+def probability_text(v: SupportsFloat, by_magnitude: bool = True,
+                     complement: SupportsFloat | None = None, decimals: int = 6) -> str:
     """A probability for display, its distance from 0 or 1 visible.
 
     ``0`` and ``1`` only when exact; below 1e-3 in four significant
@@ -135,7 +141,7 @@ def probability_text(v, by_magnitude: bool = True, complement=None, decimals: in
     return f"{v:.{decimals}f}" if (abs(v) if by_magnitude else v) >= 1e-3 else f"{v:.3e}"
 
 
-def number_text(v, digits: int = 6, signed_inf: bool = True) -> str:
+def number_text(v: SupportsFloat | None, digits: int = 6, signed_inf: bool = True) -> str:
     """A number for display with ``digits`` significant digits; ``-`` for ``None`` and ``nan``.
 
     Parameters
@@ -161,7 +167,7 @@ def number_text(v, digits: int = 6, signed_inf: bool = True) -> str:
     return f"{v:.{digits}g}"
 
 
-def time_text(t, unit: str) -> str:
+def time_text(t: float, unit: str) -> str:
     """A time with its unit.
 
     Examples
@@ -172,7 +178,7 @@ def time_text(t, unit: str) -> str:
     return f"{t:g} {unit}"
 
 
-def unbroken(text) -> str:
+def unbroken(text: object) -> str:
     """``text`` with its spaces made no-break spaces, so that it stays on one line.
 
     Examples
@@ -183,7 +189,7 @@ def unbroken(text) -> str:
     return str(text).replace(" ", NBSP)
 
 
-def plain(text) -> str:
+def plain(text: object) -> str:
     """``text`` with its no-break spaces made plain spaces (for the terminal and plain text,
     where nothing breaks lines).
 
@@ -199,7 +205,7 @@ def plain(text) -> str:
 NOISE_TEXT = "< noise"
 
 
-def nines(complement) -> float:
+def nines(complement: SupportsFloat) -> float:
     """The "nines" of a probability whose distance from 1 is ``complement``: ``-log10``.
 
     Examples
@@ -211,7 +217,7 @@ def nines(complement) -> float:
     return math.inf if c <= 0 else -math.log10(c)
 
 
-def near_one_text(value, complement, decimals: int = 6) -> str:
+def near_one_text(value: SupportsFloat, complement: SupportsFloat, decimals: int = 6) -> str:
     """A probability with its distance from 1 visible.
 
     ``complement`` is ``1 - value`` computed directly (not by subtraction, which
@@ -235,7 +241,7 @@ def near_one_text(value, complement, decimals: int = 6) -> str:
     return f"1{NBSP}−{NBSP}{c:.2e} ({nines(c):.1f}{NBSP}nines)"
 
 
-def measure_text(v, digits: int = 4) -> str:
+def measure_text(v: SupportsFloat | None, digits: int = 4) -> str:
     """A measure with ``digits`` significant digits; :data:`NOISE_TEXT` for ``None``.
 
     Examples
@@ -248,7 +254,8 @@ def measure_text(v, digits: int = 4) -> str:
     return f"{float(v):.{digits}g}"
 
 
-def change_text(v, accuracy: float, digits: int = 6, signed_inf: bool = True) -> str:
+def change_text(v: SupportsFloat | None, accuracy: float, digits: int = 6,
+                signed_inf: bool = True) -> str:
     """A sensitivity or difference: :data:`NOISE_TEXT` below ``accuracy``, else a number.
 
     ``accuracy`` is that of the quantity the number stands for
@@ -269,7 +276,7 @@ def change_text(v, accuracy: float, digits: int = 6, signed_inf: bool = True) ->
     return number_text(v, digits, signed_inf)
 
 
-def duration_text(v, unit: str) -> str:
+def duration_text(v: SupportsFloat | None, unit: str) -> str:
     """A mean time with its unit; ``∞`` for ``None`` (not reached with probability 1).
 
     Examples
@@ -604,7 +611,7 @@ def html_image(png: bytes, alt: str) -> str:
 
 
 # ------------------------------------------------------------------ plots
-def main_metric(spec, metric_names: Sequence[str] = ()) -> str | None:
+def main_metric(spec: Spec, metric_names: Sequence[str] = ()) -> str | None:
     """The metric a report draws: ``study.metric``, else the first interval's, else the
     first of ``metric_names``; ``None`` without any.
 
@@ -622,7 +629,7 @@ def main_metric(spec, metric_names: Sequence[str] = ()) -> str | None:
     return next(iter(metric_names), None)
 
 
-def figure(**kwargs):
+def figure(**kwargs: Any) -> MplFigure:
     """A matplotlib ``Figure`` on an ``Agg`` canvas (keyword arguments go to ``Figure``).
 
     The object API with an explicit canvas: no pyplot, no global backend
@@ -642,7 +649,7 @@ def figure(**kwargs):
     return fig
 
 
-def png_bytes(fig, dpi: int = 100, tight: bool = True) -> bytes:
+def png_bytes(fig: MplFigure, dpi: int = 100, tight: bool = True) -> bytes:
     """The PNG of a figure.
 
     ``tight`` crops to the drawn area (``bbox_inches="tight"``), which draws the
@@ -654,7 +661,7 @@ def png_bytes(fig, dpi: int = 100, tight: bool = True) -> bytes:
 
 
 # ------------------------------------------------------------------ files
-def document_head(spec) -> dict:
+def document_head(spec: Spec) -> dict:
     """The keys that open every JSON document: the markovsys version and the spec.
 
     Examples
@@ -668,7 +675,7 @@ def document_head(spec) -> dict:
             "spec": {"name": spec.name, "source": spec.source, "time_unit": spec.time_unit}}
 
 
-def json_text(document, indent: int = 1, allow_nan: bool = False) -> str:
+def json_text(document: Any, indent: int = 1, allow_nan: bool = False) -> str:
     """``document`` as JSON text (by default indent 1 and no ``nan``) with a final newline.
 
     Examples

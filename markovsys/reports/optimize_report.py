@@ -33,7 +33,7 @@ import os
 from .formatting import (Table, csv_text, document_head, figure, html_image, html_page,
                          html_section, json_number, json_text, markdown_page, markdown_section,
                          method_note, number_text, page_css, plain, png_bytes, text_section)
-from .protocol import BaseReport, Figure, ReportKind, write
+from .protocol import BaseReport, Figure, OptimizeResultLike, ReportKind, write
 
 __all__ = ["OptimizeReport", "to_dict", "tables", "figures", "summary_text", "markdown",
            "html_report", "outputs", "plot_convergence", "write_optimize_report"]
@@ -43,13 +43,13 @@ _METHOD = "behavioural-Markov modelling, optimised over the design variables"
 _CSS = page_css(70, 0.85, "figure{margin:1em 0}figcaption{font-size:0.85em;color:#555}\n")
 
 
-def _constraints(result, outcome) -> list[dict]:
+def _constraints(result: OptimizeResultLike, outcome) -> list[dict]:
     return [{"constraint": c.title, "value": json_number(v), "bound": json_number(b),
              "satisfied": c.holds(v, b)}
             for c, v, b in zip(result.config.constraints, outcome.constraints, outcome.bounds)]
 
 
-def _state_rows(result) -> list[dict]:
+def _state_rows(result: OptimizeResultLike) -> list[dict]:
     chain, base, best = result.chain, result.baseline, result.optimum
     metrics = sorted(set(base.metrics) & set(best.metrics))
     rows = []
@@ -65,7 +65,7 @@ def _state_rows(result) -> list[dict]:
     return rows
 
 
-def to_dict(result) -> dict:
+def to_dict(result: OptimizeResultLike) -> dict:
     """The JSON document ``optimize.json``."""
     cfg = result.config
     doc = document_head(result.spec)
@@ -100,7 +100,7 @@ def _n(v) -> str:
     return number_text(v, 6)
 
 
-def tables(result) -> list[Table]:
+def tables(result: OptimizeResultLike) -> list[Table]:
     """The report's tables: the optimum, the constraints, the states that changed class."""
     cfg = result.config
     sense = "maximize" if cfg.maximize else "minimize"
@@ -126,7 +126,7 @@ def tables(result) -> list[Table]:
     return out
 
 
-def _header_lines(result) -> list[str]:
+def _header_lines(result: OptimizeResultLike) -> list[str]:
     cfg = result.config
     n_designs = len(result.history)
     return [f"spec {result.spec.name!r} ({result.spec.source}); method {cfg.method}"
@@ -141,7 +141,7 @@ def _header_lines(result) -> list[str]:
                else "; no simulated design meets every constraint")]
 
 
-def summary_text(result) -> str:
+def summary_text(result: OptimizeResultLike) -> str:
     """The plain-text summary that ``markovsys optimize`` prints."""
     parts = ["\n".join(map(plain, _header_lines(result)))]
     parts += [text_section(*t) for t in tables(result)]
@@ -151,7 +151,7 @@ def summary_text(result) -> str:
     return "\n\n".join(parts)
 
 
-def plot_convergence(result) -> bytes:
+def plot_convergence(result: OptimizeResultLike) -> bytes:
     """PNG: each simulated design's objective in order (hollow: infeasible), the best
     feasible so far, and the baseline."""
     fig = figure(figsize=(7.0, 3.8))
@@ -173,7 +173,7 @@ def plot_convergence(result) -> bytes:
     return png_bytes(fig)
 
 
-def _history_rows(result):
+def _history_rows(result: OptimizeResultLike):
     for i, h in enumerate(result.history, 1):
         yield [i, h.iteration, h.role, *h.values, h.objective, h.feasible,
                "" if h.predicted is None else h.predicted, h.evaluations, h.best]
@@ -182,12 +182,12 @@ def _history_rows(result):
 _CAPTION = "objective of every simulated design, in order, and the best feasible so far"
 
 
-def figures(result) -> list[Figure]:
+def figures(result: OptimizeResultLike) -> list[Figure]:
     """The convergence plot (``convergence.png``)."""
     return [Figure("convergence.png", "", _CAPTION, plot_convergence(result))]
 
 
-def markdown(result) -> str:
+def markdown(result: OptimizeResultLike) -> str:
     """``report.md``: the tables, and the plot as a link to ``convergence.png``."""
     return markdown_page(
         f"markovsys optimize: {result.spec.name}", _header_lines(result),
@@ -195,7 +195,7 @@ def markdown(result) -> str:
         + [f"![{_CAPTION}](convergence.png)\n\n_{_CAPTION}_"], method_note(_METHOD))
 
 
-def html_report(result, plots=None) -> str:
+def html_report(result: OptimizeResultLike, plots: list[Figure] | None = None) -> str:
     """``report.html``: the tables and the plot (``plots``: :func:`figures`), embedded."""
     body = [html_section(*t, heading_apart=False) for t in tables(result)]
     body += [f"<figure>{html_image(f.png, f.caption)}<figcaption>{html.escape(f.caption)}"
@@ -204,7 +204,7 @@ def html_report(result, plots=None) -> str:
                      body, method_note(_METHOD, html_form=True))
 
 
-def _csv_files(result) -> dict[str, bytes]:
+def _csv_files(result: OptimizeResultLike) -> dict[str, bytes]:
     """``history.csv`` and ``states.csv``."""
     rows = _state_rows(result)
     return {"history.csv": csv_text(["n", "iteration", "role"]
@@ -215,7 +215,7 @@ def _csv_files(result) -> dict[str, bytes]:
                                    [list(r.values()) for r in rows])}
 
 
-def outputs(result) -> dict[str, str | bytes]:
+def outputs(result: OptimizeResultLike) -> dict[str, str | bytes]:
     """Every file of the optimisation's report: ``optimize.json``, ``history.csv``,
     ``states.csv``, ``convergence.png``, ``report.md`` and ``report.html``."""
     plots = figures(result)
@@ -232,7 +232,7 @@ class OptimizeReport(BaseReport):
                            outputs, tables=tables, figures=figures)
 
 
-def write_optimize_report(result, out_dir) -> dict[str, str]:
+def write_optimize_report(result: OptimizeResultLike, out_dir: str | os.PathLike) -> dict[str, str]:
     """Write ``optimize.json``, the CSV tables, the plot and the reports into ``out_dir``, as
     one set (:func:`markovsys.reports.write`).
 

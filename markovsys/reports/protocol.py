@@ -50,14 +50,32 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Callable, ClassVar, NamedTuple, Protocol, runtime_checkable
+from typing import (TYPE_CHECKING, Any, Callable, ClassVar, NamedTuple, Protocol, TypeAlias,
+                    runtime_checkable)
 
 from .fileset import write_set
 
 if TYPE_CHECKING:  # pragma: no cover
     from .formatting import Table
 
-__all__ = ["Figure", "Report", "ReportWriter", "Reported", "BaseReport", "ReportKind", "write"]
+__all__ = ["Figure", "Report", "ReportWriter", "Reported", "BaseReport", "ReportKind", "write",
+           "RunResultLike", "StudyResultLike", "OptimizeResultLike", "UncertaintyResultLike",
+           "ExplanationLike"]
+
+# The result each report draws, named by the class that defines it. Those classes live
+# in markovsys.workflows, the layer above, which this layer does not import (not even for
+# type checking: no import runs back up), so a report reads its result by the attributes
+# it uses; the aliases say which class is meant (to mypy they are Any).
+#: :class:`markovsys.workflows.run.RunResult`
+RunResultLike: TypeAlias = Any
+#: :class:`markovsys.workflows.study.StudyResult`
+StudyResultLike: TypeAlias = Any
+#: :class:`markovsys.workflows.optimize.OptimizeResult`
+OptimizeResultLike: TypeAlias = Any
+#: :class:`markovsys.workflows.uncertainty.UncertaintyResult`
+UncertaintyResultLike: TypeAlias = Any
+#: :class:`markovsys.workflows.explain.Explanation`
+ExplanationLike: TypeAlias = Any
 
 
 class Figure(NamedTuple):
@@ -222,7 +240,7 @@ class Reported:
         return self.report().summary()
 
 
-def write(result, out: str | os.PathLike) -> dict[str, str]:
+def write(result: Any, out: str | os.PathLike) -> dict[str, str]:
     """Write the report of ``result`` (any result, or a :class:`ReportWriter`) into ``out``.
 
     Every file is made first, then written to a temporary name in ``out`` and

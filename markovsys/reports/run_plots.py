@@ -18,7 +18,7 @@ import numpy as np
 
 from ..labels import TRUNCATED, UNKNOWN
 from .formatting import figure, main_metric, png_bytes
-from .protocol import Figure
+from .protocol import Figure, RunResultLike
 
 __all__ = ["figures", "plot_class_probabilities", "plot_reliability", "plot_state_metric",
            "plot_series", "shown_states", "SUMMARY_MAX_STATES"]
@@ -28,7 +28,7 @@ __all__ = ["figures", "plot_class_probabilities", "plot_reliability", "plot_stat
 SUMMARY_MAX_STATES = 40
 
 
-def shown_states(result, limit: int | None) -> list[int]:
+def shown_states(result: RunResultLike, limit: int | None) -> list[int]:
     """The indices of the ``limit`` most probable states (at their peak over the times), in
     state order; every state without a limit."""
     n = result.chain.n_states
@@ -48,7 +48,7 @@ def _legend_beside(ax, fontsize="small", **kwargs) -> None:
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=fontsize, **kwargs)
 
 
-def _log_log_png(result, fig, ax, ylabel: str, title: str) -> bytes:
+def _log_log_png(result: RunResultLike, fig, ax, ylabel: str, title: str) -> bytes:
     """The PNG of curves over time on log-log axes, the mission times marked."""
     for t in result.times:
         ax.axvline(t, color="0.8", linewidth=0.8, zorder=0)
@@ -62,7 +62,7 @@ def _log_log_png(result, fig, ax, ylabel: str, title: str) -> bytes:
     return png_bytes(fig, dpi=_DPI)
 
 
-def plot_class_probabilities(result) -> bytes | None:
+def plot_class_probabilities(result: RunResultLike) -> bytes | None:
     """PNG of the class probabilities over time, log-log (mission times marked).
 
     Plots ``result.curves`` (:func:`markovsys.assessment.curves.class_curves`);
@@ -87,7 +87,7 @@ def plot_class_probabilities(result) -> bytes | None:
     return _log_log_png(result, fig, ax, "class probability [-]", "class probabilities")
 
 
-def plot_reliability(result) -> bytes | None:
+def plot_reliability(result: RunResultLike) -> bytes | None:
     """PNG of the first-passage probabilities ``1 - R(t)`` and the unavailability, log-log.
 
     Plots ``result.curves.unreliability`` and ``result.curves.unavailability``
@@ -123,7 +123,7 @@ _CLASS_COLOURS = ("tab:red", "tab:orange", "tab:olive", "tab:blue", "tab:purple"
                   "tab:pink", "tab:cyan")
 
 
-def _class_colour(result, name: str) -> str:
+def _class_colour(result: RunResultLike, name: str) -> str:
     if name in (UNKNOWN, TRUNCATED):
         return "0.6"
     ordered = [c for c in result.class_names if c not in (UNKNOWN, TRUNCATED)]
@@ -134,7 +134,7 @@ def _class_colour(result, name: str) -> str:
     return _CLASS_COLOURS[k % len(_CLASS_COLOURS)]
 
 
-def plot_state_metric(result, limit: int = SUMMARY_MAX_STATES) -> bytes | None:
+def plot_state_metric(result: RunResultLike, limit: int = SUMMARY_MAX_STATES) -> bytes | None:
     """PNG: the main metric of every state (the most probable ``limit``), coloured by class.
 
     The main metric is ``study.metric``, else the first interval's, else the model's
@@ -187,7 +187,7 @@ def plot_state_metric(result, limit: int = SUMMARY_MAX_STATES) -> bytes | None:
     return png_bytes(fig, dpi=_DPI)
 
 
-def plot_series(result, max_jobs: int = 8) -> list[tuple[str, bytes]]:
+def plot_series(result: RunResultLike, max_jobs: int = 8) -> list[tuple[str, bytes]]:
     """One PNG per series name: that series of the most probable jobs against time."""
     ev = result.evaluation
     p_end = result.solution.probabilities[-1]
@@ -218,7 +218,7 @@ def plot_series(result, max_jobs: int = 8) -> list[tuple[str, bytes]]:
     return out
 
 
-def figures(result) -> list[Figure]:
+def figures(result: RunResultLike) -> list[Figure]:
     """Every plot of the run's report, in the order of ``report.html``: the class
     probabilities, the reliability curves and the main metric of every state (each under
     its heading, where drawn), then the behavioural time series (the first under the

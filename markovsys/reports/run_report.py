@@ -35,6 +35,7 @@ References
 from __future__ import annotations
 
 import html
+import os
 import numpy as np
 
 from ..assessment.accuracy import ACCURACY
@@ -44,7 +45,7 @@ from .formatting import (Table, csv_text, document_head, duration_text, html_ima
                          html_section, json_number, json_text, markdown_page, markdown_section,
                          measure_text, method_note, near_one_text, number_text, page_css, plain,
                          probability_text, text_section, time_text, unbroken)
-from .protocol import BaseReport, ReportKind, write
+from .protocol import BaseReport, Figure, ReportKind, RunResultLike, write
 from .run_plots import (SUMMARY_MAX_STATES, plot_class_probabilities, plot_reliability,
                         plot_state_metric, shown_states)
 from .run_plots import figures as run_figures
@@ -66,7 +67,7 @@ _CSS = page_css(75, 0.9, "th{white-space:nowrap}\n"
                          ".warn{color:#a40;font-weight:bold}\n")
 
 
-def closed_form(result, fmt: str = "markdown") -> str | None:
+def closed_form(result: RunResultLike, fmt: str = "markdown") -> str | None:
     """The closed-form p_k(t) and class probabilities of a small chain, or ``None``.
 
     Formats ``result.closed_form`` (:func:`markovsys.assessment.curves.closed_form_of`):
@@ -93,7 +94,7 @@ def closed_form(result, fmt: str = "markdown") -> str | None:
     return format_symbolic(cf.solution, fmt=fmt, expressions=cf.expressions)
 
 
-def to_dict(result) -> dict:
+def to_dict(result: RunResultLike) -> dict:
     """The JSON form of a :class:`markovsys.workflows.run.RunResult` (``nan`` becomes ``null``).
 
     A job whose model gave a note (:attr:`markovsys.Evaluation.note`) has it under
@@ -208,12 +209,12 @@ def _g(v) -> str:
     return number_text(v, signed_inf=False)
 
 
-def _tlabel(result, t) -> str:
+def _tlabel(result: RunResultLike, t) -> str:
     """``t=20000 h``: a column heading (kept on one line by the page's CSS) or a CSV header."""
     return "t=" + time_text(t, result.spec.time_unit)
 
 
-def _tables(result, limit) -> list[Table]:
+def _tables(result: RunResultLike, limit) -> list[Table]:
     """Every summary table (:class:`~markovsys.reports.formatting.Table`)."""
     ev = result.evaluation
     times = [_tlabel(result, t) for t in result.times]
@@ -299,7 +300,7 @@ def _distribution_text(d) -> str:
     return d.kind + " " + ", ".join(f"{k} {v:g}" for k, v in d.parameters)
 
 
-def rates_table(result) -> Table:
+def rates_table(result: RunResultLike) -> Table:
     """The failure and repair rates of every mode, as the spec gives them (one per unit)."""
     spec, unit = result.spec, result.spec.time_unit
     dormant = bool(spec.dependents)
@@ -348,7 +349,7 @@ _IMPORTANCE_NOTE = (
     "into 'truncated')")
 
 
-def reliability_tables(result) -> list[Table]:
+def reliability_tables(result: RunResultLike) -> list[Table]:
     """The tables of the mean times to each class and of the steady state."""
     unit = result.spec.time_unit
     out = []
@@ -390,7 +391,7 @@ def _fv_text(v) -> str:
     return measure_text(None) if v is None else _p(v)
 
 
-def importance_table(result) -> Table | None:
+def importance_table(result: RunResultLike) -> Table | None:
     """The importance measures of the failure modes, or ``None`` without them."""
     if not result.importance:
         return None
@@ -410,7 +411,7 @@ def _interval_text(lower, upper, fmt=_g) -> str:
     return f"[{fmt(lower)}, {fmt(upper)}]"
 
 
-def bounds_table(result) -> Table | None:
+def bounds_table(result: RunResultLike) -> Table | None:
     """The bounds of a run with a tolerance: every class probability, EG and EA as
     ``[lower, upper]`` at each time; ``None`` without a tolerance."""
     b = result.bounds
@@ -433,7 +434,7 @@ def bounds_table(result) -> Table | None:
                  range(1, 1 + len(times)))
 
 
-def _bounds_lines(result) -> list[str]:
+def _bounds_lines(result: RunResultLike) -> list[str]:
     """The header lines of a run with a tolerance."""
     b = result.bounds
     if b is None:
@@ -450,7 +451,7 @@ def _bounds_lines(result) -> list[str]:
     return lines
 
 
-def _header_lines(result) -> list[str]:
+def _header_lines(result: RunResultLike) -> list[str]:
     ev, ch = result.evaluation, result.chain
     lines = [
         f"spec {result.spec.name!r} ({result.spec.source}); model {ev.model!r} version "
@@ -471,7 +472,7 @@ def _header_lines(result) -> list[str]:
     return lines
 
 
-def summary_text(result, limit: int | None = SUMMARY_MAX_STATES) -> str:
+def summary_text(result: RunResultLike, limit: int | None = SUMMARY_MAX_STATES) -> str:
     """The plain-text summary that ``markovsys run`` prints."""
     parts = ["\n".join(map(plain, _header_lines(result)))]
     parts += [text_section(*table) for table in _tables(result, limit)]
@@ -480,7 +481,7 @@ def summary_text(result, limit: int | None = SUMMARY_MAX_STATES) -> str:
     return "\n\n".join(parts)
 
 
-def markdown(result) -> str:
+def markdown(result: RunResultLike) -> str:
     """``report.md``: the summary as Markdown (up to :data:`REPORT_MAX_STATES` states)."""
     sections = [markdown_section(*table) for table in _tables(result, REPORT_MAX_STATES)]
     formulas = closed_form(result, "markdown")
@@ -491,7 +492,7 @@ def markdown(result) -> str:
 
 
 # ------------------------------------------------------------------ HTML
-def html_report(result, figures=None) -> str:
+def html_report(result: RunResultLike, figures: list[Figure] | None = None) -> str:
     """``report.html``: a self-contained page with embedded PNG plots (``figures``: those of
     :func:`~markovsys.reports.run_plots.figures`, drawn here when not given)."""
     figures = list(run_figures(result) if figures is None else figures)
@@ -518,7 +519,7 @@ def html_report(result, figures=None) -> str:
                      method_note(_METHOD, html_form=True))
 
 
-def states_csv(result) -> bytes:
+def states_csv(result: RunResultLike) -> bytes:
     """``states.csv``: one row per state; the model's notes in a last column ``note`` when
     it gave any."""
     ev = result.evaluation
@@ -536,7 +537,7 @@ def states_csv(result) -> bytes:
                     + ["message"] + (["note"] if notes else []), rows)
 
 
-def prism_files(result) -> tuple[str, str]:
+def prism_files(result: RunResultLike) -> tuple[str, str]:
     """``model.pm`` and ``model.props``: the chain in PRISM with the run's results.
 
     The PRISM model of :func:`markovsys.reports.export.to_prism_results` (a
@@ -558,7 +559,7 @@ def prism_files(result) -> tuple[str, str]:
     return pm, props
 
 
-def outputs(result) -> dict[str, str | bytes]:
+def outputs(result: RunResultLike) -> dict[str, str | bytes]:
     """Every file of the run's report: ``results.json``, ``states.csv``, ``report.md``,
     ``report.html``, ``model.pm`` and ``model.props``."""
     pm, props = prism_files(result)
@@ -577,7 +578,7 @@ class RunReport(BaseReport):
                            figures=run_figures)
 
 
-def write_report(result, out_dir) -> dict[str, str]:
+def write_report(result: RunResultLike, out_dir: str | os.PathLike) -> dict[str, str]:
     """Write the report files into ``out_dir`` (created if needed), as one set
     (:func:`markovsys.reports.write`).
 

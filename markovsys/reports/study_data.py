@@ -22,6 +22,7 @@ import numpy as np
 from ..evaluation.plugins import DESIGN_COLUMN
 from ..spec.study import BASELINE
 from .formatting import csv_text, document_head, json_number, time_text
+from .protocol import StudyResultLike
 
 __all__ = ["to_dict", "csv_files", "period_key"]
 
@@ -32,7 +33,7 @@ _GLOBAL_FIELDS = ("period", "measure", "output", "variable", "first_order", "fir
 _num = json_number
 
 
-def period_key(result, t) -> str:
+def period_key(result: StudyResultLike, t: float) -> str:
     """``20000 h``: the key of a period in study.json and the CSV headers."""
     return time_text(t, result.spec.time_unit)
 
@@ -47,7 +48,7 @@ def _numbers(mapping) -> dict:
     return {k: _num(x) for k, x in mapping.items()}
 
 
-def _property_rows(result) -> list[dict]:
+def _property_rows(result: StudyResultLike) -> list[dict]:
     """``[{"design": name, property: value, ...}]``, one per design (integers stay integers)."""
     p = result.design_properties
     return [{DESIGN_COLUMN: d, **{n: v if isinstance(v, int) else _num(v)
@@ -55,7 +56,7 @@ def _property_rows(result) -> list[dict]:
             for d, row in zip(p.designs, p.values)]
 
 
-def to_dict(result) -> dict:
+def to_dict(result: StudyResultLike) -> dict:
     """The JSON form of a :class:`markovsys.workflows.study.StudyResult` (``nan`` becomes
     ``null``).
 
@@ -128,7 +129,7 @@ def to_dict(result) -> dict:
     }
 
 
-def _sensitivity_fields(result, s) -> dict:
+def _sensitivity_fields(result: StudyResultLike, s) -> dict:
     """A design sensitivity's fields; the interval of its EG range only with a tolerance."""
     fields = _fields(s)
     if getattr(result, "tolerance", None) is None:
@@ -137,7 +138,7 @@ def _sensitivity_fields(result, s) -> dict:
     return fields
 
 
-def _bounds_dict(result, name: str) -> dict:
+def _bounds_dict(result: StudyResultLike, name: str) -> dict:
     """``{"bounds": ...}`` of a design evaluated within a tolerance (else nothing)."""
     b = getattr(result, "bounds", {}).get(name)
     if b is None:
@@ -166,7 +167,7 @@ def _global_dict(g) -> dict:
                      for r in g.rows]}
 
 
-def csv_files(result) -> dict[str, bytes]:
+def csv_files(result: StudyResultLike) -> dict[str, bytes]:
     """Every CSV table of the study: file name -> content, in writing order."""
     chain = result.chain
     files = {}

@@ -65,7 +65,7 @@ from .formatting import (NOISE_TEXT, Table, change_text, figure, html_image, htm
                          html_section, json_text, markdown_page, markdown_section, method_note,
                          number_text, page_css, plain, png_bytes, probability_text, text_section,
                          unbroken)
-from .protocol import BaseReport, Figure, ReportKind, write
+from .protocol import BaseReport, Figure, ReportKind, StudyResultLike, write
 from .study_data import csv_files, period_key, to_dict
 
 __all__ = ["StudyReport", "to_dict", "write_study_report", "summary_text", "markdown",
@@ -94,19 +94,19 @@ def _ea(v) -> str:
 _period = period_key  # ``20000 h``; see :func:`_period_cell` for display
 
 
-def _period_cell(result, t) -> str:
+def _period_cell(result: StudyResultLike, t) -> str:
     """``20000 h`` on one line (no-break space), for a table cell or heading."""
     return unbroken(_period(result, t))
 
 
-def eg_accuracy(result) -> float:
+def eg_accuracy(result: StudyResultLike) -> float:
     """The accuracy of EG of the study metric (and of its changes): ``1e-12 max |G|`` over
     every design and state (:func:`~markovsys.assessment.accuracy.expectation_accuracy`)."""
     return expectation_accuracy(np.concatenate([np.asarray(v, dtype=float).ravel()
                                                 for v in result.performance.values()]))
 
 
-def _accuracy_line(result) -> str:
+def _accuracy_line(result: StudyResultLike) -> str:
     """The header line that states the accuracies the ``< noise`` of the tables stand for."""
     m = result.config.metric
     return (f"accuracy: {ACCURACY:.0e} on a probability, EA or a change of one, "
@@ -142,7 +142,7 @@ def _ratio(v: float, noise: bool) -> str:
 
 
 # ------------------------------------------------------------------ tables
-def tables(result) -> list[Table]:
+def tables(result: StudyResultLike) -> list[Table]:
     """Every summary table (:class:`~markovsys.reports.formatting.Table`), formatted for
     display."""
     return (_overview_tables(result) + _bounds_tables(result) + _baseline_reliability(result)
@@ -153,7 +153,7 @@ def _interval(lower, upper) -> str:
     return f"[{_g(lower)}, {_g(upper)}]"
 
 
-def _bounds_tables(result) -> list[Table]:
+def _bounds_tables(result: StudyResultLike) -> list[Table]:
     """With a tolerance: every design's evaluated states and the intervals of its EG and
     loss probability (the other tables show their midpoints)."""
     if getattr(result, "tolerance", None) is None:
@@ -203,7 +203,7 @@ def _index(v: float, conf: float) -> str:
     return f"{_share(v)} ± {_share(conf)}"
 
 
-def _global_tables(result) -> list[Table]:
+def _global_tables(result: StudyResultLike) -> list[Table]:
     """The Sobol indices beside the one-at-a-time changes, with the disagreement flags."""
     g = result.global_sensitivity
     if g is None:
@@ -238,7 +238,7 @@ def _global_tables(result) -> list[Table]:
                   (0, 3, 4, 5, 6))]
 
 
-def _baseline_reliability(result) -> list[Table]:
+def _baseline_reliability(result: StudyResultLike) -> list[Table]:
     """The run report's mean times, steady state and importance measures, for the baseline."""
     from types import SimpleNamespace
 
@@ -255,7 +255,7 @@ def _baseline_reliability(result) -> list[Table]:
     return out
 
 
-def _overview_tables(result) -> list[Table]:
+def _overview_tables(result: StudyResultLike) -> list[Table]:
     """State probabilities, the baseline's states, lost states, EG and design properties."""
     cfg = result.config
     per = [_period_cell(result, t) for t in result.periods]
@@ -308,7 +308,7 @@ def _overview_tables(result) -> list[Table]:
     return out
 
 
-def _sensitivity_tables(result) -> list[Table]:
+def _sensitivity_tables(result: StudyResultLike) -> list[Table]:
     """Design, rate and availability sensitivities and the importance ranking."""
     cfg, unit = result.config, result.spec.time_unit
     eg_acc = eg_accuracy(result)
@@ -391,7 +391,7 @@ def _sensitivity_tables(result) -> list[Table]:
     return out
 
 
-def _header_lines(result) -> list[str]:
+def _header_lines(result: StudyResultLike) -> list[str]:
     r, ev = result.runs, result.evaluations[BASELINE]
     lines = [
         f"spec {result.spec.name!r} ({result.spec.source}); model {ev.model!r} version "
@@ -406,7 +406,7 @@ def _header_lines(result) -> list[str]:
     return lines
 
 
-def summary_text(result) -> str:
+def summary_text(result: StudyResultLike) -> str:
     """The plain-text summary that ``markovsys study`` prints."""
     parts = ["\n".join(map(plain, _header_lines(result)))]
     for table in tables(result):
@@ -420,7 +420,7 @@ def summary_text(result) -> str:
 
 
 # ------------------------------------------------------------------ plots
-def plot_scatter(result) -> bytes:
+def plot_scatter(result: StudyResultLike) -> bytes:
     """PNG: per state, the metric against ``scatter_x`` for every design, baseline marked.
 
     Without ``plots.scatter_x`` the metric is plotted against the design index.
@@ -456,7 +456,7 @@ def plot_scatter(result) -> bytes:
     return png_bytes(fig, tight=False)
 
 
-def plot_series(result) -> bytes | None:
+def plot_series(result: StudyResultLike) -> bytes | None:
     """PNG: the chosen time series of the chosen states and designs (``None`` if none)."""
     cfg = result.config.series
     runs = [s for s in result.series if s.series]
@@ -485,7 +485,7 @@ def plot_series(result) -> bytes | None:
     return png_bytes(fig, tight=True)
 
 
-def _tornado_rows(result, t):
+def _tornado_rows(result: StudyResultLike, t):
     """``(label, change of EG for +10 %, nominal-only change or None)`` of every variable and
     rate at ``t``, smallest first (the chart draws the last on top).
 
@@ -516,7 +516,7 @@ def _tornado_rows(result, t):
     return ordered[::-1]
 
 
-def plot_tornado(result, t: float) -> bytes:
+def plot_tornado(result: StudyResultLike, t: float) -> bytes:
     """PNG: tornado chart of the change of EG for +10 % of every variable and rate at ``t``."""
     rows = _tornado_rows(result, t)
     height = 1.1 + 0.34 * max(1, len(rows))
@@ -541,7 +541,7 @@ def plot_tornado(result, t: float) -> bytes:
 
 
 # ------------------------------------------------------------------ reports
-def figures(result) -> list[Figure]:
+def figures(result: StudyResultLike) -> list[Figure]:
     """Every plot of the study (:class:`~markovsys.reports.protocol.Figure`, named by its
     file): the scatter, the series (when chosen) under "Behavioural results", a tornado
     chart per period under "Sensitivities"."""
@@ -562,7 +562,7 @@ def figures(result) -> list[Figure]:
     return out
 
 
-def markdown(result, plots=None) -> str:
+def markdown(result: StudyResultLike, plots: list[Figure] | None = None) -> str:
     """``report.md``: the tables as Markdown, the plots (``plots``, :func:`figures`) as links
     to the PNG files."""
     sections = [markdown_section(*table) for table in tables(result)]
@@ -576,7 +576,7 @@ def _figure_html(f: Figure) -> str:
             f"<figcaption>{html.escape(f.caption)}</figcaption></figure>")
 
 
-def html_report(result, plots=None) -> str:
+def html_report(result: StudyResultLike, plots: list[Figure] | None = None) -> str:
     """``report.html``: a self-contained page (plots embedded as base64 PNG; ``plots``: those
     of :func:`figures`, drawn here when not given)."""
     plots = list(plots if plots is not None else figures(result))
@@ -594,7 +594,7 @@ def html_report(result, plots=None) -> str:
                      method_note(_METHOD, html_form=True))
 
 
-def outputs(result) -> dict[str, str | bytes]:
+def outputs(result: StudyResultLike) -> dict[str, str | bytes]:
     """Every file of the study's report: ``study.json``, the CSV tables, the PNG plots,
     ``report.md`` and ``report.html``."""
     out: dict[str, str | bytes] = {"study.json": json_text(to_dict(result)),
@@ -614,7 +614,7 @@ class StudyReport(BaseReport):
                            tables=tables, figures=figures)
 
 
-def write_study_report(result, out_dir) -> dict[str, str]:
+def write_study_report(result: StudyResultLike, out_dir: str | os.PathLike) -> dict[str, str]:
     """Write every table, plot and report of a study into ``out_dir``, as one set
     (:func:`markovsys.reports.write`).
 

@@ -25,16 +25,17 @@ References
 from __future__ import annotations
 
 import math
+import os
 import numpy as np
 
 from .formatting import figure, json_text, main_metric, plain, png_bytes, probability_text
-from .protocol import BaseReport, Figure, ReportKind, write
+from .protocol import BaseReport, Figure, ReportKind, UncertaintyResultLike, write
 
 __all__ = ["UncertaintyReport", "to_dict", "figures", "outputs", "plot_cdfs", "summary_text",
            "write_uncertainty"]
 
 
-def to_dict(result) -> dict:
+def to_dict(result: UncertaintyResultLike) -> dict:
     """The content of ``uncertainty.json``."""
     groups: dict = {"class_probabilities": {}, "expected_performance": {}}
     ea = None
@@ -58,7 +59,7 @@ def to_dict(result) -> dict:
             "elapsed_s": result.elapsed_s, "sampling_s": result.sampling_s}
 
 
-def plot_cdfs(result) -> bytes:
+def plot_cdfs(result: UncertaintyResultLike) -> bytes:
     """PNG: one panel per class probability (and EA, and the EG of the first interval's or
     the study's metric): the empirical CDF at every mission time, nominal value dashed."""
     spec = result.spec
@@ -93,7 +94,7 @@ def plot_cdfs(result) -> bytes:
     return png_bytes(fig, dpi=110, tight=False)
 
 
-def summary_text(result) -> str:
+def summary_text(result: UncertaintyResultLike) -> str:
     """A few lines for the terminal: every class probability and EA, with the spread.
 
     The probabilities are shown as the reports show them
@@ -123,13 +124,13 @@ def summary_text(result) -> str:
     return "\n".join(lines)
 
 
-def figures(result) -> list[Figure]:
+def figures(result: UncertaintyResultLike) -> list[Figure]:
     """The empirical CDFs (``uncertainty.png``, :func:`plot_cdfs`)."""
     return [Figure("uncertainty.png", "", "empirical CDF of every class probability, EG and "
                    "EA at every mission time (dashed: nominal)", plot_cdfs(result))]
 
 
-def outputs(result) -> dict[str, str | bytes]:
+def outputs(result: UncertaintyResultLike) -> dict[str, str | bytes]:
     """``uncertainty.json`` (indent 2) and ``uncertainty.png``."""
     return {"uncertainty.json": json_text(to_dict(result), indent=2, allow_nan=True),
             **{f.name: f.png for f in figures(result)}}
@@ -144,7 +145,7 @@ class UncertaintyReport(BaseReport):
                            outputs, figures=figures)
 
 
-def write_uncertainty(result, out) -> dict[str, str]:
+def write_uncertainty(result: UncertaintyResultLike, out: str | os.PathLike) -> dict[str, str]:
     """Write ``uncertainty.json`` and ``uncertainty.png`` (empirical CDFs) to ``out``, as one
     set (:func:`markovsys.reports.write`)."""
     return write(UncertaintyReport(result), out)

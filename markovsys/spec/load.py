@@ -449,7 +449,8 @@ def loads_spec(text: str, source: str = "<string>") -> Spec:
 _parent_path = parent_path
 
 
-def spec_from_mapping(data: Any, source: str = "<mapping>", _marks=None) -> Spec:
+def spec_from_mapping(data: Any, source: str = "<mapping>",
+                      _marks: Mapping[str, tuple[int, int]] | None = None) -> Spec:
     """Validate an already-parsed spec (a mapping) and build the :class:`Spec`.
 
     First the JSON Schema (keys and types of every section), then, section by

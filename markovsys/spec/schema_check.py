@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 from importlib import resources
+from typing import Any, Callable, NoReturn
 
 import jsonschema
 
@@ -37,7 +38,7 @@ def _validator():
     return _VALIDATOR
 
 
-def check_schema(data, fail) -> None:
+def check_schema(data: Any, fail: Callable[[str, str], NoReturn]) -> None:
     """The JSON Schema, and the format version (the schema's ``1`` also accepts ``1.0``)."""
     if not isinstance(data, dict):
         fail("", f"expected a mapping at the top level, got {type(data).__name__}")

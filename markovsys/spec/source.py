@@ -38,6 +38,7 @@ import datetime
 import math
 import os
 import re
+from typing import Any, Callable, NoReturn
 
 import yaml
 
@@ -197,7 +198,7 @@ def parent_path(path: str) -> str:
     return ""
 
 
-def join_path(path: str, key) -> str:
+def join_path(path: str, key: str | int) -> str:
     """``path[key]`` for a list index, else ``path.key``."""
     if isinstance(key, int):
         return f"{path}[{key}]"
@@ -265,7 +266,8 @@ def _short(value) -> str:
     return text if len(text) <= 40 else text[:40] + "..."
 
 
-def check_values(data, fail, path: str = "", depth: int = 0) -> None:
+def check_values(data: Any, fail: Callable[[str, str], NoReturn], path: str = "",
+                 depth: int = 0) -> None:
     """Hold every value of ``data`` to the rules of the module docstring.
 
     Parameters

@@ -23,9 +23,12 @@ Examples
 
 from __future__ import annotations
 
-from typing import Iterator, Sequence
+from typing import TYPE_CHECKING, Collection, Iterator, Sequence
 
 from ..suggest import did_you_mean
+
+if TYPE_CHECKING:
+    from .load import Spec
 
 __all__ = ["rule_metrics", "metric_uses", "check_named_metrics"]
 
@@ -55,7 +58,7 @@ def rule_metrics(classes: Sequence, prefix: str = "classes") -> list[tuple[str, 
     return out
 
 
-def metric_uses(spec, study: bool = True) -> list[tuple[str, str]]:
+def metric_uses(spec: Spec, study: bool = True) -> list[tuple[str, str]]:
     """Every metric ``spec`` names, as ``(key path, metric)``: the class rules, the
     ``mission.intervals`` and (with ``study``) ``study.metric`` and ``study.plots.scatter_x``."""
     uses = rule_metrics(spec.classes)
@@ -69,7 +72,8 @@ def metric_uses(spec, study: bool = True) -> list[tuple[str, str]]:
     return uses
 
 
-def check_named_metrics(spec, known, model_name: str, study: bool = True) -> None:
+def check_named_metrics(spec: Spec, known: Collection[str], model_name: str,
+                        study: bool = True) -> None:
     """Raise unless every metric ``spec`` names (:func:`metric_uses`) is in ``known``.
 
     Parameters

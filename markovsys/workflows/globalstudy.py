@@ -42,6 +42,10 @@ from ..assessment.globalsens import (DEFAULT_SAMPLES, GlobalSensitivityError, So
                                      sobol_indices)
 from ..assessment.surrogate import DesignSurrogate
 from ..evaluation.runner import evaluate
+from ..chain.generator import Chain
+from ..evaluation.execution import Execution
+from ..solvers.numeric import Solution
+from ..spec.load import Spec
 from ..spec.study import StudyConfig
 
 __all__ = ["DEFAULT_SAMPLES", "GlobalRow", "GlobalSensitivity", "check_global", "latin_designs",
@@ -131,7 +135,7 @@ class GlobalSensitivity:
     rows: tuple[GlobalRow, ...]
 
 
-def check_global(spec, config: StudyConfig, samples, designs) -> int:
+def check_global(spec: Spec, config: StudyConfig, samples: int, designs: int | None) -> int:
     """The number of training designs, once the samples and designs are checked.
 
     Raises
@@ -220,8 +224,9 @@ def _rows(config, outputs, analysis, dsens) -> tuple[GlobalRow, ...]:
     return tuple(rows)
 
 
-def global_sensitivity(chain, config: StudyConfig, designs: Sequence, evaluations: Mapping,
-                       solution, dsens: Sequence, execution, *,
+def global_sensitivity(chain: Chain, config: StudyConfig, designs: Sequence,
+                       evaluations: Mapping, solution: Solution, dsens: Sequence,
+                       execution: Execution, *,
                        samples: int = DEFAULT_SAMPLES, n_designs: int, seed: int = 0
                        ) -> GlobalSensitivity:
     """Sobol indices of EG and P(loss) at every period, on a surrogate of the designs.

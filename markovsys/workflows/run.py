@@ -45,7 +45,7 @@ import os
 import time
 import warnings
 from dataclasses import dataclass, field, replace
-from typing import Mapping, Sequence
+from typing import IO, Any, Mapping, Sequence
 
 import numpy as np
 
@@ -124,7 +124,7 @@ def default_out_dir(spec: Spec) -> str:
     return os.path.join("results", spec.name)
 
 
-def open_log(out: str | os.PathLike | None):
+def open_log(out: str | os.PathLike | None) -> IO[str] | None:
     """``out/evaluation.log`` opened for appending (the folder made), or ``None``.
 
     Raises
@@ -154,7 +154,7 @@ def _checked_spec(spec_or_path, times):
     return spec, times
 
 
-def checked_tolerance(tolerance) -> float:
+def checked_tolerance(tolerance: Any) -> float:
     """``tolerance`` as a float; a MarkovsysError unless finite and >= 0."""
     try:
         value = float(tolerance)

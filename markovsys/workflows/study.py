@@ -366,7 +366,7 @@ class SeriesRun:
     design: str
     state: str
     status: str
-    series: Mapping[str, list] | None
+    series: Mapping[str, Sequence[float]] | None
     message: str = ""
 
 
