@@ -14,7 +14,7 @@ References
 from ._lazy import lazy_exports
 from ._version import __version__
 from .errors import (BehaviorError, ChainError, EvaluationError, MarkovsysError, MetricsError,
-                     SolverError, SpecError)
+                     SolverError, SpecError, SymbolicError)
 
 # Every verb loads on first use (markovsys._lazy), so that the command line and every
 # evaluation worker start with only the modules they need.
@@ -32,8 +32,8 @@ _WHERE = {
     **dict.fromkeys(["EvaluationResult", "evaluate"], "evaluation.runner"),
     **dict.fromkeys(["IntervalAverages", "Solution", "interval_averages", "solve",
                      "steady_state"], "solvers.numeric"),
-    **dict.fromkeys(["SymbolicError", "SymbolicSolution", "format_symbolic",
-                     "solve_symbolic"], "solvers.symbolic"),
+    **dict.fromkeys(["SymbolicSolution", "format_symbolic", "solve_symbolic"],
+                    "solvers.symbolic"),
     **dict.fromkeys(["Spec", "load_spec", "loads_spec", "spec_from_mapping"], "spec.load"),
     **dict.fromkeys(["run", "RunResult"], "workflows.run"),
     **dict.fromkeys(["study", "StudyResult"], "workflows.study"),

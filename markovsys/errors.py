@@ -4,7 +4,7 @@ Every error that markovsys raises on purpose derives from :class:`MarkovsysError
 so callers (and the CLI, which turns these into exit code 2) can catch one class;
 every warning it issues derives from :class:`MarkovsysWarning`. Every public
 exception and warning class of the package is defined here (the modules that
-raise them re-export them under their old names)::
+raise them re-export them under their old names):
 
     MarkovsysError
     ├── SpecError (ValueError)

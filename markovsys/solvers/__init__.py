@@ -5,13 +5,13 @@ Imports the chain and spec layers. The symbolic solver loads sympy on first use.
 """
 
 from .._lazy import lazy_exports
+from ..errors import SymbolicError  # noqa: F401 (defined with every error, no sympy needed)
 
 _WHERE = {
     **dict.fromkeys(["IntervalAverages", "Solution", "interval_averages", "solve",
                      "steady_state"], "numeric"),
     **dict.fromkeys(["BatchSolution", "solve_batch"], "batch"),
-    **dict.fromkeys(["SymbolicError", "SymbolicSolution", "format_symbolic",
-                     "solve_symbolic"], "symbolic"),
+    **dict.fromkeys(["SymbolicSolution", "format_symbolic", "solve_symbolic"], "symbolic"),
 }
 __getattr__, __dir__ = lazy_exports(__name__, _WHERE, globals())
 
