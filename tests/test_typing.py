@@ -3,7 +3,8 @@ and every public exception sits in the one hierarchy of :mod:`markovsys.errors`.
 
 The public API is every function and class a module of markovsys names in its
 ``__all__`` (the package's, the subpackages' and each module's), plus the public
-methods (and ``__init__``, ``__call__``) of those classes, counted once each. A
+methods (and ``__init__``, ``__call__``) of those classes, counted once each; the
+stubs of a ``typing.Protocol`` are an interface, not counted. A
 function is *fully annotated* when every parameter but ``self``/``cls`` and the
 return (``__init__`` aside) carry an annotation. Only code written in markovsys counts:
 methods that ``dataclasses`` generates, or that are inherited from elsewhere, do not.
@@ -85,6 +86,8 @@ def public_functions() -> dict[str, object]:
     for module in package_modules():
         for name in getattr(module, "__all__", ()):
             obj = getattr(module, name, None)
+            if inspect.isclass(obj) and getattr(obj, "_is_protocol", False):
+                continue  # an interface: its stubs declare what others implement
             if inspect.isclass(obj) and obj.__module__.startswith("markovsys"):
                 for _, fn in _methods(obj):
                     found.setdefault(f"{fn.__module__}.{fn.__qualname__}", fn)

@@ -123,6 +123,7 @@ def to_dict(result: RunResultLike) -> dict:
                          k: [json_number(x) for x in v] for k, v in sr.series.items()},
                      **({"note": sr.note} if sr.note else {})})
     behavior = result.spec.behavior
+    assert behavior is not None  # a run's spec names its model (workflows.run checks)
     return _with_bounds({
         **document_head(result.spec),
         "model": {"name": ev.model, "version": ev.version,
@@ -273,10 +274,10 @@ def _tables(result: RunResultLike, limit) -> list[Table]:
     if notes:
         note = "; ".join(filter(None, [note, "note: what the behavioural model says of the "
                                              "state's run"]))
-    first = 2 + notes
+    first_number = 2 + notes
     out.append(Table("States", ["state", "class"] + (["note"] if notes else [])
                      + [f"p({t})" for t in times] + metrics, rows, note,
-                     range(first, first + nt + len(metrics))))
+                     range(first_number, first_number + nt + len(metrics))))
     fails = [(result.chain.labels[s.index], s.failure, s.message)
              for s in ev.states if s.status == "failed"]
     fails += [(result.chain.labels[i], "metric", n) for i, n in enumerate(result.class_notes)
@@ -362,7 +363,7 @@ def reliability_tables(result: RunResultLike) -> list[Table]:
     ss = result.steady_state
     if ss is not None:
         rows = [[f"pi({name})", _p(v)] for name, v in ss.class_probabilities.items()]
-        if ss.availability is not None:
+        if ss.availability is not None and ss.unavailability is not None:  # set together
             rows.append([f"availability A ({ss.up_class})",
                          near_one_text(ss.availability, ss.unavailability)])
             rows.append(["unavailability U", f"{ss.unavailability:.3e}"])
@@ -513,7 +514,8 @@ def html_report(result: RunResultLike, figures: list[Figure] | None = None) -> s
     if formulas:
         # the formulas keep their lines (wrapped where longer than the page, see page_css);
         # the reason a chain has none is prose
-        tag = "pre" if result.closed_form.solution is not None else "p"
+        cf = result.closed_form  # formulas come only from a closed form
+        tag = "pre" if cf is not None and cf.solution is not None else "p"
         body.append(f"<h2>Closed form</h2><{tag}>{html.escape(formulas)}</{tag}>")
     return html_page(f"markovsys run: {result.spec.name}", _CSS, _header_lines(result), body,
                      method_note(_METHOD, html_form=True))

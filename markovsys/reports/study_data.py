@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from ..evaluation.plugins import DESIGN_COLUMN
+from ..evaluation.plugins import DESIGN_COLUMN, DesignProperties
 from ..spec.study import BASELINE
 from .formatting import csv_text, document_head, json_number, time_text
 from .protocol import StudyResultLike
@@ -48,9 +48,8 @@ def _numbers(mapping) -> dict:
     return {k: _num(x) for k, x in mapping.items()}
 
 
-def _property_rows(result: StudyResultLike) -> list[dict]:
+def _property_rows(p: DesignProperties) -> list[dict]:
     """``[{"design": name, property: value, ...}]``, one per design (integers stay integers)."""
-    p = result.design_properties
     return [{DESIGN_COLUMN: d, **{n: v if isinstance(v, int) else _num(v)
                              for n, v in zip(p.names, row)}}
             for d, row in zip(p.designs, p.values)]
@@ -64,6 +63,7 @@ def to_dict(result: StudyResultLike) -> dict:
     properties) is there only for a model with ``describe_design``; a state's ``note``
     only where the model gave one."""
     spec, chain, cfg = result.spec, result.chain, result.config
+    assert spec.behavior is not None  # a study's spec names its model (workflows.study checks)
     state_classes = result.state_classes
     designs = []
     for d in result.designs:
@@ -86,7 +86,7 @@ def to_dict(result: StudyResultLike) -> dict:
             **_bounds_dict(result, d.name),
             "states": states})
     properties: dict[str, Any] = ({} if result.design_properties is None
-                  else {"design_properties": _property_rows(result)})
+                  else {"design_properties": _property_rows(result.design_properties)})
     if result.global_sensitivity is not None:
         properties["global_sensitivity"] = _global_dict(result.global_sensitivity)
     return {
