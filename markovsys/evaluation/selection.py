@@ -15,7 +15,7 @@ from .contract import model_contract
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
-    
+
     from .plugins import BehaviorModel
 
 __all__ = ["Selection", "metric_ranges", "select_jobs"]
