@@ -18,7 +18,7 @@ import math
 import os
 import sys
 import warnings
-from typing import Callable
+from typing import Callable, Sequence
 
 from ._version import __version__
 from .errors import MarkovsysError
@@ -476,7 +476,8 @@ def _uncertainty(args) -> int:
     result = uncertainty(spec, samples=args.samples, seed=args.seed, **options)
     if not args.quiet:
         print(result.summary())
-    return EXIT_FAILURE if args.strict and result.evaluation.n_failed else EXIT_OK
+    failed = result.evaluation is not None and result.evaluation.n_failed > 0
+    return EXIT_FAILURE if args.strict and failed else EXIT_OK
 
 
 def _study_add(p) -> None:
@@ -769,7 +770,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``markovsys`` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)

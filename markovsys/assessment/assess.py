@@ -51,9 +51,10 @@ from ..errors import MetricsError
 from ..evaluation.runner import UNEVALUATED, EvaluationResult
 from ..labels import TRUNCATED, UNKNOWN
 from ..solvers.numeric import IntervalAverages, Solution, interval_averages
+from ..spec.load import Spec
 from .classify import class_names, classify
 from .importance import ImportanceMeasures, importance_measures, importance_note, loss_class_of
-from .metrics import (class_probabilities, expected_availability, expected_performance,
+from .metrics import (class_probability_rows, expected_availability, expected_performance,
                       unknown_probability)
 from .reliability import SteadyState, mean_time_to, steady_state_measures
 
@@ -209,7 +210,8 @@ class Assessment:
     importance_note: str | None = None
 
 
-def classify_states(spec, evaluation: EvaluationResult) -> tuple[tuple[str, ...], tuple[str, ...]]:
+def classify_states(spec: Spec, evaluation: EvaluationResult
+                    ) -> tuple[tuple[str, ...], tuple[str, ...]]:
     """The class of every state and, for ``unknown`` ones, why.
 
     Returns
@@ -299,20 +301,24 @@ def assess(chain: Chain, solution: Solution, evaluation: EvaluationResult, *,
     if evaluation.tolerance is not None:
         names = names[:-2] + (UNEVALUATED,) + names[-2:]
     p = solution.probabilities
-    cp = class_probabilities(p, state_classes, names)
-    eg, eg_unknown = {}, {}
+    cp = class_probability_rows(p, state_classes, names)
+    eg: dict[str, np.ndarray] = {}
+    eg_unknown: dict[str, np.ndarray] = {}
     if metrics is None:  # with a tolerance, every declared metric is bounded, evaluated or not
         metrics = sorted(set(evaluation.metric_names) | set(evaluation.bounds))
     for metric in metrics:
         g = evaluation.performance(metric)
-        eg[metric] = expected_performance(p, g)
-        eg_unknown[metric] = unknown_probability(p, g)
+        eg[metric] = np.asarray(expected_performance(p, g))  # p is 2-D: arrays already
+        eg_unknown[metric] = np.asarray(unknown_probability(p, g))
     ea, intervals = None, ()
     if spec.mission.intervals:
-        ea, intervals = _intervals(spec, evaluation,
-                                   mission_averages(chain) if averages is None else averages)
+        averages = mission_averages(chain) if averages is None else averages
+        assert averages is not None  # None only for a mission without intervals
+        ea, intervals = _intervals(spec, evaluation, averages)
     ordered = [c.name for c in spec.classes]
-    mtt, ss, imp = {}, None, ()
+    mtt: Mapping[str, float | None] = {}
+    ss: SteadyState | None = None
+    imp: tuple[ImportanceMeasures, ...] = ()
     if reliability:
         mtt = mean_time_to(chain, state_classes, ordered)
         ss = steady_state_measures(chain, state_classes, names, ordered)

@@ -56,10 +56,13 @@ import sqlite3
 import time
 import warnings
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
 
-from ..errors import EvaluationError
+from ..errors import CacheWriteWarning, EvaluationError
 from .record import Record
+
+if TYPE_CHECKING:
+    from ..spec.load import Spec
 
 __all__ = ["CachedResult", "default_cache_path", "CacheEntries", "ResultCache", "job_key", "canonical_json",
            "SCHEMA_VERSION", "CacheWriteWarning", "UNCACHED_FAILURES"]
@@ -75,11 +78,6 @@ SCHEMA_VERSION = 1
 #: verdict on the state but on the machine it ran on: :meth:`ResultCache.put` does not
 #: store them, so the next run evaluates the state again.
 UNCACHED_FAILURES = ("environment",)
-
-
-class CacheWriteWarning(UserWarning):
-    """The result cache cannot be written (read-only, disk full): the run goes on, its
-    results stay in memory and in its reports, later runs evaluate them again."""
 
 
 def _canonical(obj, path="value"):
@@ -104,7 +102,7 @@ def _canonical(obj, path="value"):
                           "key; use numbers, strings, lists and mappings")
 
 
-def canonical_json(obj) -> str:
+def canonical_json(obj: Any) -> str:
     """A canonical JSON text of ``obj`` (sorted keys, no spaces; ``2.0`` written as ``2``).
 
     Examples
@@ -238,15 +236,16 @@ class ResultCache:
         layout record, a results table of other columns): such a file is left as it was.
     """
 
-    def __init__(self, path, timeout_s: float = 60.0):
+    def __init__(self, path: str | os.PathLike, timeout_s: float = 60.0) -> None:
         self.path = os.fspath(path)
         self.write_error: str | None = None  # why a put failed (the first time), if one did
         self.n_unsaved = 0  # results put since then that are not stored
         folder = os.path.dirname(os.path.abspath(self.path))
-        self._db = None
+        db: sqlite3.Connection | None = None
         try:
             os.makedirs(folder, exist_ok=True)
-            self._db = sqlite3.connect(self.path, timeout=timeout_s, isolation_level=None)
+            db = sqlite3.connect(self.path, timeout=timeout_s, isolation_level=None)
+            self._db: sqlite3.Connection = db
             self._db.execute(f"PRAGMA busy_timeout = {int(timeout_s * 1000)}")
             if not self._tables():  # a new (empty) file: make it a cache, in one transaction
                 self._retry(lambda: self._db.execute("PRAGMA journal_mode = WAL"))
@@ -254,8 +253,8 @@ class ResultCache:
             self._check_layout()
             self._add_columns()
         except (sqlite3.DatabaseError, OSError, EvaluationError) as exc:
-            if self._db is not None:
-                self._db.close()
+            if db is not None:
+                db.close()
             if isinstance(exc, EvaluationError):
                 raise
             raise EvaluationError(f"cannot use {self.path} as a result cache: {exc}") from None
@@ -504,7 +503,7 @@ class ResultCache:
         return int(n)
 
 
-def default_cache_path(spec) -> str:
+def default_cache_path(spec: Spec) -> str:
     """The cache beside the spec file: ``<spec stem>.cache.sqlite`` (or in the working
     directory for a spec that is not a file); the CLI's default ``--cache``."""
     if spec.source and os.path.isfile(spec.source):

@@ -58,10 +58,10 @@ import time
 import warnings
 import weakref
 from collections import deque
-from typing import Any, Iterable, Iterator
+from typing import IO, Any, Iterable, Iterator
 from urllib.parse import urlsplit
 
-from ..errors import EvaluationError
+from ..errors import EvaluationError, InsecureSchedulerWarning
 from .defaults import EXECUTORS
 from .plugins import ModelRef
 from .protocol import (Outcome, ProtocolError, Task, checked_message, failed as _failed,
@@ -120,11 +120,15 @@ class _Worker:
     processes a model forked (which would otherwise outlive it).
     """
 
-    def __init__(self, stderr=None):
+    def __init__(self, stderr: IO[str] | None = None) -> None:
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "markovsys.evaluation._worker"], stdin=subprocess.PIPE,
             stdout=subprocess.PIPE, stderr=stderr, bufsize=0, env=_worker_env(), close_fds=True,
             start_new_session=True)
+        # both are pipes (stdin=PIPE, stdout=PIPE above), never None
+        assert self.proc.stdin is not None and self.proc.stdout is not None
+        self.stdin: IO[bytes] = self.proc.stdin
+        self.stdout: IO[bytes] = self.proc.stdout
         self.task: Task | None = None
         self.jobs_done = 0
         self.deadline: float | None = None
@@ -135,7 +139,7 @@ class _Worker:
         _ALL_WORKERS.add(self)
 
     def fileno(self) -> int:
-        return self.proc.stdout.fileno()
+        return self.stdout.fileno()
 
     def alive(self) -> bool:
         return self.proc.returncode is None and not _exited(self.proc.pid)
@@ -145,7 +149,7 @@ class _Worker:
         self.deadline = (time.monotonic() + STARTUP_ALLOWANCE_S + timeout_s
                          if timeout_s is not None else None)
         try:
-            _write_frame(self.proc.stdin, (ref, task))
+            _write_frame(self.stdin, (ref, task))
         except (BrokenPipeError, OSError):
             return False
         return True
@@ -154,9 +158,9 @@ class _Worker:
         """Read one message; ``None`` if the worker died or wrote something that is not
         the protocol (then :attr:`garbage` says what, and :meth:`died` fails the job)."""
         try:
-            msg = _read_frame(self.proc.stdout)
+            msg = _read_frame(self.stdout)
             if msg is not None:
-                msg = checked_message(msg, self.task.job_id)
+                msg = checked_message(msg, self._job_id)
         except ProtocolError as exc:
             self.garbage = str(exc)
             self.kill()
@@ -170,12 +174,18 @@ class _Worker:
                 self.deadline = self.started + self.timeout_s
         return msg
 
+    @property
+    def _job_id(self) -> int:
+        """The id of the job the worker runs (only asked for while it runs one)."""
+        assert self.task is not None, "internal: the worker runs no job"
+        return self.task.job_id
+
     def elapsed(self) -> float:
         return time.monotonic() - self.started if self.started is not None else 0.0
 
     def _failed(self, failure: str, message: str, elapsed_s: float = 0.0,
                 fatal: bool = False) -> Outcome:
-        return _failed(self.task.job_id, failure, message, elapsed_s, fatal, self.fingerprint)
+        return _failed(self._job_id, failure, message, elapsed_s, fatal, self.fingerprint)
 
     def died(self) -> Outcome:
         if self.garbage:
@@ -234,7 +244,7 @@ class _Worker:
                 os.killpg(self.proc.pid, signal.SIGKILL)  # not yet reaped: still its group
             except OSError:
                 pass
-        for fh in (self.proc.stdin, self.proc.stdout):
+        for fh in (self.stdin, self.stdout):
             try:
                 fh.close()
             except OSError:
@@ -248,7 +258,7 @@ class _Worker:
     def close(self) -> None:
         """Let an idle worker exit (end of input), then kill what is left of its group."""
         try:
-            self.proc.stdin.close()
+            self.stdin.close()
         except OSError:
             pass
         deadline = time.monotonic() + 2
@@ -305,13 +315,14 @@ class InProcessExecutor(Executor):
 
     name = "inprocess"
 
-    def __init__(self, stderr=None):
+    def __init__(self, stderr: IO[str] | None = None) -> None:
         self._stderr = stderr
 
     def describe(self) -> str:
         return "inprocess (no worker process)"
 
-    def imap(self, ref, tasks, timeout_s=None):
+    def imap(self, ref: ModelRef, tasks: Iterable[Task],
+             timeout_s: float | None = None) -> Iterator[Outcome]:
         from .fingerprint import model_fingerprint
 
         tasks = list(tasks)
@@ -351,7 +362,7 @@ class ProcessExecutor(Executor):
 
     name = "processes"
 
-    def __init__(self, workers: int | None = None, stderr=None):
+    def __init__(self, workers: int | None = None, stderr: IO[str] | None = None) -> None:
         n = (os.cpu_count() or 1) if workers is None else int(workers)
         if n < 1:
             raise EvaluationError(f"workers must be >= 1, got {workers!r}")
@@ -367,7 +378,8 @@ class ProcessExecutor(Executor):
             w.kill()
         return _Worker(self._stderr)
 
-    def imap(self, ref, tasks, timeout_s=None):
+    def imap(self, ref: ModelRef, tasks: Iterable[Task],
+             timeout_s: float | None = None) -> Iterator[Outcome]:
         pending = deque(tasks)
         busy: list[_Worker] = []
         try:
@@ -409,11 +421,11 @@ class ProcessExecutor(Executor):
             for w in busy:
                 w.kill()
 
-    def close(self):
+    def close(self) -> None:
         idle, self._idle = self._idle, []
         for w in idle:
             try:
-                w.proc.stdin.close()
+                w.stdin.close()
             except OSError:
                 pass
         for w in idle:
@@ -425,7 +437,7 @@ class SerialExecutor(ProcessExecutor):
 
     name = "serial"
 
-    def __init__(self, stderr=None):
+    def __init__(self, stderr: IO[str] | None = None) -> None:
         super().__init__(1, stderr)
 
 
@@ -441,10 +453,6 @@ def _dask_task(ref: ModelRef, task: Task, timeout_s: float | None) -> Outcome:
     if not w.alive():
         _LOCAL.worker = None
     return out
-
-
-class InsecureSchedulerWarning(UserWarning):
-    """A Dask scheduler on another host is reached without TLS."""
 
 
 def _is_loopback(address: str) -> bool:
@@ -514,7 +522,7 @@ class DaskExecutor(Executor):
     name = "dask"
 
     def __init__(self, scheduler: str | None = None, workers: int | None = None,
-                 processes: bool = True, security=None):
+                 processes: bool = True, security: Any = None) -> None:
         try:
             import distributed
         except ImportError:
@@ -539,14 +547,17 @@ class DaskExecutor(Executor):
                                   f"{_connect_error(exc)}") from None
         info = self._client.scheduler_info()
         self.workers = sum(w.get("nthreads", 1) for w in info.get("workers", {}).values()) or 1
-        self.address = self._client.scheduler.address
+        rpc = self._client.scheduler
+        assert rpc is not None  # a client that gave scheduler_info is connected
+        self.address = rpc.address
         self._as_completed = distributed.as_completed
 
     def describe(self) -> str:
         where = "local cluster" if self._cluster is not None else self.address
         return f"dask ({where}, {self.workers} thread{'s' if self.workers != 1 else ''})"
 
-    def imap(self, ref, tasks, timeout_s=None):
+    def imap(self, ref: ModelRef, tasks: Iterable[Task],
+             timeout_s: float | None = None) -> Iterator[Outcome]:
         futures = {}
         for task in tasks:
             fut = self._client.submit(_dask_task, ref, task, timeout_s, pure=False,
@@ -564,7 +575,7 @@ class DaskExecutor(Executor):
                 if not fut.done():
                     fut.cancel()
 
-    def close(self):
+    def close(self) -> None:
         self._client.close()
         if self._cluster is not None:
             self._cluster.close()
@@ -581,8 +592,8 @@ def _connect_error(exc: Exception) -> str:
 
 
 def make_executor(name: str = "processes", *, workers: int | None = None,
-                  scheduler: str | None = None, stderr=None,
-                  dask_processes: bool = True, security=None) -> Executor:
+                  scheduler: str | None = None, stderr: IO[str] | None = None,
+                  dask_processes: bool = True, security: Any = None) -> Executor:
     """The executor called ``name``.
 
     Parameters

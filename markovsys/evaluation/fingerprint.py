@@ -50,6 +50,7 @@ import sys
 import weakref
 from importlib import metadata
 from pathlib import Path
+from typing import Iterable
 
 from ..errors import BehaviorError
 
@@ -187,6 +188,7 @@ def _imported_sources(files: set[Path], roots: set[Path]) -> set[Path]:
             continue
         seen.add(path)
         for level, dotted in _imported_names(path):
+            bases: Iterable[Path]
             if level:
                 bases = [path.parents[level - 1]] if level <= len(path.parents) else []
             else:
@@ -214,7 +216,7 @@ def _reference_module(reference: str | None) -> Path | None:
     return Path(path).resolve() if path else None
 
 
-def model_files(model, reference: str | None = None) -> tuple[Path, Path, list[Path]]:
+def model_files(model: object, reference: str | None = None) -> tuple[Path, Path, list[Path]]:
     """The files a model's fingerprint covers.
 
     Parameters
@@ -270,7 +272,7 @@ def _relative(path: Path, base: Path) -> str:
         return "/".join(("<data>", path.name))
 
 
-def model_fingerprint(model, reference: str | None = None) -> str:
+def model_fingerprint(model: object, reference: str | None = None) -> str:
     """SHA-256 (64 hex digits) of the model's ``version``, module, package and data files
     (and the module ``reference`` names, see :func:`model_files`).
 
@@ -296,7 +298,7 @@ def model_fingerprint(model, reference: str | None = None) -> str:
     return fp
 
 
-def installed_versions(model) -> dict[str, str]:
+def installed_versions(model: object) -> dict[str, str]:
     """``{distribution: installed version}`` of the model's ``depends_on`` (``"missing"``
     for one that is not installed)."""
     out = {}

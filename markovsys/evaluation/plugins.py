@@ -112,9 +112,9 @@ import os
 import sys
 from dataclasses import dataclass, field
 from importlib import metadata
-from typing import Any, Mapping, Protocol, Sequence, runtime_checkable
+from typing import Any, Mapping, Protocol, Sequence, cast, runtime_checkable
 
-from ..errors import BehaviorError, DesignPropertiesError
+from ..errors import BehaviorError, DesignPropertiesError, InvalidNote, InvalidResult
 from ..suggest import did_you_mean
 from .contract import full_design
 from .progress import Progress
@@ -205,18 +205,6 @@ class ModelRef:
             if p not in sys.path:
                 sys.path.append(p)
         return load_model(self.name, search_path=self.search_path)
-
-
-class InvalidResult(Exception):
-    """A model returned something that is not a valid result (internal to evaluation)."""
-
-
-class InvalidNote(InvalidResult):
-    """A model returned an :class:`Evaluation` whose ``note`` is not a valid note.
-
-    Unlike a bad metric, which fails its state, a bad note is an error of the model's
-    code that every run would repeat: it stops the evaluation (internal to evaluation).
-    """
 
 
 def available_models() -> dict[str, str]:
@@ -335,7 +323,7 @@ def _import_ref(ref: str, search_path: tuple[str, ...]):
     return obj
 
 
-def check_model(obj, where: str | None = None) -> BehaviorModel:
+def check_model(obj: object, where: str | None = None) -> BehaviorModel:
     """Instantiate ``obj`` if it is a class and check that it follows the protocol.
 
     Raises
@@ -366,7 +354,7 @@ def check_model(obj, where: str | None = None) -> BehaviorModel:
     if problems:
         raise BehaviorError(f"{where} does not follow the markovsys model protocol: "
                             + "; ".join(problems))
-    return obj
+    return cast(BehaviorModel, obj)  # its members checked one by one above
 
 
 def relevant_modes(failed: Mapping[str, int], reacts_to: Sequence[str] | None) -> dict[str, int]:
@@ -409,12 +397,13 @@ def is_environment_error(exc: BaseException) -> bool:
     ...     is_environment_error(exc)
     True
     """
-    seen = set()
-    while exc is not None and id(exc) not in seen:
-        if isinstance(exc, ENVIRONMENT_ERRORS):
+    seen: set[int] = set()
+    link: BaseException | None = exc
+    while link is not None and id(link) not in seen:
+        if isinstance(link, ENVIRONMENT_ERRORS):
             return True
-        seen.add(id(exc))
-        exc = exc.__cause__ or exc.__context__
+        seen.add(id(link))
+        link = link.__cause__ or link.__context__
     return False
 
 
@@ -422,7 +411,7 @@ def is_environment_error(exc: BaseException) -> bool:
 NOTE_MAX_CHARS = 300
 
 
-def normalize_note(note) -> str | None:
+def normalize_note(note: object) -> str | None:
     """Check a model's note and put it on one line.
 
     Line breaks (and the spaces around them) become one space and the text is
@@ -464,7 +453,7 @@ def _preview(value, width: int = 60) -> str:
     return text if len(text) <= width else text[:width - 4] + " ..."
 
 
-def normalize_result(raw) -> Evaluation:
+def normalize_result(raw: object) -> Evaluation:
     """Check a model's return value and turn it into an :class:`Evaluation`.
 
     Raises
@@ -483,9 +472,10 @@ def normalize_result(raw) -> Evaluation:
     >>> normalize_result({"flow": float("nan")})
     Traceback (most recent call last):
     ...
-    markovsys.evaluation.plugins.InvalidResult: metric 'flow' is nan (metrics must be finite numbers)
+    markovsys.errors.InvalidResult: metric 'flow' is nan (metrics must be finite numbers)
     """
     series, note = None, None
+    metrics: object
     if isinstance(raw, Evaluation):
         metrics, series, note = raw.metrics, raw.series, raw.note
     else:
@@ -567,7 +557,7 @@ class DesignProperties:
         return tuple(row[j] for row in self.values)
 
 
-def normalize_properties(raw) -> dict[str, float | int]:
+def normalize_properties(raw: object) -> dict[str, float | int]:
     """Check what ``describe_design`` returned: a non-empty mapping of str to finite numbers.
 
     Integers stay integers, other real numbers become floats; a bool, a string or
@@ -585,7 +575,7 @@ def normalize_properties(raw) -> dict[str, float | int]:
     >>> normalize_properties({"mass_kg": float("inf")})
     Traceback (most recent call last):
     ...
-    markovsys.evaluation.plugins.InvalidResult: property 'mass_kg' is inf (properties must be finite numbers)
+    markovsys.errors.InvalidResult: property 'mass_kg' is inf (properties must be finite numbers)
     """
     if not isinstance(raw, Mapping):
         raise InvalidResult(f"it returned {type(raw).__name__}, expected a mapping of property "
@@ -626,7 +616,7 @@ def _call_with_options(hook, options, design):
     return hook(design, options)
 
 
-def describe_designs(model, designs: Sequence[tuple[str, Mapping[str, Any]]], *,
+def describe_designs(model: BehaviorModel, designs: Sequence[tuple[str, Mapping[str, Any]]], *,
                      progress: bool | None = False,
                      options: Mapping[str, Any] | None = None) -> DesignProperties | None:
     """Call the model's ``describe_design`` on every design and check what it returns.

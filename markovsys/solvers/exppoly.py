@@ -34,13 +34,9 @@ from sympy import QQ
 from sympy.polys.matrices import DomainMatrix
 
 from ..chain.generator import Chain
-from ..errors import SolverError
+from ..errors import SymbolicError
 
 __all__ = ["SymbolicError", "RateSymbol"]
-
-
-class SymbolicError(SolverError):
-    """A closed-form solution cannot be given (chain too large, or no closed form)."""
 
 
 @dataclass(frozen=True)

@@ -465,7 +465,8 @@ def loads_spec(text: str, source: str = "<string>") -> Spec:
 _parent_path = parent_path
 
 
-def spec_from_mapping(data: Any, source: str = "<mapping>", _marks=None) -> Spec:
+def spec_from_mapping(data: Any, source: str = "<mapping>",
+                      _marks: Mapping[str, tuple[int, int]] | None = None) -> Spec:
     """Validate an already-parsed spec (a mapping) and build the :class:`Spec`.
 
     First the JSON Schema (keys and types of every section), then, section by
@@ -557,7 +558,7 @@ def _components(raw, time_unit, fail) -> tuple[Component, ...]:
 
 
 def _component(c, cpath, time_unit, fail) -> Component:
-    modes = []
+    modes: list[Mode] = []
     for mi, m in enumerate(c["modes"]):
         mpath = f"{cpath}.modes[{mi}]"
         if m["name"] in {x.name for x in modes}:
@@ -708,7 +709,7 @@ def _behavior(b) -> BehaviorSpec | None:
 
 
 def _classes(raw, behavior, fail, components=()) -> tuple[ClassSpec, ...]:
-    classes = []
+    classes: list[ClassSpec] = []
     for qi, q in enumerate(raw):
         qpath = f"classes[{qi}]"
         if q["name"] in {c.name for c in classes}:

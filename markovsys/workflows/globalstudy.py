@@ -41,6 +41,7 @@ from ..assessment.globalsens import (DEFAULT_SAMPLES, GlobalSensitivityError, So
                                      check_samples, disagreements, require_salib,
                                      sobol_indices)
 from ..assessment.surrogate import DesignSurrogate
+from ..spec.load import Spec
 from ..spec.study import StudyConfig
 from .problem import DesignProblem
 
@@ -131,7 +132,7 @@ class GlobalSensitivity:
     rows: tuple[GlobalRow, ...]
 
 
-def check_global(spec, config: StudyConfig, samples, designs) -> int:
+def check_global(spec: Spec, config: StudyConfig, samples: int, designs: int | None) -> int:
     """The number of training designs, once the samples and designs are checked.
 
     Raises

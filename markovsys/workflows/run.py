@@ -45,7 +45,7 @@ import os
 import time
 import warnings
 from dataclasses import dataclass, field, replace
-from typing import Mapping, Sequence
+from typing import IO, Any, Mapping, Sequence
 
 import numpy as np
 
@@ -53,7 +53,7 @@ from ..assessment.assess import Assessment, IntervalResult, assess, mission_aver
 from ..assessment.classify import check_metrics
 from ..assessment.curves import ClassCurves, ClosedForm, class_curves, closed_form_of
 from ..chain.generator import Chain, build_chain
-from ..errors import MarkovsysError, SpecError
+from ..errors import MarkovsysError, SpecError, UnboundedMetricWarning
 from ..evaluation.cache import default_cache_path
 from ..evaluation.execution import Execution
 from ..evaluation.runner import EvaluationResult, evaluate, evaluate_within, spec_model
@@ -124,7 +124,7 @@ def default_out_dir(spec: Spec) -> str:
     return os.path.join("results", spec.name)
 
 
-def open_log(out: str | os.PathLike | None):
+def open_log(out: str | os.PathLike | None) -> IO[str] | None:
     """``out/evaluation.log`` opened for appending (the folder made), or ``None``.
 
     Raises
@@ -154,7 +154,7 @@ def _checked_spec(spec_or_path, times):
     return spec, times
 
 
-def checked_tolerance(tolerance) -> float:
+def checked_tolerance(tolerance: Any) -> float:
     """``tolerance`` as a float; a MarkovsysError unless finite and >= 0."""
     try:
         value = float(tolerance)
@@ -172,10 +172,6 @@ def _warn_unbounded(ev: EvaluationResult) -> None:
                       f"{', '.join(ev.unbounded_metrics)}: the tolerance stops on the "
                       "unevaluated probability alone, and their EG bounds are infinite",
                       UnboundedMetricWarning, stacklevel=3)
-
-
-class UnboundedMetricWarning(UserWarning):
-    """A tolerance met a metric whose range the model does not declare."""
 
 
 def run(spec_or_path: Spec | str | os.PathLike, *, out: str | os.PathLike | None = None,
