@@ -74,6 +74,52 @@ def bare(folder: Path, workers: int) -> float:
     return time.perf_counter() - t0
 
 
+def stages(folder: Path) -> dict[str, float]:
+    """CPU seconds of each stage of the cold study's behavioural work, serially in this
+    process: every Table 1 design built stage by stage (geometry, weights, AVL, the rest
+    of the aerodynamics, JSBSim files, design properties) and its 8 states flown (trim
+    and flights apart). Each stage runs on an empty in-process cache, so its first call
+    does the work and the later stages find its result."""
+    import itertools
+
+    from behavior.kingair import aero, model
+    from behavior.kingair import propulsion as prop
+    from behavior.kingair import scenario as sc
+    from behavior.kingair.designs import table1_designs
+    from behavior.kingair.geometry import geometry
+    from behavior.kingair.scenario import PAPER_MODES
+    from behavior.kingair.weights import mass_properties
+
+    states = [c for k in range(4) for c in itertools.combinations(PAPER_MODES, k)]
+    totals: dict[str, float] = {}
+
+    def timed(stage: str, func, *args, **kwargs):
+        t0 = time.process_time()
+        out = func(*args, **kwargs)
+        totals[stage] = totals.get(stage, 0.0) + time.process_time() - t0
+        return out
+
+    real_avl, real_props = aero._run_avl, model._write_properties
+    aero._run_avl = lambda *a, **k: timed("AVL (optvl)", real_avl, *a, **k)
+    model._write_properties = lambda *a, **k: timed("design properties", real_props, *a, **k)
+    try:
+        timed("imports (optvl, jsbsim)", lambda: (aero._ovl_solver_class(), sc._Sim))
+        timed("propeller BEM (once a process)", prop.propeller_tables)
+        for design in table1_designs().values():
+            timed("geometry", geometry, design)
+            mass = timed("weights", mass_properties, design)
+            timed("aero (AVL + corrections)", aero.aero_data, design, mass)
+            aircraft = timed("JSBSim files", model.build_aircraft, design, folder)
+            timed("trim", sc.trim_aircraft, aircraft)
+            for modes in states:
+                timed("flights (184)", sc.run_scenario, aircraft, modes)
+    finally:
+        aero._run_avl, model._write_properties = real_avl, real_props
+    totals["aero (AVL + corrections)"] -= totals["AVL (optvl)"]
+    totals["JSBSim files"] -= totals["design properties"]
+    return totals
+
+
 def _cpu_s() -> float:
     """CPU seconds of this process and of its children that have ended (the
     study's workers end with it): a figure the other jobs on a shared machine
@@ -89,7 +135,16 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
     ap.add_argument("--keep", metavar="DIR", help="keep caches and report in DIR")
     ap.add_argument("--no-bare", action="store_true", help="skip the bare process pool")
+    ap.add_argument("--stages", action="store_true",
+                    help="only the CPU seconds of each stage, serially in one process")
     args = ap.parse_args(argv)
+    if args.stages:
+        with tempfile.TemporaryDirectory(prefix="study-stages-") as tmp:
+            totals = stages(Path(tmp))
+        for stage, cpu in totals.items():
+            print(f"{stage:32s} {cpu:7.2f} CPU-s")
+        print(f"{'total':32s} {sum(totals.values()):7.2f} CPU-s (one process, serial)")
+        return 0
 
     work = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="study-bench-"))
     if args.keep and work.exists():
