@@ -265,16 +265,20 @@ def build_aircraft(
         raise KingAirError(f"source must be 'chain' or 'reference', got {source!r}")
     d = _as_design(design)
     tag = "" if gains is None else f"|{gains!r}"
-    key = hashlib.sha256(f"{d.design_hash()}|{_upstream_fingerprint()}{tag}".encode()
-                         ).hexdigest()[:24]
-    mem = _BUILT.get((str(parent), key))
+    # in this process a design is built (or found) once with the code it imported:
+    # the fingerprint (about 10 ms of file hashing and package metadata) is not
+    # recomputed for each of its flights
+    design_key = (str(parent), d.design_hash(), tag)
+    mem = _BUILT.get(design_key)
     if mem is not None and _xml.is_complete(mem):
         return mem
+    key = hashlib.sha256(f"{d.design_hash()}|{_upstream_fingerprint()}{tag}".encode()
+                         ).hexdigest()[:24]
     index = parent / "index" / f"{key}.txt"
     if index.is_file():
         folder = parent / index.read_text().strip()
         if _xml.is_complete(folder):
-            _BUILT[(str(parent), key)] = folder
+            _BUILT[design_key] = folder
             return folder
     from behavior.kingair.aero import aero_data
     from behavior.kingair.weights import mass_properties
@@ -289,7 +293,7 @@ def build_aircraft(
     with os.fdopen(fd, "w") as fh:
         fh.write(folder.name)
     os.replace(tmp, index)
-    _BUILT[(str(parent), key)] = folder
+    _BUILT[design_key] = folder
     return folder
 
 
@@ -426,13 +430,10 @@ def fragility(design, failed_modes) -> str | None:
     from behavior.kingair.fcs import METHOD_STATES
     from behavior.kingair.scenario import PAPER_MODES
 
-    try:
-        data = json.loads(ROBUSTNESS_FILE.read_text())
-    except (OSError, ValueError):
+    fragile = _robustness_table(ROBUSTNESS_FILE)
+    if fragile is None:
         return None
-    if data.get("fingerprint") != _upstream_fingerprint():
-        return None
-    entry = data.get("fragile", {}).get(_as_design(design).design_hash())
+    entry = fragile.get(_as_design(design).design_hash())
     modes = set(_mode_names(failed_modes))
     if entry is None or not modes <= set(PAPER_MODES):
         return None
@@ -443,6 +444,29 @@ def fragility(design, failed_modes) -> str | None:
         return None
     return ("fragile: the class flips with " + ", ".join(flips)
             + " (control-law robustness table, CONTROLLER.md)")
+
+
+_ROBUSTNESS_READ: dict[tuple, dict | None] = {}
+
+
+def _robustness_table(path: Path) -> dict | None:
+    """The ``fragile`` entries of the robustness table at ``path``, or ``None`` when it
+    is missing, unreadable or computed with other code than this process's. Read once
+    per process and version of the file (its modification time and size), not for
+    every run's note."""
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    stamp = (str(path), st.st_mtime_ns, st.st_size)
+    if stamp not in _ROBUSTNESS_READ:
+        try:
+            data = json.loads(path.read_text())
+        except (OSError, ValueError):
+            return None
+        ok = isinstance(data, dict) and data.get("fingerprint") == _upstream_fingerprint()
+        _ROBUSTNESS_READ[stamp] = dict(data.get("fragile", {})) if ok else None
+    return _ROBUSTNESS_READ[stamp]
 
 
 def _loss_note(result, design, opts) -> str | None:
