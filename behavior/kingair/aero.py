@@ -660,11 +660,14 @@ def _run_avl(design: Design, geom: Geometry, ref_ft: tuple[float, float, float],
         out["stab"] = {k: _finite(k, v) for k, v in solver.get_stab_derivs().items()}
         out["ctrl"] = {k: _finite(k, v) for k, v in solver.get_control_stab_derivs().items()}
 
-        # 3. flap secant at fixed alpha and elevator
+        # 3. flap secant at fixed alpha and elevator, from the trimmed state: the
+        # trim run's forces are the flap-up end. A run at the trimmed alpha and
+        # elevator gave the same forces to the last bit on 22 of the 23 Table 1
+        # designs (on wing_span_ft-low cm_df moved by 4e-17, 1.5e-15 relative;
+        # the JSBSim files stayed byte-identical on all 23), so it is not repeated
         solver.set_constraint("alpha", "alpha", out["alpha_trim"])
         solver.set_constraint("elevator", "elevator", out["de_trim"])
-        solver.execute_run()
-        f0 = dict(solver.get_total_forces())
+        f0 = dict(f)
         solver.set_constraint("flap", "flap", FLAP_SECANT_DEG)
         solver.execute_run()
         f1 = dict(solver.get_total_forces())
