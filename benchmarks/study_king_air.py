@@ -19,12 +19,18 @@ twice:
   JSBSim), with no engine, cache, report or fault isolation.
 
 Prints the wall times, the number of behavioural runs and the ratio cold /
-bare. Targets on the 2-core development machine: <= 30 s cold (issue 12; it
-was 60 s in issue 5), <= 5 s warm. The paper took 11.5 minutes on two cores.
+bare. Targets on the 2-core development machine: <= 20 s cold (issue 27; 30 s
+in issue 12, 60 s in issue 5), <= 5 s warm. The paper took 11.5 minutes on two
+cores.
+
+``--stages`` prints instead the CPU seconds of each stage of the behavioural
+work (geometry, weights, AVL, the rest of the aerodynamics, JSBSim files,
+design properties, trim, flights), serially in one process; ``--only cold``
+and ``--only bare`` run one side each, for a timer that pairs two commands.
 
 Usage::
 
-    python benchmarks/study_king_air.py [--jobs N] [--keep DIR]
+    python benchmarks/study_king_air.py [--jobs N] [--keep DIR] [--stages] [--only cold|bare]
 
 References
 ----------
@@ -137,7 +143,24 @@ def main(argv=None) -> int:
     ap.add_argument("--no-bare", action="store_true", help="skip the bare process pool")
     ap.add_argument("--stages", action="store_true",
                     help="only the CPU seconds of each stage, serially in one process")
+    ap.add_argument("--only", choices=("cold", "bare"),
+                    help="one side only, for an outside timer that pairs the two commands: "
+                         "the cold study, or the bare pool (each from empty caches)")
     args = ap.parse_args(argv)
+    if args.only:
+        with tempfile.TemporaryDirectory(prefix="study-only-") as tmp:
+            os.environ["MARKOVSYS_KINGAIR_CACHE"] = str(Path(tmp) / "aircraft")
+            t0 = time.perf_counter()
+            if args.only == "bare":
+                bare(Path(tmp) / "aircraft", args.jobs or os.cpu_count() or 1)
+            else:
+                from markovsys.evaluation.execution import Execution
+                from markovsys.workflows.study import study
+
+                study(SPEC, out=Path(tmp) / "report", execution=Execution(
+                    cache=Path(tmp) / "results.sqlite", workers=args.jobs, progress=False))
+            print(f"{args.only}: {time.perf_counter() - t0:.2f} s")
+        return 0
     if args.stages:
         with tempfile.TemporaryDirectory(prefix="study-stages-") as tmp:
             totals = stages(Path(tmp))
@@ -184,8 +207,8 @@ def main(argv=None) -> int:
     cold, warm = times
     print(f"bare (simulate in a process pool, 184 pairs, cold aircraft cache): {t_bare:6.2f} s; "
           f"cold study / bare = {cold / t_bare:.2f}")
-    ok = cold <= 30.0 and max(warm, fresh) <= 5.0
-    print(f"targets: cold {cold:.1f} s <= 30 s {'ok' if cold <= 30 else 'MISSED'}; "
+    ok = cold <= 20.0 and max(warm, fresh) <= 5.0
+    print(f"targets: cold {cold:.1f} s <= 20 s {'ok' if cold <= 20 else 'MISSED'}; "
           f"warm {warm:.2f} s / new process {fresh:.2f} s <= 5 s "
           f"{'ok' if max(warm, fresh) <= 5 else 'MISSED'}; paper: 690 s")
     if args.keep:
