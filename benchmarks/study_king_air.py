@@ -84,7 +84,8 @@ def stages(folder: Path) -> dict[str, float]:
     """CPU seconds of each stage of the cold study's behavioural work, serially in this
     process: every Table 1 design built stage by stage (geometry, weights, AVL, the rest
     of the aerodynamics, JSBSim files, design properties) and its 8 states flown (trim
-    and flights apart). Each stage runs on an empty in-process cache, so its first call
+    and flights apart), each flight through the plugin's ``evaluate`` as the study's
+    workers call it ("run look-ups and notes": what it adds to the flight). Each stage runs on an empty in-process cache, so its first call
     does the work and the later stages find its result."""
     import itertools
 
@@ -105,9 +106,11 @@ def stages(folder: Path) -> dict[str, float]:
         totals[stage] = totals.get(stage, 0.0) + time.process_time() - t0
         return out
 
-    real_avl, real_props = aero._run_avl, model._write_properties
+    real_avl, real_props, real_fly = aero._run_avl, model._write_properties, model.run_scenario
     aero._run_avl = lambda *a, **k: timed("AVL (optvl)", real_avl, *a, **k)
     model._write_properties = lambda *a, **k: timed("design properties", real_props, *a, **k)
+    model.run_scenario = lambda *a, **k: timed("flights (184)", real_fly, *a, **k)
+    plugin, options = model.KingAirClimbingTurn(), {"cache_dir": str(folder)}
     try:
         timed("imports (optvl, jsbsim)", lambda: (aero._ovl_solver_class(), sc._Sim))
         timed("propeller BEM (once a process)", prop.propeller_tables)
@@ -118,11 +121,14 @@ def stages(folder: Path) -> dict[str, float]:
             aircraft = timed("JSBSim files", model.build_aircraft, design, folder)
             timed("trim", sc.trim_aircraft, aircraft)
             for modes in states:
-                timed("flights (184)", sc.run_scenario, aircraft, modes)
+                timed("run look-ups and notes", plugin.evaluate, modes, design.to_mapping(),
+                      options)
     finally:
-        aero._run_avl, model._write_properties = real_avl, real_props
+        aero._run_avl, model._write_properties, model.run_scenario = (real_avl, real_props,
+                                                                       real_fly)
     totals["aero (AVL + corrections)"] -= totals["AVL (optvl)"]
     totals["JSBSim files"] -= totals["design properties"]
+    totals["run look-ups and notes"] -= totals["flights (184)"]
     return totals
 
 
