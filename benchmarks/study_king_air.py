@@ -19,12 +19,18 @@ twice:
   JSBSim), with no engine, cache, report or fault isolation.
 
 Prints the wall times, the number of behavioural runs and the ratio cold /
-bare. Targets on the 2-core development machine: <= 30 s cold (issue 12; it
-was 60 s in issue 5), <= 5 s warm. The paper took 11.5 minutes on two cores.
+bare. Targets on the 2-core development machine: <= 20 s cold (issue 27; 30 s
+in issue 12, 60 s in issue 5), <= 5 s warm. The paper took 11.5 minutes on two
+cores.
+
+``--stages`` prints instead the CPU seconds of each stage of the behavioural
+work (geometry, weights, AVL, the rest of the aerodynamics, JSBSim files,
+design properties, trim, flights), serially in one process; ``--only cold``
+and ``--only bare`` run one side each, for a timer that pairs two commands.
 
 Usage::
 
-    python benchmarks/study_king_air.py [--jobs N] [--keep DIR]
+    python benchmarks/study_king_air.py [--jobs N] [--keep DIR] [--stages] [--only cold|bare]
 
 References
 ----------
@@ -74,6 +80,58 @@ def bare(folder: Path, workers: int) -> float:
     return time.perf_counter() - t0
 
 
+def stages(folder: Path) -> dict[str, float]:
+    """CPU seconds of each stage of the cold study's behavioural work, serially in this
+    process: every Table 1 design built stage by stage (geometry, weights, AVL, the rest
+    of the aerodynamics, JSBSim files, design properties) and its 8 states flown (trim
+    and flights apart), each flight through the plugin's ``evaluate`` as the study's
+    workers call it ("run look-ups and notes": what it adds to the flight). Each stage runs on an empty in-process cache, so its first call
+    does the work and the later stages find its result."""
+    import itertools
+
+    from behavior.kingair import aero, model
+    from behavior.kingair import propulsion as prop
+    from behavior.kingair import scenario as sc
+    from behavior.kingair.designs import table1_designs
+    from behavior.kingair.geometry import geometry
+    from behavior.kingair.scenario import PAPER_MODES
+    from behavior.kingair.weights import mass_properties
+
+    states = [c for k in range(4) for c in itertools.combinations(PAPER_MODES, k)]
+    totals: dict[str, float] = {}
+
+    def timed(stage: str, func, *args, **kwargs):
+        t0 = time.process_time()
+        out = func(*args, **kwargs)
+        totals[stage] = totals.get(stage, 0.0) + time.process_time() - t0
+        return out
+
+    real_avl, real_props, real_fly = aero._run_avl, model._write_properties, model.run_scenario
+    aero._run_avl = lambda *a, **k: timed("AVL (optvl)", real_avl, *a, **k)
+    model._write_properties = lambda *a, **k: timed("design properties", real_props, *a, **k)
+    model.run_scenario = lambda *a, **k: timed("flights (184)", real_fly, *a, **k)
+    plugin, options = model.KingAirClimbingTurn(), {"cache_dir": str(folder)}
+    try:
+        timed("imports (optvl, jsbsim)", lambda: (aero._ovl_solver_class(), sc._Sim))
+        timed("propeller BEM (once a process)", prop.propeller_tables)
+        for design in table1_designs().values():
+            timed("geometry", geometry, design)
+            mass = timed("weights", mass_properties, design)
+            timed("aero (AVL + corrections)", aero.aero_data, design, mass)
+            aircraft = timed("JSBSim files", model.build_aircraft, design, folder)
+            timed("trim", sc.trim_aircraft, aircraft)
+            for modes in states:
+                timed("run look-ups and notes", plugin.evaluate, modes, design.to_mapping(),
+                      options)
+    finally:
+        aero._run_avl, model._write_properties, model.run_scenario = (real_avl, real_props,
+                                                                       real_fly)
+    totals["aero (AVL + corrections)"] -= totals["AVL (optvl)"]
+    totals["JSBSim files"] -= totals["design properties"]
+    totals["run look-ups and notes"] -= totals["flights (184)"]
+    return totals
+
+
 def _cpu_s() -> float:
     """CPU seconds of this process and of its children that have ended (the
     study's workers end with it): a figure the other jobs on a shared machine
@@ -89,7 +147,33 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=None, help="worker processes (default: cores)")
     ap.add_argument("--keep", metavar="DIR", help="keep caches and report in DIR")
     ap.add_argument("--no-bare", action="store_true", help="skip the bare process pool")
+    ap.add_argument("--stages", action="store_true",
+                    help="only the CPU seconds of each stage, serially in one process")
+    ap.add_argument("--only", choices=("cold", "bare"),
+                    help="one side only, for an outside timer that pairs the two commands: "
+                         "the cold study, or the bare pool (each from empty caches)")
     args = ap.parse_args(argv)
+    if args.only:
+        with tempfile.TemporaryDirectory(prefix="study-only-") as tmp:
+            os.environ["MARKOVSYS_KINGAIR_CACHE"] = str(Path(tmp) / "aircraft")
+            t0 = time.perf_counter()
+            if args.only == "bare":
+                bare(Path(tmp) / "aircraft", args.jobs or os.cpu_count() or 1)
+            else:
+                from markovsys.evaluation.execution import Execution
+                from markovsys.workflows.study import study
+
+                study(SPEC, out=Path(tmp) / "report", execution=Execution(
+                    cache=Path(tmp) / "results.sqlite", workers=args.jobs, progress=False))
+            print(f"{args.only}: {time.perf_counter() - t0:.2f} s")
+        return 0
+    if args.stages:
+        with tempfile.TemporaryDirectory(prefix="study-stages-") as tmp:
+            totals = stages(Path(tmp))
+        for stage, cpu in totals.items():
+            print(f"{stage:32s} {cpu:7.2f} CPU-s")
+        print(f"{'total':32s} {sum(totals.values()):7.2f} CPU-s (one process, serial)")
+        return 0
 
     work = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="study-bench-"))
     if args.keep and work.exists():
@@ -129,8 +213,8 @@ def main(argv=None) -> int:
     cold, warm = times
     print(f"bare (simulate in a process pool, 184 pairs, cold aircraft cache): {t_bare:6.2f} s; "
           f"cold study / bare = {cold / t_bare:.2f}")
-    ok = cold <= 30.0 and max(warm, fresh) <= 5.0
-    print(f"targets: cold {cold:.1f} s <= 30 s {'ok' if cold <= 30 else 'MISSED'}; "
+    ok = cold <= 20.0 and max(warm, fresh) <= 5.0
+    print(f"targets: cold {cold:.1f} s <= 20 s {'ok' if cold <= 20 else 'MISSED'}; "
           f"warm {warm:.2f} s / new process {fresh:.2f} s <= 5 s "
           f"{'ok' if max(warm, fresh) <= 5 else 'MISSED'}; paper: 690 s")
     if args.keep:
