@@ -120,3 +120,22 @@ def test_an_invariant_space_over_an_overflowing_step(t):
     a = 1e3 / 1.5e3
     exact = [math.comb(3, k) * a**k * (1 - a) ** (3 - k) for k in range(4)]
     np.testing.assert_allclose(got, exact, rtol=0, atol=1e-12)
+
+
+def test_a_settled_chain_below_the_limit():
+    # 256 states, rates 1e-5 .. 1e2 per h and cascades (no product form), at Λ t = 3e10,
+    # below KRYLOV_MAX_RATE_TIME: settled long before, so p(t) is the steady state,
+    # here from a sparse LU solve of π Q = 0 (at 3e11 the same chain took 24 s, at 9e11
+    # it did not end: the limit)
+    fail, repair = (1e-5, 1e-4, 1e-3, 3e-5), (1e2, 1.0, 1e-1, 10.0)
+    comps = [{"name": f"u{i}", "modes": [{"name": "failed", "rate": fail[i % 4],
+                                          "repair_rate": repair[i % 4]}]} for i in range(8)]
+    cascades = [{"on": f"u{i}.failed", "then": [f"u{i + 1}.failed"], "probability": 0.05}
+                for i in range(7)]
+    chain = ms.build_chain(ms.spec_from_mapping({"markovsys": 1, "name": "stiff",
+                                                 "components": comps, "cascades": cascades}))
+    lam = float(-chain.generator.diagonal().min())
+    assert 3e10 < numeric.KRYLOV_MAX_RATE_TIME
+    got = ms.solve(chain, [3e10 / lam], method="krylov").probabilities[0]
+    pi = np.array([ms.steady_state(chain)[label] for label in chain.labels])
+    assert np.abs(got - pi).sum() <= 1e-12

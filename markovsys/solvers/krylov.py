@@ -36,9 +36,11 @@ KRYLOV_DIMENSION = 30
 
 #: Largest ``Λ t`` the Krylov solver accepts (see
 #: :data:`markovsys.solvers.numeric.MAX_RATE_TIME`): its error allowed per unit time,
-#: ``KRYLOV_TOLERANCE / t``, is ``1e-22 Λ`` at 1e12, far below rounding, so its steps stop
-#: growing and the step count grows with ``t``.
-KRYLOV_MAX_RATE_TIME = 1e12
+#: ``KRYLOV_TOLERANCE / t``, is far below rounding there, and the local error estimates
+#: stay at their rounding floor (1e-17 .. 1e-15), so the steps stop growing even on a
+#: settled chain. Measured on a 256-state stiff repairable chain: 0.7 s at 1e11, 24 s at
+#: 3e11 (9,000 steps of about 10 h), no end within 300 s at 9e11.
+KRYLOV_MAX_RATE_TIME = 1e11
 
 # step control of [Sidje1998]_: safety factor and the most rejections of one step
 _KRYLOV_GAMMA = 0.9

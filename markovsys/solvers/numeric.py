@@ -283,10 +283,10 @@ def check_rate_time(chain: Chain, t_max: float, method: str) -> None:
     >>> import markovsys as ms
     >>> chain = ms.build_chain(ms.loads_spec(
     ...     "markovsys: 1\\nname: a\\ncomponents: [{name: a, modes: [{name: f, rate: 1}]}]\\n"))
-    >>> check_rate_time(chain, 1e20, "krylov")
+    >>> check_rate_time(chain, 1e20, "krylov")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    markovsys.errors.SolverError: method 'krylov' solves up to Λ t = 1e+12 (largest exit rate times the last time); here Λ = 1 per h and t = 1e+20 h give Λ t = 1e+20. Use method='dense' (no such limit; chains up to a few thousand states) or steady_state() for the long-run probabilities
+    markovsys.errors.SolverError: method 'krylov' solves up to Λ t = 1e+11 (largest exit rate ...
     """
     limit = MAX_RATE_TIME.get(method)
     lam = float(-chain.generator.diagonal().min()) if chain.n_states else 0.0
