@@ -397,6 +397,11 @@ class TestSpecErrors:
         with pytest.raises(SpecError, match="does not support fault trees yet"):
             ms.build_chain(spec)
 
+    def test_run_names_the_tree_not_a_missing_model(self, tmp_path):
+        spec = ms.loads_spec(HEAD + "  events: [{name: top, rate: 1}]\n")
+        with pytest.raises(SpecError, match="does not support fault trees yet"):
+            ms.run(spec, out=tmp_path / "out")
+
 
 def test_states_name_their_class_and_failed_gates(capsys):
     from markovsys.workflows.faulttree import analyze_tree_spec

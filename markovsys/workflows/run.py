@@ -143,6 +143,8 @@ def open_log(out: str | os.PathLike | None) -> IO[str] | None:
 
 def _checked_spec(spec_or_path, times):
     spec = spec_or_path if isinstance(spec_or_path, Spec) else load_spec(spec_or_path)
+    if spec.fault_tree is not None:  # refused where the chain is built, before asking for a model
+        build_chain(spec)
     if spec.behavior is None:
         raise SpecError("markovsys run needs a 'behavior' section naming the behavioural model "
                         "(for example 'behavior: {model: table, options: {...}}')",
