@@ -30,9 +30,12 @@ import sys
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 if "numpy" in sys.modules:  # loaded before this file (by a plugin): limit it in place
-    from threadpoolctl import threadpool_limits
-
-    threadpool_limits(int(os.environ["OPENBLAS_NUM_THREADS"]))
+    try:
+        from threadpoolctl import threadpool_limits  # scikit-learn's dependency
+    except ImportError:  # pragma: no cover - the test extras install scikit-learn
+        pass
+    else:
+        threadpool_limits(int(os.environ["OPENBLAS_NUM_THREADS"]))
 
 import pytest
 import quick
