@@ -31,7 +31,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 if "numpy" in sys.modules:  # loaded before this file (by a plugin): limit it in place
     try:
-        from threadpoolctl import threadpool_limits  # scikit-learn's dependency
+        from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
     except ImportError:  # pragma: no cover - the test extras install scikit-learn
         pass
     else:
@@ -51,9 +51,10 @@ ONE_FAILURE = ("markovsys: 1\nname: one\n"
 @pytest.fixture
 def one_failure_chain():
     """The chain of :data:`ONE_FAILURE`."""
-    import markovsys as ms
+    from markovsys.chain import build_chain
+    from markovsys.spec import loads_spec
 
-    return ms.build_chain(ms.loads_spec(ONE_FAILURE))
+    return build_chain(loads_spec(ONE_FAILURE))
 
 
 @pytest.fixture

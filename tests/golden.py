@@ -37,6 +37,7 @@ import random
 import re
 import sys
 import tempfile
+from typing import Any
 
 import quick
 import yaml
@@ -65,7 +66,7 @@ def random_spec(seed: int) -> dict:
             if rnd.random() < 0.4:
                 m["repair_rate"] = round(10 ** rnd.uniform(-3, 0), 6)
             modes.append(m)
-        c = {"name": f"c{i}", "modes": modes}
+        c: dict[str, Any] = {"name": f"c{i}", "modes": modes}
         if rnd.random() < 0.4:
             c["count"] = rnd.randint(2, 3)
         comps.append(c)
