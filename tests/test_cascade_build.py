@@ -139,6 +139,21 @@ def _transitions(space):
                        space.kinds.tolist(), space.mode_of.tolist()))
 
 
+def pruned_mass(trans, n):
+    """The reference's transitions into ``truncated`` (index ``n``) summed per (source,
+    mode, kind) in the order they come: the flow the state space keeps in their place."""
+    out: dict = {}
+    for i, j, r, k, m in trans:
+        if j == n:
+            out[(i, m, k)] = out.get((i, m, k), 0.0) + r
+    return out
+
+
+def flow_entries(space):
+    s, m, k, r = space.truncated_flow.entries(space.counts)
+    return {(int(a), int(b), int(c)): float(x) for a, b, c, x in zip(s, m, k, r)}
+
+
 def assert_same_as_reference(spec):
     states, events, trans = Reference(spec).enumerate()
     space = enumerate_states(spec)
@@ -149,7 +164,15 @@ def assert_same_as_reference(spec):
     assert body.tolist() == [list(s) for s in states]
     assert space.events[:n].tolist() == events
     # floats compared exactly (the same operations give the same bits)
-    assert _transitions(space) == Counter((i, j, r, k, m) for i, j, r, k, m in trans)
+    assert _transitions(space) == Counter((i, j, r, k, m) for i, j, r, k, m in trans if j != n)
+    # the pruned mass: one entry per (source, mode, kind), the sum of the reference's
+    # transitions into 'truncated' (summed in the same order: the same bits)
+    assert flow_entries(space) == pruned_mass(trans, n)
+    exit_rate = np.zeros(n + 1)
+    for (i, _, _), r in pruned_mass(trans, n).items():
+        exit_rate[i] += r
+    np.testing.assert_allclose(space.truncated_exit_rate[:n], exit_rate[:n], rtol=1e-15,
+                               atol=0.0)
     chain = ms.build_chain(spec)
     size = n + (truncated is not None)
     rows = [i for i, _, _, _, _ in trans]

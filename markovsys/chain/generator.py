@@ -175,7 +175,8 @@ class Chain:
         st = self.structure
         v = st.values(rates, self.rate_values)
         return Chain(spec_at_rates(self.spec, st.keys, v),
-                     dataclasses.replace(self.space, rates=st.transitions @ v),
+                     dataclasses.replace(self.space, rates=st.transitions @ v,
+                                         truncated_flow=st.flow_at(v)),
                      st.generator(v), p0, st, v)
 
     def partial(self, rate: str) -> sp.csr_matrix:
@@ -361,9 +362,9 @@ class Chain:
         return g
 
     def _edge_kinds(self):
-        s = self.space
+        rows, cols, _, kinds, _ = self.space.all_transitions()
         return {(int(i), int(j)): ("repair" if k else "failure")
-                for i, j, k in zip(s.rows, s.cols, s.kinds)}
+                for i, j, k in zip(rows, cols, kinds)}
 
 
 def _initial(p0, n: int) -> np.ndarray:
@@ -418,7 +419,13 @@ def build_chain(spec: Spec, enumeration: str = "auto") -> Chain:
     """
     space = enumerate_states(spec, method=enumeration)
     n = space.counts.shape[0]
-    off = sp.coo_matrix((space.rates, (space.rows, space.cols)), shape=(n, n)).tocsr()
+    rows, cols, rates = space.rows, space.cols, space.rates
+    if space.truncated is not None:  # the flow into 'truncated', one entry per source
+        exit_rate = space.truncated_exit_rate
+        out = np.flatnonzero(exit_rate)
+        rows, cols = np.concatenate([rows, out]), np.concatenate([cols, np.full_like(out, n - 1)])
+        rates = np.concatenate([rates, exit_rate[out]])
+    off = sp.coo_matrix((rates, (rows, cols)), shape=(n, n)).tocsr()
     off.sum_duplicates()
     diag = np.asarray(off.sum(axis=1)).ravel()
     q = (off - sp.diags(diag, format="csr")).tocsr()

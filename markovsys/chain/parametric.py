@@ -36,6 +36,7 @@ import scipy.sparse as sp
 from ..errors import ChainError
 from ..spec.load import Spec
 from ..suggest import did_you_mean
+from .space import StateSpace, TruncatedFlow
 
 __all__ = ["RateStructure", "REPAIR_SUFFIX", "rate_structure", "spec_at_rates"]
 
@@ -62,10 +63,20 @@ class RateStructure:
     rows : ndarray
         The row of each non-zero of the pattern.
     linear : scipy.sparse.csr_matrix, shape (nnz, len(keys))
-        ``A``: the non-zeros of ``Q`` are ``A v`` (see the module notes).
+        ``A`` of the transitions between enumerated states: the non-zeros of ``Q``
+        are ``A v`` plus the flow into ``truncated`` (see the module notes).
     transitions : scipy.sparse.csr_matrix, shape (n_transitions, len(keys))
         The rate of each transition of the state space (``StateSpace.rates``) is
         ``transitions @ v``.
+    flow : TruncatedFlow
+        The flow into ``truncated`` of the enumeration, at ``nominal``.
+    counts : ndarray
+        The enumeration's counts (what the flow's implicit rule reads).
+    flow_param, flow_coef : ndarray
+        The parameter of each explicit entry of ``flow`` and its rate per unit of it.
+    trunc_slot, diag_slot : ndarray of int64
+        Per state, the non-zero of ``Q[i, truncated]`` and of ``Q[i, i]`` (-1 for the
+        states without flow into ``truncated``).
     """
 
     keys: tuple[str, ...]
@@ -76,6 +87,12 @@ class RateStructure:
     rows: np.ndarray
     linear: sp.csr_matrix
     transitions: sp.csr_matrix
+    flow: TruncatedFlow
+    counts: np.ndarray
+    flow_param: np.ndarray
+    flow_coef: np.ndarray
+    trunc_slot: np.ndarray
+    diag_slot: np.ndarray
 
     def index(self, key: str) -> int:
         """Column of parameter ``key``.
@@ -110,12 +127,33 @@ class RateStructure:
             v[self.index(key)] = x
         return v
 
+    def flow_at(self, values: np.ndarray) -> TruncatedFlow:
+        """The flow into ``truncated`` at the parameter vector ``values``."""
+        v = np.asarray(values, dtype=float)
+        return self.flow.at(self.flow_coef * v[self.flow_param], v[:self.flow.n_modes])
+
+    def exit_rates(self, values: np.ndarray) -> np.ndarray:
+        """The total rate into ``truncated`` out of every state at ``values``."""
+        return self.flow_at(values).exit_rates(self.counts, self.n)
+
+    def _add_truncated(self, data: np.ndarray, values: np.ndarray) -> None:
+        src = np.flatnonzero(self.trunc_slot >= 0)
+        if src.size:
+            out = self.exit_rates(values)[src]
+            data[self.trunc_slot[src]] += out
+            data[self.diag_slot[src]] -= out
+
     def data(self, values: np.ndarray) -> np.ndarray:
         """The non-zeros of ``Q`` for a parameter vector ``(P,)`` or a batch ``(B, P)``."""
         values = np.asarray(values, dtype=float)
         if values.ndim == 1:
-            return self.linear @ values
-        return (self.linear @ values.T).T
+            out = self.linear @ values
+            self._add_truncated(out, values)
+            return out
+        out = np.ascontiguousarray((self.linear @ values.T).T)
+        for row, v in zip(out, values):
+            self._add_truncated(row, v)
+        return out
 
     def generator(self, values: np.ndarray) -> sp.csr_matrix:
         """``Q`` at the parameter vector ``values``, CSR on the fixed pattern."""
@@ -131,8 +169,21 @@ class RateStructure:
 
     def partial(self, key: str) -> sp.csr_matrix:
         """``dQ/dv_key``: exact, on the same pattern (rows sum to zero)."""
-        col = self.linear[:, [self.index(key)]].toarray().ravel()
+        p = self.index(key)
+        col = self.linear[:, [p]].toarray().ravel()
+        mode, kind = self._mode_kind(p)
+        src, coef = self.flow.coefficients(self.counts, mode, kind, float(self.nominal[p]))
+        keep = self.trunc_slot[src] >= 0
+        np.add.at(col, self.trunc_slot[src[keep]], coef[keep])
+        np.add.at(col, self.diag_slot[src[keep]], -coef[keep])
         return sp.csr_matrix((col, self.indices, self.indptr), shape=(self.n, self.n))
+
+    def _mode_kind(self, p: int) -> tuple[int, int]:
+        """The mode and kind (0 failure, 1 repair) of parameter ``p``."""
+        key = self.keys[p]
+        if key.endswith(REPAIR_SUFFIX):
+            return self.keys.index(key[:-len(REPAIR_SUFFIX)]), 1
+        return p, 0
 
 
 def _parameters(spec: Spec) -> tuple[tuple[str, ...], np.ndarray, dict]:
@@ -149,7 +200,19 @@ def _parameters(spec: Spec) -> tuple[tuple[str, ...], np.ndarray, dict]:
     return tuple(keys), np.array(values), repair_col
 
 
-def rate_structure(spec: Spec, space) -> RateStructure:
+def _params(modes: np.ndarray, kinds: np.ndarray, repair_col: dict, n_modes: int) -> np.ndarray:
+    """The parameter of each (mode, kind): the mode's failure rate or its repair rate."""
+    param = np.asarray(modes, dtype=np.int64).copy()
+    rep = np.asarray(kinds) == 1
+    if np.any(rep):
+        lookup = np.full(n_modes, -1, dtype=np.int64)
+        for i, col in repair_col.items():
+            lookup[i] = col
+        param[rep] = lookup[param[rep]]
+    return param
+
+
+def rate_structure(spec: Spec, space: StateSpace) -> RateStructure:
     """The :class:`RateStructure` of an enumerated state space of ``spec``.
 
     Parameters
@@ -159,19 +222,17 @@ def rate_structure(spec: Spec, space) -> RateStructure:
     space : StateSpace
     """
     keys, nominal, repair_col = _parameters(spec)
-    n = space.counts.shape[0]
-    mode = np.asarray(space.mode_of, dtype=np.int64)
-    param = mode.copy()
-    rep = np.asarray(space.kinds) == 1
-    if np.any(rep):
-        lookup = np.full(len(spec.modes), -1, dtype=np.int64)
-        for i, col in repair_col.items():
-            lookup[i] = col
-        param[rep] = lookup[mode[rep]]
+    n, nm = space.counts.shape[0], len(spec.modes)
+    param = _params(space.mode_of, space.kinds, repair_col, nm)
     coef = np.asarray(space.rates, dtype=float) / nominal[param]
     rows = np.asarray(space.rows, dtype=np.int64)
     cols = np.asarray(space.cols, dtype=np.int64)
-    pattern = np.unique(np.concatenate([rows * n + cols, rows * (n + 1)]))
+    flow = space.truncated_flow
+    flow_param = _params(flow.modes, flow.kinds, repair_col, nm)
+    src = np.flatnonzero(space.truncated_exit_rate > 0)
+    t = space.truncated if space.truncated is not None else 0
+    pattern = np.unique(np.concatenate([rows * n + cols, rows * (n + 1), src * n + t,
+                                        src * (n + 1)]))
     prow = pattern // n
     indptr = np.concatenate([[0], np.cumsum(np.bincount(prow, minlength=n))])
     slot = np.searchsorted(pattern, rows * n + cols)
@@ -182,9 +243,15 @@ def rate_structure(spec: Spec, space) -> RateStructure:
     linear.sum_duplicates()
     transitions = sp.csr_matrix((coef, param, np.arange(coef.size + 1)),
                                 shape=(coef.size, len(keys)))
+    trunc_slot = np.full(n, -1, dtype=np.int64)
+    diag_slot = np.full(n, -1, dtype=np.int64)
+    trunc_slot[src] = np.searchsorted(pattern, src * n + t)
+    diag_slot[src] = np.searchsorted(pattern, src * (n + 1))
     index_dtype = np.int32 if n < 2**31 else np.int64
     return RateStructure(keys, nominal, n, indptr.astype(index_dtype),
-                         (pattern % n).astype(index_dtype), prow, linear, transitions)
+                         (pattern % n).astype(index_dtype), prow, linear, transitions,
+                         flow, space.counts, flow_param, flow.rates / nominal[flow_param],
+                         trunc_slot, diag_slot)
 
 
 def spec_at_rates(spec: Spec, keys: Sequence[str], values: np.ndarray) -> Spec:

@@ -1,0 +1,411 @@
+"""The level-by-level numpy enumeration of the aggregated state space.
+
+The algorithm of :mod:`markovsys.chain.statespace` (module notes,
+*Algorithm*): level ``d`` is the states of ``d`` events; every failure of the
+frontier is built at once per mode, cascades once per distinct pattern of the
+columns they can touch, and transitions are turned into indices as soon as
+the next level is known.
+
+References
+----------
+.. [Agte2010] J. S. Agte, N. K. Borer, O. de Weck, AIAA 2010-2997.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import ChainError
+from ..spec.load import Spec
+from ._index import _Index, _codec, _unique
+from ._model import _Model
+from .space import StateSpace, TruncatedFlow, _too_many, aggregate
+
+
+def _local_strides(model: "_Model", cols: list[int]) -> np.ndarray | None:
+    """Mixed-radix strides of the columns ``cols`` (``None`` if their codes would
+    not fit in int64), to tell their patterns apart."""
+    radix = [model.comp_count[model.comp_of[x]] + 1 for x in cols]
+    if math.prod(radix) >= 2**62:
+        return None
+    return np.cumprod([1] + radix[:-1]).astype(np.int64)
+
+
+def _patterns(counts: np.ndarray, strides: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct rows of ``counts``: the first row of each (in the order of their
+    codes) and, for every row, the number of its pattern."""
+    if counts.shape[0] == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    if strides is None:
+        _, first, inverse = np.unique(counts, axis=0, return_index=True, return_inverse=True)
+        return first, inverse.ravel()
+    codes = counts.astype(np.int64) @ strides
+    order = np.argsort(codes, kind="stable")
+    ordered = codes[order]
+    starts = np.empty(codes.size, dtype=bool)
+    starts[0] = True
+    np.not_equal(ordered[1:], ordered[:-1], out=starts[1:])
+    inverse = np.empty(codes.size, dtype=np.int64)
+    inverse[order] = np.cumsum(starts) - 1
+    return order[starts], inverse
+
+
+
+class _LevelByLevel:
+    """State of the level-by-level enumeration: the code index, the states found
+    so far (per level) and the transitions resolved so far (per level, in parts).
+
+    Level ``d`` holds the states of ``d`` events at indices ``offset ...`` while
+    it is the frontier; :attr:`total` counts every state found.
+    """
+
+    def __init__(self, spec: Spec, model: _Model):
+        self.spec, self.model = spec, model
+        self.nm = len(model.keys)
+        self.kmax = spec.state_space.max_events
+        self.limit = spec.state_space.max_states
+        self.codec = _codec(model)
+        self.comp_count = np.array(model.comp_count, dtype=np.int64)
+        self.restricted = {}  # mode -> (reduced model, its columns, their pattern strides)
+        for m in model.cascades_on:
+            sub, cols = model.restricted(m)
+            self.restricted[m] = (sub, cols, _local_strides(model, cols))
+        self.repairable = [m for m in range(self.nm) if model.repair[m]]
+        self.index = _Index(self.codec)
+        # small code spaces: discovery with a mark array instead of np.unique
+        self.marks = (np.zeros(self.codec.size, dtype=bool)
+                      if self.index.table is not None else None)
+        # the frontier's counts in a small dtype: less memory traffic per array operation
+        self.small = np.int16 if max(model.comp_count) < 2**15 else np.int64
+        self.offset, self.total = 0, 0
+        self.level_counts: list[np.ndarray] = []
+        self.level_events: list[np.ndarray] = []
+        self.rows_parts: list[np.ndarray] = []
+        self.cols_parts: list[np.ndarray] = []
+        self.rate_parts: list[np.ndarray] = []
+        self.kind_parts: list[np.ndarray] = []
+        self.mode_parts: list[np.ndarray] = []
+        self.unresolved: list = []  # (sources, codes, rates, modes) of repairs not found yet
+        self.flow_parts: list = []  # (sources, modes, rates) of failures into 'truncated'
+        self.repair_parts: list = []  # the same for repairs
+        self.internal_parts: list = []  # keys of the last level's internal plain failures
+        self.implicit_lost = False  # whether the implicit rule sends anything to 'truncated'
+        self.last_size = 0  # states of the last level (the sources of the implicit rule)
+
+    def nominal(self) -> tuple[np.ndarray, np.ndarray]:
+        """Level 0, the nominal state alone: its codes and counts."""
+        frontier_codes = np.zeros(1, dtype=self.codec.dtype)
+        frontier = np.zeros((1, self.nm), dtype=self.small)
+        self.index.add(frontier_codes, 0)
+        self.total = 1
+        self.level_counts.append(frontier)
+        self.level_events.append(np.zeros(1, dtype=np.int64))
+        return frontier_codes, frontier
+
+    def _count(self, n: int) -> None:
+        """Count ``n`` new states; refuse beyond ``max_states``."""
+        self.total += n
+        if self.total > self.limit:
+            _too_many(self.spec, self.total)
+
+    def refuse_early(self, frontier, d: int) -> None:
+        """Refuse before building level ``d + 1`` when it must exceed ``max_states``.
+
+        A lower bound on its new states, from the frontier alone: a failure in a mode
+        ``m`` without cascades maps each source to ``source + e_m``, so a target is hit
+        by at most one source per such mode with a failed unit in the target, at most
+        ``k = min(modes, the frontier's most modes with failed units + 1)`` sources in
+        all; the ``T`` failures of these modes reach at least ``T / k`` states, of which
+        at most the states known so far are not new. Building the level costs memory in
+        proportion to ``T`` (40 single-unit components of 2 modes, level 5: 1e8
+        transitions, 4 GB, before the count was checked).
+        """
+        model = self.model
+        plain = [m for m in range(self.nm) if m not in model.cascades_on]
+        if not plain:
+            return
+        failures, modes_failed = 0, np.zeros(frontier.shape[0], dtype=np.int32)
+        for c, cmodes in enumerate(model.comp_modes):
+            failed = frontier[:, cmodes].sum(axis=1, dtype=np.int64)
+            working = int(np.count_nonzero(failed < self.comp_count[c]))
+            failures += working * sum(1 for m in cmodes if m not in model.cascades_on)
+        for m in plain:
+            modes_failed += frontier[:, m] > 0
+        k = min(len(plain), int(modes_failed.max()) + 1)
+        least = -(-failures // k) - self.total
+        if self.total + least > self.limit:
+            raise ChainError(
+                f"{self.spec.source}: state_space: the state space of {self.spec.name!r} exceeds "
+                f"max_states = {self.limit}: {self.total} states up to {d} events, and at least "
+                f"{least} more of {d + 1} events (counted before building them); lower "
+                "state_space.max_events or raise state_space.max_states")
+
+    def close_under_repairs(self, frontier_codes, frontier, d: int):
+        """Add to level ``d`` the states its repairs lead to (they have ``d`` events
+        too), until no repair leads to a new state; returns the level's codes and counts."""
+        codec, index = self.codec, self.index
+        part, part_codes = frontier, frontier_codes
+        while part.shape[0]:
+            # look up every repair target, then sort only the few that are new
+            found = [index.missing(part_codes[part[:, m] > 0] - codec.strides[m])
+                     for m in self.repairable]
+            found = [f for f in found if f.size]
+            if not found:
+                break
+            extra = _unique(np.concatenate(found))
+            self._count(extra.size)
+            index.add(extra, self.offset + frontier.shape[0])
+            part, part_codes = codec.decode(extra, self.small), extra
+            frontier_codes = np.concatenate([frontier_codes, extra])
+            frontier = np.concatenate([frontier, part])
+            self.level_counts[-1] = frontier
+            self.level_events[-1] = np.full(frontier.shape[0], d, dtype=np.int64)
+        return frontier_codes, frontier
+
+    def _working(self, frontier) -> np.ndarray:
+        """Working units of each component in each state of the frontier."""
+        model = self.model
+        working = np.empty((frontier.shape[0], len(model.comp_count)), dtype=np.int64)
+        for c in range(len(model.comp_count)):
+            working[:, c] = self.comp_count[c] - frontier[:, model.comp_modes[c]].sum(axis=1)
+        return working
+
+    def _failures(self, frontier_codes, frontier, m: int, sel, base) -> list:
+        """Failure transitions in mode ``m`` from the frontier rows ``sel`` (rates
+        ``base`` before the cascade branch probabilities)."""
+        model, codec = self.model, self.codec
+        scodes = frontier_codes[sel]
+        if m not in model.cascades_on:
+            return [(sel, scodes + codec.strides[m], base * 1.0, 0, m)]
+        # expand the cascades on the columns they can touch only, once per distinct
+        # pattern of those columns (their number depends on the spec, not on the states)
+        out = []
+        sub, cols, local = self.restricted[m]
+        src_counts = frontier[np.ix_(sel, cols)]
+        first, inverse = _patterns(src_counts, local)
+        patterns = src_counts[first]
+        strides = codec.strides[cols]
+        every = np.arange(sel.size)
+        for prow, after, prob in sub.outcomes_vec(patterns, cols.index(m)):
+            change = after - patterns[prow]
+            change = change.astype(object if codec.dtype is object else np.int64)
+            if prow.size == first.size:  # every pattern: every row
+                rows, delta = every, (change @ strides)[inverse]
+            else:
+                member = np.zeros(first.size, dtype=bool)
+                member[prow] = True
+                rows = np.flatnonzero(member[inverse])
+                per = np.zeros(first.size, dtype=change.dtype)
+                per[prow] = change @ strides
+                delta = per[inverse[rows]]
+            out.append((sel[rows], scodes[rows] + delta, base[rows] * prob, 0, m))
+        return out
+
+    def transitions(self, frontier_codes, frontier, modes=None, working=None) -> list:
+        """Every failure and repair out of the frontier in ``modes`` (default all), by
+        mode: a list of (source rows in the frontier, target codes, rates, kind, mode).
+        ``working``: the frontier's :meth:`_working`, if known."""
+        model = self.model
+        working = self._working(frontier) if working is None else working
+        level = []
+        for m in range(self.nm) if modes is None else modes:
+            w = working[:, model.comp_of[m]]
+            sel = np.flatnonzero(w > 0)
+            if sel.size:
+                level.extend(self._failures(frontier_codes, frontier, m, sel,
+                                            model.failure_rates(frontier, m, sel, w[sel])))
+            if model.repair[m]:
+                sel = np.flatnonzero(frontier[:, m] > 0)
+                if sel.size:
+                    scodes = frontier_codes[sel]
+                    level.append((sel, scodes - self.codec.strides[m],
+                                  frontier[sel, m] * model.repair[m], 1, m))
+        return level
+
+    def discover(self, level: list, first: int) -> np.ndarray:
+        """Index the failure targets of ``level`` not known yet (whatever their
+        rate, as in the reference) from index ``first`` on; returns their codes, sorted."""
+        new = np.zeros(0, dtype=self.codec.dtype)
+        found = [part[1] for part in level if part[3] == 0]
+        if self.marks is not None:
+            marks = self.marks
+            for tcodes in found:
+                marks[tcodes] = True
+            cand = np.flatnonzero(marks).astype(np.int64)
+            marks[cand] = False
+        else:
+            cand = _unique(np.concatenate(found)) if found else new
+        new = self.index.missing(cand)
+        if new.size:
+            self._count(new.size)
+            self.index.add(new, first)
+        return new
+
+    def resolve(self, level: list, last: bool = False) -> None:
+        """Turn the level's transitions into indices (one lookup for the whole
+        level) and keep them; zero rates are dropped.
+
+        A failure target not known now has more than ``d + 1`` events, and ``d + 1 >
+        max_events``: it goes to ``truncated``. On the ``last`` level that of a mode
+        without cascades is left to the implicit rule of
+        :class:`~markovsys.chain.space.TruncatedFlow` (its internal failures are
+        noted instead); the others are summed per (source, mode). A repair target
+        may still be found at a later level: it is looked up again at the end.
+        """
+        if not level:
+            return
+        if not all(bool((p[2] > 0).all()) for p in level):
+            level = [(p[0][p[2] > 0], p[1][p[2] > 0], p[2][p[2] > 0], p[3], p[4])
+                     for p in level]
+        sizes = [p[2].size for p in level]
+        # part by part: most parts' targets are sorted (see _Index)
+        cols = np.concatenate([self.index(p[1]) for p in level])
+        kinds = np.repeat(np.array([p[3] for p in level], dtype=np.int8), sizes)
+        modes = np.repeat(np.array([p[4] for p in level], dtype=np.int64), sizes)
+        rows = np.concatenate([p[0] for p in level]).astype(np.int64, copy=False)
+        rates = np.concatenate([p[2] for p in level])
+        if last:
+            plain = ~np.isin(modes, list(self.model.cascades_on)) & (kinds == 0)
+            found = plain & (cols >= 0)
+            self.internal_parts.append(rows[found] * self.nm + modes[found])
+        lost = cols < 0
+        if lost.any():
+            repair = lost & (kinds == 1)
+            if repair.any():
+                tcodes = np.concatenate([p[1] for p in level])[repair]
+                self.unresolved.append((rows[repair] + self.offset, tcodes, rates[repair],
+                                        modes[repair]))
+            explicit = lost & (kinds == 0)
+            if last:
+                self.implicit_lost |= bool((explicit & plain).any())
+                explicit &= ~plain
+            if explicit.any():
+                self.flow_parts.append((rows[explicit] + self.offset, modes[explicit],
+                                        rates[explicit]))
+            keep = ~lost
+            rows, cols, rates, kinds, modes = (rows[keep], cols[keep], rates[keep], kinds[keep],
+                                               modes[keep])
+        rows += self.offset
+        self.rows_parts.append(rows)
+        self.cols_parts.append(cols)
+        self.rate_parts.append(rates)
+        self.kind_parts.append(kinds)
+        self.mode_parts.append(modes)
+
+    def next_level(self, new: np.ndarray, d: int) -> tuple[np.ndarray, np.ndarray]:
+        """Make the states ``new`` (of ``d`` events) the frontier: codes and counts."""
+        frontier = self.codec.decode(new, self.small)
+        self.level_counts.append(frontier)
+        self.level_events.append(np.full(new.size, d, dtype=np.int64))
+        return new, frontier
+
+    def _late_repairs(self, n: int) -> None:
+        """Repair targets not found when their level was resolved: those found now
+        become transitions, the others go to ``truncated``."""
+        for rows, codes, rates, modes in self.unresolved:
+            cols = self.index(codes)
+            found = cols >= 0
+            self.rows_parts.append(rows[found])
+            self.cols_parts.append(cols[found])
+            self.rate_parts.append(rates[found])
+            self.kind_parts.append(np.ones(int(found.sum()), dtype=np.int8))
+            self.mode_parts.append(modes[found])
+            if not found.all():
+                self.repair_parts.append((rows[~found], modes[~found], rates[~found]))
+        self.unresolved.clear()
+
+    def flow(self, n: int) -> TruncatedFlow:
+        """The flow into ``truncated`` (see :class:`~markovsys.chain.space.TruncatedFlow`)."""
+        model, nm = self.model, self.nm
+        parts = [(r, m, np.zeros(r.size, np.int8), x) for r, m, x in self.flow_parts]
+        parts += [(r, m, np.ones(r.size, np.int8), x) for r, m, x in self.repair_parts]
+        cat = [np.concatenate([p[k] for p in parts]) if parts else np.zeros(0)
+               for k in range(4)]
+        sources, modes, kinds, rates = aggregate(cat[0].astype(np.int64), cat[1].astype(np.int64),
+                                                 cat[2].astype(np.int8), cat[3], nm)
+        first = n - self.last_size if self.last_size else n
+        internal = (np.sort(np.concatenate(self.internal_parts)) if self.internal_parts
+                    else np.zeros(0, dtype=np.int64))
+        if self.last_size * max(nm, 1) < 2**31:
+            internal = internal.astype(np.int32)
+        plain = np.array([m for m in range(nm) if m not in model.cascades_on], dtype=np.int64)
+        return TruncatedFlow(
+            sources, modes, kinds, rates, first, n, plain if self.last_size else plain[:0],
+            internal, np.array(model.rate, dtype=np.float64),
+            np.array(model.comp_of, dtype=np.int64), self.comp_count,
+            np.array(model.dormant, dtype=np.float64),
+            tuple((m, np.array(x, dtype=np.int64)) for m, x in sorted(model.needs.items())))
+
+    def state_space(self) -> StateSpace:
+        """The enumerated space: repair targets found late resolved, the rest and
+        the failures beyond ``max_events`` sent to ``truncated``."""
+        n, nm = self.offset, self.nm
+        self._late_repairs(n)
+        flow = self.flow(n)
+        truncated = n if (flow.sources.size or self.implicit_lost) else None
+
+        def joined(parts, dtype):
+            out = np.concatenate(parts) if parts else np.zeros(0, dtype=dtype)
+            parts.clear()
+            return out
+
+        rows = joined(self.rows_parts, np.int64)
+        cols = joined(self.cols_parts, np.int64)
+        rates = joined(self.rate_parts, np.float64)
+        kinds = joined(self.kind_parts, np.int8)
+        mode_of = joined(self.mode_parts, np.int64)
+        # one int64 array for every level (and the truncated row): no intermediate copy
+        counts = np.empty((n + (truncated is not None), nm), dtype=np.int64)
+        at = 0
+        for part in self.level_counts:
+            counts[at:at + part.shape[0]] = part
+            at += part.shape[0]
+        events = np.concatenate(self.level_events)
+        if truncated is not None:
+            counts[n] = -1
+            events = np.append(events, -1)
+        return StateSpace(counts, None, events, rows, cols, rates, kinds, mode_of, truncated,
+                          flow)
+
+
+def _enumerate_aggregated_vectorized(spec: Spec, model: _Model) -> StateSpace:
+    """Level-by-level numpy enumeration of the aggregated space (see the module docstring).
+
+    Level ``d`` holds the states of ``d`` events, sorted by code, at indices
+    ``offset_d ...``; its transitions are resolved to indices as soon as level
+    ``d + 1`` is known (every failure target is then known or beyond
+    ``max_events``); targets not found yet (repairs may lead to states of more
+    events) are looked up again at the end, and what is still missing goes to
+    ``truncated``.
+    """
+    e = _LevelByLevel(spec, model)
+    frontier_codes, frontier = e.nominal()
+    d = 0
+    while frontier.shape[0]:
+        if e.repairable:
+            frontier_codes, frontier = e.close_under_repairs(frontier_codes, frontier, d)
+        if e.kmax is None or d + 1 <= e.kmax:
+            e.refuse_early(frontier, d)
+            level = e.transitions(frontier_codes, frontier)
+            new = e.discover(level, e.offset + frontier.shape[0])
+            e.resolve(level)
+            del level
+        else:
+            # the last level: nothing to discover, so each mode's transitions are resolved
+            # as they are built; one mode's target codes are held at a time, not the
+            # level's (frontier x modes codes: quadratic in the components, and each a
+            # Python int of one bit per mode beyond 2**62 codes)
+            new = np.zeros(0, dtype=e.codec.dtype)
+            working = e._working(frontier)
+            e.last_size = frontier.shape[0]
+            for m in range(e.nm):
+                e.resolve(e.transitions(frontier_codes, frontier, (m,), working), last=True)
+        d += 1
+        e.offset += frontier.shape[0]
+        if not new.size:
+            break
+        frontier_codes, frontier = e.next_level(new, d)
+    return e.state_space()
+
