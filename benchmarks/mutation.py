@@ -50,7 +50,9 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CORE = {
     "spec": (["markovsys/spec/load.py"],
              ["tests/test_spec.py", "tests/test_uncertainty.py::TestSpecKeys"]),   # + the rate distributions
-    "statespace": (["markovsys/chain/statespace.py"],
+    "statespace": (["markovsys/chain/statespace.py", "markovsys/chain/_levels.py",
+                    "markovsys/chain/_model.py", "markovsys/chain/_index.py",
+                    "markovsys/chain/space.py"],
                    ["tests/test_statespace.py",   # + the vectorised generator against the reference
                     "tests/test_fastpaths.py::TestVectorizedEnumeration",
                     "tests/test_explain.py"]),    # + the traced cascade draws (outcomes(trace=True))

@@ -52,10 +52,11 @@ state_space: {max_events: 1}
 
 # ------------------------------------------------------------------ an independent reference
 def edges_of(chain):
-    """Distinct (source, target, kind, mode) transitions, as a plain Python set."""
-    s = chain.space
+    """Distinct (source, target, kind, mode) transitions, as a plain Python set (the flow
+    into 'truncated' as one transition per source and mode)."""
+    rows, cols, _, kinds, modes = chain.space.all_transitions()
     return sorted({(int(u), int(v), int(k), int(m))
-                   for u, v, k, m in zip(s.rows, s.cols, s.kinds, s.mode_of)})
+                   for u, v, k, m in zip(rows, cols, kinds, modes)})
 
 
 def dijkstra(chain):

@@ -31,7 +31,8 @@ def dense_reference(chain, times):
 
 def off_diagonal(space):
     n = space.counts.shape[0]
-    return sp.coo_matrix((space.rates, (space.rows, space.cols)), shape=(n, n)).toarray()
+    rows, cols, rates, _, _ = space.all_transitions()  # with the flow into 'truncated'
+    return sp.coo_matrix((rates, (rows, cols)), shape=(n, n)).toarray()
 
 
 def assert_same_space(spec):
@@ -105,9 +106,9 @@ class TestVectorizedEnumeration:
         # large code spaces use the hash table instead of the direct one: force it
         from unittest import mock
 
-        import markovsys.chain.statespace as statespace
+        import markovsys.chain._index as index  # the code index of the enumeration
 
-        with mock.patch.object(statespace, "_TABLE_MAX_CODES", 0):
+        with mock.patch.object(index, "_TABLE_MAX_CODES", 0):
             assert_same_space(ms.spec_from_mapping(mapping))
 
     @settings(max_examples=20, deadline=None,

@@ -52,7 +52,8 @@ def without_requires(mapping):
 
 def off_diagonal(space):
     n = space.counts.shape[0]
-    return sp.coo_matrix((space.rates, (space.rows, space.cols)), shape=(n, n)).toarray()
+    rows, cols, rates, _, _ = space.all_transitions()  # with the flow into 'truncated'
+    return sp.coo_matrix((rates, (rows, cols)), shape=(n, n)).toarray()
 
 
 @st.composite

@@ -130,13 +130,13 @@ def assert_rel(actual, desired, rtol=RTOL):
 
 def dq(chain, mode_index, kind):
     """∂Q/∂rate of one mode, exactly: Q is linear in each rate."""
-    s = chain.space
+    rows, cols, rates, kinds, mode_of = chain.space.all_transitions()
     n = chain.n_states
     mode = chain.spec.modes[mode_index]
     base = mode.rate_per_time_unit if kind == 0 else mode.repair_rate_per_time_unit
     out = np.zeros((n, n))
-    sel = (s.mode_of == mode_index) & (s.kinds == kind)
-    for i, j, r in zip(s.rows[sel], s.cols[sel], s.rates[sel]):
+    sel = (mode_of == mode_index) & (kinds == kind)
+    for i, j, r in zip(rows[sel], cols[sel], rates[sel]):
         out[i, j] += r / base
         out[i, i] -= r / base
     return out

@@ -291,8 +291,14 @@ def _needs(chain: Chain, par: RateParameter, loss: np.ndarray) -> bool:
     st, s, n = chain.structure, chain.space, chain.n_states
     rate = st.transitions @ chain.rate_values
     keep = (st.transitions.indices != st.index(par.key)) & (rate > 0) & (s.rows != s.cols)
-    adj = sp.coo_matrix((np.ones(int(keep.sum())), (s.rows[keep], s.cols[keep])),
-                        shape=(n, n))
+    rows, cols = s.rows[keep], s.cols[keep]
+    if chain.truncated is not None:  # the flow into 'truncated' of the other rates
+        others = chain.rate_values.copy()
+        others[st.index(par.key)] = 0.0
+        out = np.flatnonzero(st.exit_rates(others) > 0)
+        rows = np.concatenate([rows, out])
+        cols = np.concatenate([cols, np.full(out.size, chain.truncated, dtype=cols.dtype)])
+    adj = sp.coo_matrix((np.ones(rows.size), (rows, cols)), shape=(n, n))
     reach = _reaching(adj, loss, np.ones(n, dtype=bool))
     return not np.any(reach[chain.initial > 0])
 

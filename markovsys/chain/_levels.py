@@ -80,6 +80,9 @@ class _LevelByLevel:
         # the frontier's counts in a small dtype: less memory traffic per array operation
         self.small = np.int16 if max(model.comp_count) < 2**15 else np.int64
         self.offset, self.total = 0, 0
+        # the stored transitions' state and mode indices in the smallest dtype that holds them
+        self.state_dtype = np.int32 if self.limit < 2**31 - 1 else np.int64
+        self.mode_dtype = np.int16 if self.nm < 2**15 else np.int32
         self.level_counts: list[np.ndarray] = []
         self.level_events: list[np.ndarray] = []
         self.rows_parts: list[np.ndarray] = []
@@ -88,7 +91,7 @@ class _LevelByLevel:
         self.kind_parts: list[np.ndarray] = []
         self.mode_parts: list[np.ndarray] = []
         self.unresolved: list = []  # (sources, codes, rates, modes) of repairs not found yet
-        self.flow_parts: list = []  # (sources, modes, rates) of failures into 'truncated'
+        self.flow_parts: list = []  # (sources, modes, rates, summed) of failures into 'truncated'
         self.repair_parts: list = []  # the same for repairs
         self.internal_parts: list = []  # keys of the last level's internal plain failures
         self.implicit_lost = False  # whether the implicit rule sends anything to 'truncated'
@@ -282,17 +285,16 @@ class _LevelByLevel:
                 self.implicit_lost |= bool((explicit & plain).any())
                 explicit &= ~plain
             if explicit.any():
-                self.flow_parts.append((rows[explicit] + self.offset, modes[explicit],
-                                        rates[explicit]))
+                self._explicit(rows[explicit], modes[explicit], rates[explicit], last)
             keep = ~lost
             rows, cols, rates, kinds, modes = (rows[keep], cols[keep], rates[keep], kinds[keep],
                                                modes[keep])
         rows += self.offset
-        self.rows_parts.append(rows)
-        self.cols_parts.append(cols)
+        self.rows_parts.append(rows.astype(self.state_dtype))
+        self.cols_parts.append(cols.astype(self.state_dtype))
         self.rate_parts.append(rates)
         self.kind_parts.append(kinds)
-        self.mode_parts.append(modes)
+        self.mode_parts.append(modes.astype(self.mode_dtype))
 
     def next_level(self, new: np.ndarray, d: int) -> tuple[np.ndarray, np.ndarray]:
         """Make the states ``new`` (of ``d`` events) the frontier: codes and counts."""
@@ -301,17 +303,29 @@ class _LevelByLevel:
         self.level_events.append(np.full(new.size, d, dtype=np.int64))
         return new, frontier
 
+    def _explicit(self, rows: np.ndarray, modes: np.ndarray, rates: np.ndarray,
+                  last: bool) -> None:
+        """Keep failures into ``truncated`` (``rows`` in the frontier) summed per source;
+        on the ``last`` level one mode at a time, so per (source, mode) at once."""
+        if last and rows.size and bool((modes == modes[0]).all()):
+            total = np.bincount(rows, weights=rates)  # sequential: in the order they come
+            src = np.flatnonzero(total)
+            self.flow_parts.append((src + self.offset, np.full(src.size, modes[0]),
+                                    total[src], True))
+        else:
+            self.flow_parts.append((rows + self.offset, modes, rates, False))
+
     def _late_repairs(self, n: int) -> None:
         """Repair targets not found when their level was resolved: those found now
         become transitions, the others go to ``truncated``."""
         for rows, codes, rates, modes in self.unresolved:
             cols = self.index(codes)
             found = cols >= 0
-            self.rows_parts.append(rows[found])
-            self.cols_parts.append(cols[found])
+            self.rows_parts.append(rows[found].astype(self.state_dtype))
+            self.cols_parts.append(cols[found].astype(self.state_dtype))
             self.rate_parts.append(rates[found])
             self.kind_parts.append(np.ones(int(found.sum()), dtype=np.int8))
-            self.mode_parts.append(modes[found])
+            self.mode_parts.append(modes[found].astype(self.mode_dtype))
             if not found.all():
                 self.repair_parts.append((rows[~found], modes[~found], rates[~found]))
         self.unresolved.clear()
@@ -319,12 +333,21 @@ class _LevelByLevel:
     def flow(self, n: int) -> TruncatedFlow:
         """The flow into ``truncated`` (see :class:`~markovsys.chain.space.TruncatedFlow`)."""
         model, nm = self.model, self.nm
-        parts = [(r, m, np.zeros(r.size, np.int8), x) for r, m, x in self.flow_parts]
+        last = [p for p in self.flow_parts if p[3]]
+        parts = [(r, m, np.zeros(r.size, np.int8), x) for r, m, x, done in self.flow_parts
+                 if not done]
         parts += [(r, m, np.ones(r.size, np.int8), x) for r, m, x in self.repair_parts]
         cat = [np.concatenate([p[k] for p in parts]) if parts else np.zeros(0)
                for k in range(4)]
-        sources, modes, kinds, rates = aggregate(cat[0].astype(np.int64), cat[1].astype(np.int64),
-                                                 cat[2].astype(np.int8), cat[3], nm)
+        # the last level's parts are summed per (source, mode) already (one part per mode)
+        summed = aggregate(cat[0].astype(np.int64), cat[1].astype(np.int64),
+                           cat[2].astype(np.int8), cat[3], nm)
+        sources, modes, kinds, rates = (
+            np.concatenate([summed[0]] + [p[0] for p in last]).astype(np.int64, copy=False),
+            np.concatenate([summed[1]] + [p[1] for p in last]).astype(np.int64, copy=False),
+            np.concatenate([summed[2]] + [np.zeros(p[0].size, np.int8) for p in last]),
+            np.concatenate([summed[3]] + [p[2] for p in last]))
+        self.flow_parts.clear()
         first = n - self.last_size if self.last_size else n
         internal = (np.sort(np.concatenate(self.internal_parts)) if self.internal_parts
                     else np.zeros(0, dtype=np.int64))
@@ -351,13 +374,13 @@ class _LevelByLevel:
             parts.clear()
             return out
 
-        rows = joined(self.rows_parts, np.int64)
-        cols = joined(self.cols_parts, np.int64)
+        rows = joined(self.rows_parts, self.state_dtype)
+        cols = joined(self.cols_parts, self.state_dtype)
         rates = joined(self.rate_parts, np.float64)
         kinds = joined(self.kind_parts, np.int8)
-        mode_of = joined(self.mode_parts, np.int64)
-        # one int64 array for every level (and the truncated row): no intermediate copy
-        counts = np.empty((n + (truncated is not None), nm), dtype=np.int64)
+        mode_of = joined(self.mode_parts, self.mode_dtype)
+        # one array for every level (and the truncated row), in the frontier's small dtype
+        counts = np.empty((n + (truncated is not None), nm), dtype=self.small)
         at = 0
         for part in self.level_counts:
             counts[at:at + part.shape[0]] = part

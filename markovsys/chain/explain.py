@@ -11,7 +11,8 @@ questions of ``markovsys explain``:
 * its level (``State.events``, the fewest failure events that reach it);
 * its outgoing transitions with their rates.
 
-It works on the chain's transition arrays (``chain.space``): the distances are
+It works on the chain's transition arrays (``chain.space``, the flow into ``truncated``
+as one transition per (source, mode) where it matters): the distances are
 a breadth-first search level by level over sparse matrices (the repairs of a
 level closed before the next level), the number of shortest paths a sum in
 topological order, and only the few states on the shown paths get a label.
@@ -258,11 +259,35 @@ def _label(chain: Chain, i: int) -> str:
     return aggregated_label(chain.space.counts[i], chain.mode_keys)
 
 
-def _distances(chain: Chain, target: int | None = None) -> np.ndarray:
+@dataclass(frozen=True)
+class _Edges:
+    """Transitions as arrays: those between enumerated states and, where asked for, the
+    flow into ``truncated`` as one transition per (source, mode, kind)
+    (:meth:`~markovsys.chain.space.StateSpace.all_transitions`)."""
+
+    rows: np.ndarray
+    cols: np.ndarray
+    rates: np.ndarray
+    kinds: np.ndarray
+    mode_of: np.ndarray
+
+
+def _edges(chain: Chain, target: int | None = None) -> _Edges:
+    """The transitions the paths to ``target`` (every state with ``None``) can use: the
+    flow into ``truncated`` only for ``truncated`` or every state (no path goes on from
+    ``truncated``, so a path to another state never uses it)."""
+    s = chain.space
+    if chain.truncated is not None and target in (None, chain.truncated):
+        return _Edges(*s.all_transitions())
+    return _Edges(s.rows, s.cols, s.rates, s.kinds, s.mode_of)
+
+
+def _distances(chain: Chain, target: int | None = None, s: _Edges | None = None) -> np.ndarray:
     """Fewest failure events from ``nominal`` to every state up to the level of ``target``
     (all with ``None``; -1 beyond, or where nothing leads): breadth-first, each level
-    closed under repairs."""
-    s, n = chain.space, chain.n_states
+    closed under repairs, on the transitions ``s`` (default :func:`_edges`)."""
+    s = _edges(chain, target) if s is None else s
+    n = chain.n_states
 
     def matrix(sel):
         ones = np.ones(int(sel.sum()), dtype=bool)
@@ -289,11 +314,12 @@ def _distances(chain: Chain, target: int | None = None) -> np.ndarray:
         dist[level] = d
 
 
-def _shortest_edges(chain: Chain, dist: np.ndarray, target: int | None = None):
+def _shortest_edges(chain: Chain, dist: np.ndarray, target: int | None = None,
+                    s: _Edges | None = None):
     """The distinct (source, target, kind, mode) transitions on shortest paths up to the
     level of ``target`` (all with ``None``), as rows of a (4, k) array sorted by target
     then source, kind, mode."""
-    s = chain.space
+    s = _edges(chain, target) if s is None else s
     du, dv = dist[s.rows], dist[s.cols]
     on = (du >= 0) & (dv >= 0) & (dv == du + (s.kinds == 0))
     if target is not None:
@@ -407,14 +433,14 @@ def _after_label(chain: Chain, key: tuple) -> str:
     return aggregated_label(key, chain.mode_keys)
 
 
-def _rate(chain: Chain, out_of: np.ndarray, v: int, kind: int, m: int) -> float:
-    s = chain.space
+def _rate(s: _Edges, out_of: np.ndarray, v: int, kind: int, m: int) -> float:
     sel = out_of[(s.cols[out_of] == v) & (s.kinds[out_of] == kind) & (s.mode_of[out_of] == m)]
     return float(s.rates[sel].sum())
 
 
-def _outgoing(chain: Chain, i: int, out_of: np.ndarray) -> tuple[Transition, ...]:
-    s = chain.space
+def _outgoing(chain: Chain, i: int) -> tuple[Transition, ...]:
+    s = _Edges(*chain.space.all_transitions(np.array([i])))
+    out_of = np.arange(s.rows.size)
     kinds = ("failure", "repair")
     groups: dict = {}
     for e in out_of:
@@ -467,14 +493,15 @@ def explain_state(chain: Chain, label: str, max_paths: int = MAX_PATHS) -> State
     """
     i = find_state(chain, label)
     model = _Model(chain.spec)
-    dist = _distances(chain, i)
+    arrays = _edges(chain, i)
+    dist = _distances(chain, i, arrays)
     paths: list = []
     n_paths: int | float = 0
     if dist[i] >= 0:
-        edges = _shortest_edges(chain, dist, i)
+        edges = _shortest_edges(chain, dist, i, arrays)
         count = float(_count_paths(chain, dist, edges)[i]) if i else 1.0
         n_paths = int(count) if count < _EXACT else count
-        rows = chain.space.rows
+        rows = arrays.rows
         out_of: dict[int, np.ndarray] = {}
         for walk in _walk(edges, i, max_paths, chain.n_states):
             steps = []
@@ -484,13 +511,12 @@ def explain_state(chain: Chain, label: str, max_paths: int = MAX_PATHS) -> State
                 else:
                     if u not in out_of:
                         out_of[u] = np.flatnonzero(rows == u)
-                    r = _rate(chain, out_of[u], v, 1, m)
+                    r = _rate(arrays, out_of[u], v, 1, m)
                     steps.append(Step("repair", _label(chain, u), _label(chain, v),
                                       model.keys[m], r, (), r))
             paths.append(tuple(steps))
-    mine = np.flatnonzero(chain.space.rows == i)
     return StateExplanation(_label(chain, i), i, int(chain.space.events[i]), int(dist[i]),
-                            n_paths, tuple(paths), _outgoing(chain, i, mine),
+                            n_paths, tuple(paths), _outgoing(chain, i),
                             0.0 - float(chain.generator[i, i]), chain.spec.time_unit)
 
 
@@ -542,8 +568,9 @@ def state_tree(chain: Chain, limit: int = TREE_STATES) -> StateTree:
     >>> [("  " * n.depth) + n.label for n in state_tree(chain).nodes]
     ['nominal', '  a.failed', '    a.failed+b.failed', '  b.failed']
     """
-    dist = _distances(chain)
-    edges = _shortest_edges(chain, dist)
+    arrays = _edges(chain)
+    dist = _distances(chain, None, arrays)
+    edges = _shortest_edges(chain, dist, None, arrays)
     n = chain.n_states
     parent = np.full(n, -1, dtype=np.int64)
     kind = np.zeros(n, dtype=np.int64)

@@ -418,19 +418,43 @@ def build_chain(spec: Spec, enumeration: str = "auto") -> Chain:
     0.0
     """
     space = enumerate_states(spec, method=enumeration)
-    n = space.counts.shape[0]
-    rows, cols, rates = space.rows, space.cols, space.rates
-    if space.truncated is not None:  # the flow into 'truncated', one entry per source
-        exit_rate = space.truncated_exit_rate
-        out = np.flatnonzero(exit_rate)
-        rows, cols = np.concatenate([rows, out]), np.concatenate([cols, np.full_like(out, n - 1)])
-        rates = np.concatenate([rates, exit_rate[out]])
-    off = sp.coo_matrix((rates, (rows, cols)), shape=(n, n)).tocsr()
-    off.sum_duplicates()
-    diag = np.asarray(off.sum(axis=1)).ravel()
-    q = (off - sp.diags(diag, format="csr")).tocsr()
-    q.sort_indices()
-    p0 = np.zeros(n)
+    q = _generator(space)
+    p0 = np.zeros(q.shape[0])
     p0[0] = 1.0
     return Chain(spec, space, q, p0)
 
+
+def _generator(space: StateSpace) -> sp.csr_matrix:
+    """``Q`` of a state space: the transitions summed per (source, target), the flow into
+    ``truncated`` as one entry per source (the last column), and the diagonal (rows sum
+    to zero; only non-zeros are stored, column indices sorted).
+
+    The diagonal and the ``truncated`` column are put into the CSR arrays of the
+    transitions directly, without a second sparse matrix of the same size.
+    """
+    n = space.counts.shape[0]
+    off = sp.csr_matrix((space.rates, (space.rows, space.cols)), shape=(n, n))
+    off.sum_duplicates()
+    off.sort_indices()
+    exit_rate = space.truncated_exit_rate
+    diag = np.asarray(off.sum(axis=1)).ravel() + exit_rate
+    per_row = np.diff(off.indptr)
+    row = np.repeat(np.arange(n, dtype=off.indices.dtype), per_row)
+    has_diag, has_exit = diag != 0, exit_rate != 0
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(per_row + has_diag + has_exit, out=indptr[1:])
+    after = (off.indices > row) & has_diag[row]  # entries right of a stored diagonal
+    pos = indptr[row] + (np.arange(off.indices.size) - off.indptr[row]) + after
+    below = np.bincount(row[off.indices < row], minlength=n)
+    del row, after
+    nnz = int(indptr[-1])
+    data = np.empty(nnz)
+    index_dtype = np.int32 if n < 2**31 and nnz < 2**31 else np.int64
+    indices = np.empty(nnz, dtype=index_dtype)
+    data[pos], indices[pos] = off.data, off.indices
+    del pos, off
+    d = np.flatnonzero(has_diag)
+    data[indptr[d] + below[d]], indices[indptr[d] + below[d]] = -diag[d], d
+    e = np.flatnonzero(has_exit)
+    data[indptr[e + 1] - 1], indices[indptr[e + 1] - 1] = exit_rate[e], n - 1
+    return sp.csr_matrix((data, indices, indptr.astype(index_dtype)), shape=(n, n))

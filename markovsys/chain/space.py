@@ -60,8 +60,8 @@ class TruncatedFlow:
     Attributes
     ----------
     sources, modes : ndarray of int64
-        Source state and mode of each explicit entry (sorted by source, then kind
-        and mode).
+        Source state and mode of each explicit entry, one per (source, mode, kind)
+        (in no particular order: :meth:`entries` sorts them).
     kinds : ndarray of int8
         0 for a failure, 1 for a repair.
     rates : ndarray of float64
@@ -157,8 +157,7 @@ class TruncatedFlow:
     def exit_rates(self, counts: np.ndarray, n: int,
                    failure_rates: np.ndarray | None = None) -> np.ndarray:
         """Total rate into ``truncated`` out of every state (length ``n``)."""
-        out = np.zeros(n)
-        np.add.at(out, self.sources, self.rates)
+        out = np.bincount(self.sources, weights=self.rates, minlength=n)[:n].astype(np.float64)
         if self.plain.size:
             for a, b in self._chunks():
                 out[a:b] += self.implicit_block(counts, a, b, failure_rates).sum(axis=1)
@@ -265,14 +264,16 @@ class StateSpace:
     ----------
     counts : ndarray of int, shape (n_states, n_modes)
         Failed units per mode of each enumerated state (the truncated state,
-        if any, is the last row and holds -1).
+        if any, is the last row and holds -1); ``int16`` from the vectorized
+        enumeration when every count fits, else ``int64``.
     sequences : tuple of tuple of int, or None
         For the ``sequence`` order, the mode indices in order of occurrence.
     events : ndarray of int, shape (n_states,)
         Events of each state (-1 for ``truncated``).
     rows, cols : ndarray of int
         Source and target of each transition between enumerated states (none
-        into ``truncated``: see ``truncated_flow``).
+        into ``truncated``: see ``truncated_flow``); ``int32`` from the vectorized
+        enumeration when ``max_states`` fits (and ``mode_of`` ``int16``).
     rates : ndarray of float
         Rate of each transition (per spec time unit).
     kinds : ndarray of int8

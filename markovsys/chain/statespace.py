@@ -88,7 +88,7 @@ import numpy as np
 from ..errors import ChainError
 from ..spec.load import Spec
 from ._index import _HashIndex, _Index, _codec  # noqa: F401  (the tests use them)
-from ._levels import _enumerate_aggregated_vectorized
+from ._levels import _LevelByLevel, _enumerate_aggregated_vectorized  # noqa: F401
 from ._model import _Model, requirements
 from .space import StateSpace, TruncatedFlow, _too_many, aggregate
 

@@ -567,9 +567,9 @@ def _symbolic_transitions(chain: Chain, rates: tuple[RateSymbol, ...]):
     """Off-diagonal generator entries ``{(i, j): coefficient * symbol}`` as sympy exprs."""
     spec = chain.spec
     sym = {(r.mode, r.kind): r.symbol for r in rates}
-    s = chain.space
     edges: dict[tuple[int, int], sympy.Expr] = {}
-    for i, j, rate, kind, m in zip(s.rows, s.cols, s.rates, s.kinds, s.mode_of):
+    # the flow into 'truncated' as one transition per (source, mode, kind)
+    for i, j, rate, kind, m in zip(*chain.space.all_transitions()):
         i, j = int(i), int(j)
         if i == j:
             continue
