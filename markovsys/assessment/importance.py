@@ -107,6 +107,7 @@ from ..solvers.numeric import check_times
 from ..solvers.numeric import solve
 from ..chain.parametric import REPAIR_SUFFIX
 from ..solvers.sensitivity import RateParameter, probability_sensitivity, rate_parameters
+from ..spec.load import Spec
 from .accuracy import ACCURACY
 from .reliability import NOT_ORDERED, _reaching, failure_sets
 
@@ -166,7 +167,7 @@ class ImportanceMeasures:
     units: int = 1
 
 
-def loss_class_of(spec) -> str | None:
+def loss_class_of(spec: Spec) -> str | None:
     """The class the importance measures are for: ``study.loss_class`` where set, else the
     first (worst) of the spec's classes; ``None`` without classes."""
     if spec.study is not None and spec.study.loss_class:
@@ -174,7 +175,7 @@ def loss_class_of(spec) -> str | None:
     return spec.classes[0].name if spec.classes else None
 
 
-def importance_note(spec, state_classes: Sequence[str]) -> str | None:
+def importance_note(spec: Spec, state_classes: Sequence[str]) -> str | None:
     """What the importance measures of a run need said, or ``None``.
 
     With one class there is no loss class (its only class is the up class): the
@@ -193,7 +194,8 @@ def importance_note(spec, state_classes: Sequence[str]) -> str | None:
     return None
 
 
-def unit_unavailability(spec, mode: str, times: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+def unit_unavailability(spec: Spec, mode: str,
+                        times: Sequence[float] | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``q_m(t)`` of one unit alone and its exact derivative ``dq_m/dλ_m``.
 
     The unit's chain: working, or failed in one of its component's modes
@@ -274,7 +276,8 @@ def _row(par, time, loss_class, units, p, dp, q, dq, p_fv, p1, p0, needs) -> Imp
         _ratio(p_fv, p), needs and big, units)
 
 
-def loss_states(chain: Chain, state_classes: Sequence[str], loss_class: str) -> np.ndarray:
+def loss_states(chain: Chain, state_classes: Sequence[str] | np.ndarray,
+                loss_class: str) -> np.ndarray:
     """The states of ``loss_class`` or worse, ``unknown``, ``truncated``, ``unclassified``
     and ``unevaluated`` counted failed (:func:`~markovsys.assessment.reliability.failure_sets`
     over the spec's classes; the loss class alone and those if the spec does not order it)."""

@@ -130,7 +130,7 @@ class _LevelByLevel:
         if not plain:
             return
         failures, modes_failed = 0, np.zeros(frontier.shape[0], dtype=np.int32)
-        for c, cmodes in enumerate(model.comp_modes):
+        for c, cmodes in enumerate(model.component_modes):
             failed = frontier[:, cmodes].sum(axis=1, dtype=np.int64)
             working = int(np.count_nonzero(failed < self.comp_count[c]))
             failures += working * sum(1 for m in cmodes if m not in model.cascades_on)
@@ -310,7 +310,8 @@ class _LevelByLevel:
         if last and rows.size and bool((modes == modes[0]).all()):
             total = np.bincount(rows, weights=rates)  # sequential: in the order they come
             src = np.flatnonzero(total)
-            self.flow_parts.append((src + self.offset, np.full(src.size, modes[0]),
+            self.flow_parts.append(((src + self.offset).astype(self.state_dtype),
+                                    np.full(src.size, modes[0], dtype=self.mode_dtype),
                                     total[src], True))
         else:
             self.flow_parts.append((rows + self.offset, modes, rates, False))
@@ -343,8 +344,8 @@ class _LevelByLevel:
         summed = aggregate(cat[0].astype(np.int64), cat[1].astype(np.int64),
                            cat[2].astype(np.int8), cat[3], nm)
         sources, modes, kinds, rates = (
-            np.concatenate([summed[0]] + [p[0] for p in last]).astype(np.int64, copy=False),
-            np.concatenate([summed[1]] + [p[1] for p in last]).astype(np.int64, copy=False),
+            np.concatenate([summed[0].astype(self.state_dtype)] + [p[0] for p in last]),
+            np.concatenate([summed[1].astype(self.mode_dtype)] + [p[1] for p in last]),
             np.concatenate([summed[2]] + [np.zeros(p[0].size, np.int8) for p in last]),
             np.concatenate([summed[3]] + [p[2] for p in last]))
         self.flow_parts.clear()

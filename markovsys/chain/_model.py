@@ -31,9 +31,11 @@ class _Model:
         self.keys = [m.key for m in self.modes]
         index = {k: i for i, k in enumerate(self.keys)}
         comp_index = {c.name: i for i, c in enumerate(spec.components)}
-        self.comp_of = [comp_index[m.component] for m in self.modes]
+        # lists here; dicts (on the columns they keep) in the copies of :meth:`restricted`
+        self.comp_of: list[int] | dict[int, int] = [comp_index[m.component] for m in self.modes]
         self.comp_count = [c.count for c in spec.components]
-        self.comp_modes = [[index[m.key] for m in c.modes] for c in spec.components]
+        self.comp_modes: list[list[int]] | dict[int, list[int]] = [
+            [index[m.key] for m in c.modes] for c in spec.components]
         self.rate = [m.rate_per_time_unit for m in self.modes]
         self.repair = [m.repair_rate_per_time_unit for m in self.modes]
         self.dormant = [m.dormant_factor for m in self.modes]
@@ -49,6 +51,13 @@ class _Model:
         for ci, k in enumerate(spec.cascades):
             targets = [(index[t.mode], t.units) for t in k.then]
             self.cascades_on.setdefault(index[k.on], []).append((ci, k.probability, targets))
+
+    @property
+    def component_modes(self) -> list[list[int]]:
+        """The modes of every component, in spec order (of a full model, not a
+        :meth:`restricted` copy)."""
+        assert isinstance(self.comp_modes, list)
+        return self.comp_modes
 
     def reach(self, mode: int) -> list[int]:
         """Modes a failure in ``mode`` can change: itself and its cascade targets (transitive)."""
@@ -80,7 +89,7 @@ class _Model:
         base = working * self.rate[mode]
         needs = self.needs.get(mode)
         if needs is not None:
-            inoperative = (frontier[np.ix_(sel, needs)] > 0).any(axis=1)
+            inoperative = (frontier[np.ix_(sel, np.asarray(needs))] > 0).any(axis=1)
             base = np.where(inoperative, base * self.dormant[mode], base)
         return base
 
@@ -97,7 +106,7 @@ class _Model:
         """
         counts = list(counts)
         counts[mode] += 1
-        results = []
+        results: list = []
         self._expand(counts, [mode], deque([mode]), frozenset(), 1.0, results,
                      () if trace else None)
         return results

@@ -247,8 +247,8 @@ def _lookup(chain: Chain, text: str) -> tuple[int | None, str]:
     row = np.zeros(len(keys), dtype=space.counts.dtype)
     for k, n in failed.items():
         row[col[k]] = n
-    hit = np.flatnonzero((space.counts == row).all(axis=1))
-    return (int(hit[0]), "") if hit.size else (None, "")
+    found = np.flatnonzero((space.counts == row).all(axis=1))
+    return (int(found[0]), "") if found.size else (None, "")
 
 
 def _label(chain: Chain, i: int) -> str:
@@ -366,6 +366,7 @@ def _walk(edges: np.ndarray, target: int, cap: int, n: int) -> list[list[tuple]]
         if v == 0:
             out.append(suffix)
             return
+        assert starts is not None  # edges exist whenever a state other than 0 is asked for
         for e in range(starts[v], starts[v + 1]):
             u, kind, mode = (int(x) for x in edges[1:, e])
             back(u, [(u, v, kind, mode)] + suffix)

@@ -113,9 +113,11 @@ class Chain:
     def structure(self) -> RateStructure:
         """How every generator entry depends on the rates (built on first use, shared by
         every chain :meth:`at_rates` derives)."""
-        if self._structure is None:
-            object.__setattr__(self, "_structure", rate_structure(self.spec, self.space))
-        return self._structure
+        st = self._structure
+        if st is None:
+            st = rate_structure(self.spec, self.space)
+            object.__setattr__(self, "_structure", st)
+        return st
 
     @property
     def rate_values(self) -> np.ndarray:

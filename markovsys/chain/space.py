@@ -59,7 +59,7 @@ class TruncatedFlow:
 
     Attributes
     ----------
-    sources, modes : ndarray of int64
+    sources, modes : ndarray of int
         Source state and mode of each explicit entry, one per (source, mode, kind)
         (in no particular order: :meth:`entries` sorts them).
     kinds : ndarray of int8

@@ -161,7 +161,7 @@ def _check_size(spec: Spec, model: _Model) -> None:
     if spec.state_space.max_events is not None:
         return
     bound = 1
-    for count, modes in zip(model.comp_count, model.comp_modes):
+    for count, modes in zip(model.comp_count, model.component_modes):
         bound *= math.comb(count + len(modes), len(modes))
         if bound > spec.state_space.max_states:
             raise ChainError(
@@ -194,9 +194,9 @@ def _enumerate_aggregated_reference(spec: Spec, model: _Model) -> StateSpace:
             s = states[head]
             for m in range(nm):
                 if s[m] > 0 and model.repair[m]:
-                    t = list(s)
-                    t[m] -= 1
-                    t = tuple(t)
+                    after = list(s)
+                    after[m] -= 1
+                    t = tuple(after)
                     if t not in index:
                         index[t] = len(states)
                         states.append(t)
@@ -212,10 +212,10 @@ def _enumerate_aggregated_reference(spec: Spec, model: _Model) -> StateSpace:
                 if w > 0:
                     base = model.failure_rate(s, m, w)
                     for p, added in model.outcomes(s, m):
-                        t = list(s)
+                        after = list(s)
                         for a in added:
-                            t[a] += 1
-                        t = tuple(t)
+                            after[a] += 1
+                        t = tuple(after)
                         pending.append((head, t, base * p, 0, m))
                         if t not in index and (kmax is None or d + 1 <= kmax):
                             index[t] = len(states)
@@ -223,10 +223,11 @@ def _enumerate_aggregated_reference(spec: Spec, model: _Model) -> StateSpace:
                             events.append(d + 1)
                             if len(states) > limit:
                                 _too_many(spec, len(states))
-                if s[m] > 0 and model.repair[m]:
-                    t = list(s)
-                    t[m] -= 1
-                    pending.append((head, tuple(t), s[m] * model.repair[m], 1, m))
+                mu = model.repair[m]
+                if s[m] > 0 and mu:
+                    after = list(s)
+                    after[m] -= 1
+                    pending.append((head, tuple(after), s[m] * mu, 1, m))
         level_start, d = level_end, d + 1
     return _assemble(states, None, events, pending, index, nm)
 
@@ -322,7 +323,9 @@ def _assemble(counts, sequences, events, pending, index, nm) -> StateSpace:
     mode_of = np.fromiter((p[4] for p in pending), dtype=np.int64, count=m)
     keep = rates > 0
     inside, lost = keep & (cols >= 0), keep & (cols < 0)
-    flow = TruncatedFlow(*aggregate(rows[lost], mode_of[lost], kinds[lost], rates[lost], nm))
+    f_src, f_mode, f_kind, f_rate = aggregate(rows[lost], mode_of[lost], kinds[lost],
+                                              rates[lost], nm)
+    flow = TruncatedFlow(f_src, f_mode, f_kind, f_rate)
     truncated = n if lost.any() else None
     counts_arr = np.array(counts, dtype=np.int64).reshape(n, nm)
     events_arr = np.array(events, dtype=np.int64)
