@@ -101,7 +101,7 @@ def main() -> None:
         cmd = [sys.executable, __file__, case, "--one"] + (["--solve"] if args.solve else [])
         run = subprocess.run(cmd, capture_output=True, text=True)
         if run.returncode:
-            print(f"{case:<14} failed: {run.stderr.strip().splitlines()[-1:]}")
+            print(f"{case:<14} failed: {run.stderr.strip().splitlines()[-1:]}", flush=True)
             continue
         r = json.loads(run.stdout.strip().splitlines()[-1])
         ratio = (r["peak_mb"] - r["import_mb"]) / max(r["result_mb"], 1e-9)

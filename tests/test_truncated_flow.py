@@ -175,3 +175,57 @@ def test_orders_of_enumeration_keep_the_same_flow(k):
 
     assert flow(ref) == flow(vec)
     assert list(itertools.chain(*ref.truncated_flow.entries(ref.counts)[:1]))  # not empty
+
+
+class TestImportanceUnderTruncation:
+    """The RRW needs to know whether the loss can be reached without a mode; here the
+    loss is 'truncated' alone, so only the flow into it answers (closed form above)."""
+
+    @pytest.mark.parametrize("lam", [[1e-2, 2e-2, 5e-3], [1e-2, 2e-2]])
+    def test_rrw_against_the_closed_form(self, lam):
+        from markovsys.assessment.importance import importance_measures
+
+        chain = ms.build_chain(wide(lam))
+        classes = ["ok"] * (chain.n_states - 1) + ["truncated"]
+        t = 100.0
+        rows = importance_measures(chain, classes, "loss", [t])
+        p = closed_form(lam, t)[0][-1]
+        for j, r in enumerate(rows):
+            without = closed_form([0.0 if i == j else x for i, x in enumerate(lam)], t)[0][-1]
+            assert math.isclose(r.loss_probability, p, rel_tol=1e-9)
+            if len(lam) == 2:  # both must fail: the loss needs every mode
+                assert r.rrw_infinite and r.rrw is None
+            else:
+                assert not r.rrw_infinite
+                assert math.isclose(r.rrw, p / without, rel_tol=1e-8)
+
+
+UNCERTAIN = """
+markovsys: 1
+name: pruned
+components:
+  - {name: a, count: 2, modes: [{name: failed, rate: 1.0e-3, error_factor: 3}]}
+  - {name: b, modes: [{name: failed, rate: 2.0e-3, error_factor: 10}]}
+  - {name: c, modes: [{name: failed, rate: 5.0e-4, distribution: {uniform: {low: 0, high: 1.0e-3}}}]}
+behavior: {model: table, options: {states: {nominal: {flow: 10}}, default: {flow: 0}}}
+classes: [{name: loss, when: {metric: flow, below: 5}}, {name: ok}]
+mission: {times: [0, 8, 1000]}
+state_space: {max_events: 1}
+"""
+
+
+def test_uncertainty_samples_are_the_truncated_chains_enumerated_again():
+    """Each sample's P(truncated) is that of the chain enumerated at the sampled rates
+    (tests/rebuild.py), not of the flow at the nominal rates."""
+    from markovsys.workflows.uncertainty import uncertainty
+    from rebuild import rebuilt
+
+    spec = ms.loads_spec(UNCERTAIN)
+    u = uncertainty(spec, samples=6, seed=5,
+                    execution=ms.Execution(executor="inprocess", progress=False))
+    chain = ms.build_chain(spec)
+    assert chain.truncated is not None
+    for i, lam in enumerate(u.rate_samples):
+        c = rebuilt(chain, {r.key: x for r, x in zip(u.rates, lam)})
+        want = ms.solve(c, u.times).probabilities[:, c.truncated]
+        np.testing.assert_allclose(u.values["P(truncated)"][i], want, rtol=1e-10, atol=1e-16)
