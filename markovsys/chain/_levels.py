@@ -206,16 +206,26 @@ class _LevelByLevel:
             out.append((sel[rows], scodes[rows] + delta, base[rows] * prob, 0, m))
         return out
 
-    def transitions(self, frontier_codes, frontier, modes=None, working=None) -> list:
+    def transitions(self, frontier_codes, frontier, modes=None, working=None,
+                    pruned=None) -> list:
         """Every failure and repair out of the frontier in ``modes`` (default all), by
         mode: a list of (source rows in the frontier, target codes, rates, kind, mode).
-        ``working``: the frontier's :meth:`_working`, if known."""
+        ``working``: the frontier's :meth:`_working`, if known. ``pruned``: rows whose
+        failures are known to leave the space (:func:`_pruned_rows`): not built, only
+        noted for the implicit rule."""
         model = self.model
         working = self._working(frontier) if working is None else working
         level = []
         for m in range(self.nm) if modes is None else modes:
             w = working[:, model.comp_of[m]]
-            sel = np.flatnonzero(w > 0)
+            if pruned is not None:
+                gone = np.flatnonzero((w > 0) & pruned)
+                if gone.size and not self.implicit_lost:
+                    rates = model.failure_rates(frontier, m, gone, w[gone])
+                    self.implicit_lost = bool((rates > 0).any())
+                sel = np.flatnonzero((w > 0) & ~pruned)
+            else:
+                sel = np.flatnonzero(w > 0)
             if sel.size:
                 level.extend(self._failures(frontier_codes, frontier, m, sel,
                                             model.failure_rates(frontier, m, sel, w[sel])))
@@ -394,6 +404,20 @@ class _LevelByLevel:
                           flow)
 
 
+def _pruned_rows(model: _Model, frontier: np.ndarray, kmax: int) -> np.ndarray | None:
+    """The last level's states none of whose failures stays in the space, or ``None``.
+
+    Without cascades a failure adds one unit and one event and a repair removes a unit
+    at no event, so every state has at least as many events as failed units: from a
+    state of ``kmax`` failed units every failure leads to ``kmax + 1`` units, hence
+    beyond ``max_events``. No lookup is needed for them (with ``n`` single-unit
+    components and ``max_events: 1``, the ``n (n - 1)`` lookups of the last level).
+    """
+    if model.cascades_on:
+        return None
+    return frontier.sum(axis=1, dtype=np.int64) >= kmax
+
+
 def _enumerate_aggregated_vectorized(spec: Spec, model: _Model) -> StateSpace:
     """Level-by-level numpy enumeration of the aggregated space (see the module docstring).
 
@@ -424,8 +448,10 @@ def _enumerate_aggregated_vectorized(spec: Spec, model: _Model) -> StateSpace:
             new = np.zeros(0, dtype=e.codec.dtype)
             working = e._working(frontier)
             e.last_size = frontier.shape[0]
+            pruned = _pruned_rows(model, frontier, e.kmax)
             for m in range(e.nm):
-                e.resolve(e.transitions(frontier_codes, frontier, (m,), working), last=True)
+                e.resolve(e.transitions(frontier_codes, frontier, (m,), working, pruned),
+                          last=True)
         d += 1
         e.offset += frontier.shape[0]
         if not new.size:
