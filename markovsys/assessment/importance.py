@@ -276,8 +276,7 @@ def _row(par, time, loss_class, units, p, dp, q, dq, p_fv, p1, p0, needs) -> Imp
         _ratio(p_fv, p), needs and big, units)
 
 
-def loss_states(chain: Chain, state_classes: Sequence[str] | np.ndarray,
-                loss_class: str) -> np.ndarray:
+def loss_states(chain: Chain, state_classes: Sequence[str], loss_class: str) -> np.ndarray:
     """The states of ``loss_class`` or worse, ``unknown``, ``truncated``, ``unclassified``
     and ``unevaluated`` counted failed (:func:`~markovsys.assessment.reliability.failure_sets`
     over the spec's classes; the loss class alone and those if the spec does not order it)."""
@@ -337,7 +336,7 @@ def importance_measures(chain: Chain, state_classes: Sequence[str], loss_class: 
     """
     t = check_times(times, nonempty=True)
     cls = np.asarray(state_classes, dtype=object)
-    loss = loss_states(chain, cls, loss_class)
+    loss = loss_states(chain, state_classes, loss_class)
     params = rate_parameters(chain)
     sens = probability_sensitivity(chain, t, params, method)
     p = sens.probabilities[:, loss].sum(axis=1)

@@ -16,7 +16,9 @@ pump repaired while the bus that took all pumps down is still failed, has the
 events of the state it was repaired from). With ``max_events = K`` the
 enumerated states are those of at most K events; in the ``sequence`` order,
 the sequences whose set of failed modes has at most K events. Every transition
-into a state that is not enumerated goes to the absorbing state ``truncated``.
+into a state that is not enumerated goes to the absorbing state ``truncated``;
+the state space keeps that flow per (source state, mode), not per target
+(:class:`~markovsys.chain.space.TruncatedFlow`: SURE's pruned mass, exactly).
 Because both orders truncate the same aggregated states, summing sequence
 states over their set of failed modes gives exactly the aggregated chain
 (strong lumpability).
@@ -69,7 +71,10 @@ has at most 2**25 codes; otherwise binary search in the sorted codes for the
 queries that are sorted (most are: a level's candidates, the targets of a mode
 without cascades) and, for the others, an open-addressing hash table
 (vectorised linear probing) of the ``int64`` codes (binary search again for
-codes beyond 2**62: Python integers in ``object`` arrays, slower). The breadth-first
+codes beyond 2**62: Python integers in ``object`` arrays, slower). The code is
+split by responsibility: :mod:`._model` (the spec as index arrays, the cascade
+expansion), :mod:`._index` (codes and the code index), :mod:`._levels` (the
+level-by-level enumeration) and :mod:`.space` (the resulting data). The breadth-first
 Python enumeration it replaces is kept as
 :func:`_enumerate_aggregated_reference` (``enumerate_states(spec,
 method="reference")``), the oracle of the tests.
