@@ -229,3 +229,18 @@ def test_uncertainty_samples_are_the_truncated_chains_enumerated_again():
         c = rebuilt(chain, {r.key: x for r, x in zip(u.rates, lam)})
         want = ms.solve(c, u.times).probabilities[:, c.truncated]
         np.testing.assert_allclose(u.values["P(truncated)"][i], want, rtol=1e-10, atol=1e-16)
+
+
+@pytest.mark.parametrize("radix", [[2] * 70, [2, 4, 8, 2, 16] * 15, [2, 3] * 40])
+def test_decoding_python_integer_codes_by_bits_equals_division(radix):
+    """Codes beyond 2**62 (many components) are Python integers; with power-of-two radices
+    they are decoded from their bits, otherwise digit by digit by division."""
+    from markovsys.chain._index import _Codec
+
+    rng = np.random.default_rng(7)
+    codec = _Codec(radix)
+    assert codec.dtype is object
+    counts = np.column_stack([rng.integers(0, r, 40) for r in radix])
+    codes = codec.encode(counts)
+    assert (codec.decode(codes) == counts).all()
+    assert (codec.decode(codes, np.int16) == counts).all()

@@ -47,6 +47,8 @@ class _Codec:
         return counts.astype(np.int64, copy=False) @ self.strides
 
     def decode(self, codes: np.ndarray, dtype=np.int64) -> np.ndarray:
+        if self.dtype is object and all(int(r) & (int(r) - 1) == 0 for r in self.radix):
+            return self._decode_bits(codes, dtype)
         out = np.empty((codes.shape[0], self.strides.shape[0]), dtype=dtype)
         for m in range(self.strides.shape[0]):
             s, r = int(self.strides[m]), int(self.radix[m])
@@ -54,6 +56,26 @@ class _Codec:
                 out[:, m] = (codes >> (s.bit_length() - 1)) & (r - 1)  # powers of two
             else:
                 out[:, m] = (codes // self.strides[m]) % self.radix[m]
+        return out
+
+
+    def _decode_bits(self, codes: np.ndarray, dtype) -> np.ndarray:
+        """:meth:`decode` of Python-integer codes when every radix is a power of two: the
+        code is then the digits' bits side by side, read at once from the integers'
+        bytes (one division per digit of a code of many thousand bits costs time
+        quadratic in the bits, per code)."""
+        widths = [int(r).bit_length() - 1 for r in self.radix]
+        total = sum(widths)
+        size = max(1, (total + 7) // 8)
+        raw = b"".join(int(c).to_bytes(size, "little") for c in codes)
+        bits = np.unpackbits(np.frombuffer(raw, dtype=np.uint8).reshape(codes.shape[0], size),
+                             axis=1, bitorder="little")
+        out = np.zeros((codes.shape[0], len(widths)), dtype=dtype)
+        at = 0
+        for m, w in enumerate(widths):
+            for b in range(w):
+                out[:, m] |= bits[:, at + b].astype(dtype) << b
+            at += w
         return out
 
 

@@ -168,9 +168,10 @@ class _LevelByLevel:
         return frontier_codes, frontier
 
     def _working(self, frontier) -> np.ndarray:
-        """Working units of each component in each state of the frontier."""
+        """Working units of each component in each state of the frontier (in the
+        frontier's small dtype: states x components entries)."""
         model = self.model
-        working = np.empty((frontier.shape[0], len(model.comp_count)), dtype=np.int64)
+        working = np.empty((frontier.shape[0], len(model.comp_count)), dtype=self.small)
         for c in range(len(model.comp_count)):
             working[:, c] = self.comp_count[c] - frontier[:, model.comp_modes[c]].sum(axis=1)
         return working
