@@ -17,6 +17,24 @@ Cases: ``wide-N`` is N single-unit components of one mode each, ``max_events: 1`
 Usage::
 
     python benchmarks/build_memory.py wide-500 wide-2000 wide-10000 cascade30-6 [--solve]
+
+Measured 2026-12-22 on this 2-core machine (shared, load 2.5-3 at the time), with
+``--solve``; "old" is the code before the flow into ``truncated`` was kept per
+(source, mode) (commit e137782), run right after with the same script:
+
+============  =========  ==========  =========  ==========
+case          old peak   old build   new peak   new build
+============  =========  ==========  =========  ==========
+wide-500        101 MB      1.4 s       88 MB     0.6 s
+wide-2000       410 MB      5.7 s      116 MB     2.0 s
+wide-10000    (over 200 s)             655 MB    13.3 s
+cascade30-6    3656 MB     13.1 s     1580 MB     8.4 s
+============  =========  ==========  =========  ==========
+
+cascade30-6 without the solve: 3640 MB old, 1207 MB new. The solve's own share
+(about 370 MB: the uniformized transpose of ``Q``) is the solver's. wide-10000's
+655 MB is mostly the dense counts (10,002 x 10,000 int16, 191 MB) and the
+working units of the last level (the same size).
 """
 
 from __future__ import annotations
