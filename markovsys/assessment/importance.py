@@ -107,6 +107,7 @@ from ..solvers.numeric import check_times
 from ..solvers.numeric import solve
 from ..chain.parametric import REPAIR_SUFFIX
 from ..solvers.sensitivity import RateParameter, probability_sensitivity, rate_parameters
+from ..spec.load import Spec
 from .accuracy import ACCURACY
 from .reliability import NOT_ORDERED, _reaching, failure_sets
 
@@ -166,7 +167,7 @@ class ImportanceMeasures:
     units: int = 1
 
 
-def loss_class_of(spec) -> str | None:
+def loss_class_of(spec: Spec) -> str | None:
     """The class the importance measures are for: ``study.loss_class`` where set, else the
     first (worst) of the spec's classes; ``None`` without classes."""
     if spec.study is not None and spec.study.loss_class:
@@ -174,7 +175,7 @@ def loss_class_of(spec) -> str | None:
     return spec.classes[0].name if spec.classes else None
 
 
-def importance_note(spec, state_classes: Sequence[str]) -> str | None:
+def importance_note(spec: Spec, state_classes: Sequence[str]) -> str | None:
     """What the importance measures of a run need said, or ``None``.
 
     With one class there is no loss class (its only class is the up class): the
@@ -193,7 +194,8 @@ def importance_note(spec, state_classes: Sequence[str]) -> str | None:
     return None
 
 
-def unit_unavailability(spec, mode: str, times: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+def unit_unavailability(spec: Spec, mode: str,
+                        times: Sequence[float] | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``q_m(t)`` of one unit alone and its exact derivative ``dq_m/dλ_m``.
 
     The unit's chain: working, or failed in one of its component's modes
@@ -291,8 +293,14 @@ def _needs(chain: Chain, par: RateParameter, loss: np.ndarray) -> bool:
     st, s, n = chain.structure, chain.space, chain.n_states
     rate = st.transitions @ chain.rate_values
     keep = (st.transitions.indices != st.index(par.key)) & (rate > 0) & (s.rows != s.cols)
-    adj = sp.coo_matrix((np.ones(int(keep.sum())), (s.rows[keep], s.cols[keep])),
-                        shape=(n, n))
+    rows, cols = s.rows[keep], s.cols[keep]
+    if chain.truncated is not None:  # the flow into 'truncated' of the other rates
+        others = chain.rate_values.copy()
+        others[st.index(par.key)] = 0.0
+        out = np.flatnonzero(st.exit_rates(others) > 0)
+        rows = np.concatenate([rows, out])
+        cols = np.concatenate([cols, np.full(out.size, chain.truncated, dtype=cols.dtype)])
+    adj = sp.coo_matrix((np.ones(rows.size), (rows, cols)), shape=(n, n))
     reach = _reaching(adj, loss, np.ones(n, dtype=bool))
     return not np.any(reach[chain.initial > 0])
 
@@ -328,7 +336,7 @@ def importance_measures(chain: Chain, state_classes: Sequence[str], loss_class: 
     """
     t = check_times(times, nonempty=True)
     cls = np.asarray(state_classes, dtype=object)
-    loss = loss_states(chain, cls, loss_class)
+    loss = loss_states(chain, state_classes, loss_class)
     params = rate_parameters(chain)
     sens = probability_sensitivity(chain, t, params, method)
     p = sens.probabilities[:, loss].sum(axis=1)

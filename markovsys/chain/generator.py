@@ -113,9 +113,11 @@ class Chain:
     def structure(self) -> RateStructure:
         """How every generator entry depends on the rates (built on first use, shared by
         every chain :meth:`at_rates` derives)."""
-        if self._structure is None:
-            object.__setattr__(self, "_structure", rate_structure(self.spec, self.space))
-        return self._structure
+        st = self._structure
+        if st is None:
+            st = rate_structure(self.spec, self.space)
+            object.__setattr__(self, "_structure", st)
+        return st
 
     @property
     def rate_values(self) -> np.ndarray:
@@ -175,7 +177,8 @@ class Chain:
         st = self.structure
         v = st.values(rates, self.rate_values)
         return Chain(spec_at_rates(self.spec, st.keys, v),
-                     dataclasses.replace(self.space, rates=st.transitions @ v),
+                     dataclasses.replace(self.space, rates=st.transitions @ v,
+                                         truncated_flow=st.flow_at(v)),
                      st.generator(v), p0, st, v)
 
     def partial(self, rate: str) -> sp.csr_matrix:
@@ -361,9 +364,9 @@ class Chain:
         return g
 
     def _edge_kinds(self):
-        s = self.space
+        rows, cols, _, kinds, _ = self.space.all_transitions()
         return {(int(i), int(j)): ("repair" if k else "failure")
-                for i, j, k in zip(s.rows, s.cols, s.kinds)}
+                for i, j, k in zip(rows, cols, kinds)}
 
 
 def _initial(p0, n: int) -> np.ndarray:
@@ -421,13 +424,43 @@ def build_chain(spec: Spec, enumeration: str = "auto") -> Chain:
                                        "'markovsys tree' analyses them (Python: "
                                        "markovsys.chain.faulttree.build_tree_chain)")
     space = enumerate_states(spec, method=enumeration)
-    n = space.counts.shape[0]
-    off = sp.coo_matrix((space.rates, (space.rows, space.cols)), shape=(n, n)).tocsr()
-    off.sum_duplicates()
-    diag = np.asarray(off.sum(axis=1)).ravel()
-    q = (off - sp.diags(diag, format="csr")).tocsr()
-    q.sort_indices()
-    p0 = np.zeros(n)
+    q = _generator(space)
+    p0 = np.zeros(q.shape[0])
     p0[0] = 1.0
     return Chain(spec, space, q, p0)
 
+
+def _generator(space: StateSpace) -> sp.csr_matrix:
+    """``Q`` of a state space: the transitions summed per (source, target), the flow into
+    ``truncated`` as one entry per source (the last column), and the diagonal (rows sum
+    to zero; only non-zeros are stored, column indices sorted).
+
+    The diagonal and the ``truncated`` column are put into the CSR arrays of the
+    transitions directly, without a second sparse matrix of the same size.
+    """
+    n = space.counts.shape[0]
+    off = sp.csr_matrix((space.rates, (space.rows, space.cols)), shape=(n, n))
+    off.sum_duplicates()
+    off.sort_indices()
+    exit_rate = space.truncated_exit_rate
+    diag = np.asarray(off.sum(axis=1)).ravel() + exit_rate
+    per_row = np.diff(off.indptr)
+    row = np.repeat(np.arange(n, dtype=off.indices.dtype), per_row)
+    has_diag, has_exit = diag != 0, exit_rate != 0
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(per_row + has_diag + has_exit, out=indptr[1:])
+    after = (off.indices > row) & has_diag[row]  # entries right of a stored diagonal
+    pos = indptr[row] + (np.arange(off.indices.size) - off.indptr[row]) + after
+    below = np.bincount(row[off.indices < row], minlength=n)
+    del row, after
+    nnz = int(indptr[-1])
+    data = np.empty(nnz)
+    index_dtype = np.int32 if n < 2**31 and nnz < 2**31 else np.int64
+    indices = np.empty(nnz, dtype=index_dtype)
+    data[pos], indices[pos] = off.data, off.indices
+    del pos, off
+    d = np.flatnonzero(has_diag)
+    data[indptr[d] + below[d]], indices[indptr[d] + below[d]] = -diag[d], d
+    e = np.flatnonzero(has_exit)
+    data[indptr[e + 1] - 1], indices[indptr[e + 1] - 1] = exit_rate[e], n - 1
+    return sp.csr_matrix((data, indices, indptr.astype(index_dtype)), shape=(n, n))
