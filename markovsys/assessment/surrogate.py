@@ -38,7 +38,6 @@ Examples
 A one-variable system whose only failure state is lost above ``x = 0.6``:
 
 >>> import numpy as np
-from numpy.typing import ArrayLike
 >>> x = np.linspace(0, 1, 9)[:, None]
 >>> classes = np.array([["ok", "ok" if v < 0.6 else "loss"] for v in x[:, 0]])
 >>> g = np.column_stack([1 + x[:, 0], np.where(x[:, 0] < 0.6, x[:, 0], -10.0)])
