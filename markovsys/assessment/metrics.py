@@ -207,8 +207,8 @@ def availability(probabilities: ArrayLike, g: ArrayLike, at_least: float) -> flo
     return float(v[0]) if flat else v
 
 
-def expected_availability(interval_probabilities: ArrayLike, durations: Sequence[float],
-                          g: ArrayLike, at_least: Sequence[float]) -> float:
+def expected_availability(interval_probabilities: ArrayLike, durations: ArrayLike,
+                          g: ArrayLike, at_least: ArrayLike) -> float:
     """Expected availability EA, eq. (1) of [Agte2010]_.
 
     Parameters

@@ -474,7 +474,7 @@ def importance_ranking(sensitivities: Sequence[RateSensitivity],
     for t, group in by_time.items():
         rows = []
         for s in group:
-            if loss:
+            if loss_class is not None:
                 if loss_class not in s.class_probabilities:
                     raise KeyError(f"no class {loss_class!r}; classes: "
                                    f"{', '.join(s.class_probabilities) or 'none given'}")

@@ -215,18 +215,16 @@ def resolve_parameters(chain: Chain, parameters: Sequence[str | RateParameter] |
     """
     if parameters is None:
         return rate_parameters(chain)
-    out = []
-    keys = []
+    given: list[RateParameter | None] = []
+    keys: list[str] = []
     for p in parameters:
         if isinstance(p, RateParameter):
-            out.append(p)
+            given.append(p)
         else:
             keys.append(str(p))
-            out.append(None)
-    if keys:
-        found = iter(rate_parameters(chain, keys=keys))
-        out = [p if p is not None else next(found) for p in out]
-    return tuple(out)
+            given.append(None)
+    found = iter(rate_parameters(chain, keys=keys) if keys else ())
+    return tuple(p if p is not None else next(found) for p in given)
 
 
 def _partial_generator(chain: Chain, param: RateParameter) -> sp.csr_matrix:
@@ -443,7 +441,7 @@ def _point_dense(chain, t, params, probs, out, kernel):
             out[k, i] = dp / par.value_per_time_unit
 
 
-def probability_sensitivity(chain: Chain, times: Sequence[float],
+def probability_sensitivity(chain: Chain, times: Sequence[float] | np.ndarray,
                             parameters: Sequence[str | RateParameter] | None = None,
                             method: str = "auto") -> ProbabilitySensitivity:
     """Exact derivatives of ``p(t)`` with respect to rates (Fréchet derivative of ``exp``).
@@ -529,7 +527,7 @@ def _average_dense(chain, d, params, avg, out, kernel):
             p, dp = p @ e, dp @ e + p @ de
 
 
-def interval_average_sensitivity(chain: Chain, durations: Sequence[float],
+def interval_average_sensitivity(chain: Chain, durations: Sequence[float] | np.ndarray,
                                  parameters: Sequence[str | RateParameter] | None = None,
                                  method: str = "auto") -> ProbabilitySensitivity:
     """Exact derivatives of the interval averages of ``p`` with respect to rates.

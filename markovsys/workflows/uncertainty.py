@@ -252,7 +252,8 @@ def uncertain_rates(spec: Spec) -> tuple[UncertainRate, ...]:
            for m in spec.modes if m.rate_distribution is not None]
     out += [UncertainRate(m.key + REPAIR_SUFFIX, m.key, "repair", m.repair_rate_per_time_unit,
                           m.repair_rate_distribution)
-            for m in spec.modes if m.repair_rate_distribution is not None]
+            for m in spec.modes
+            if m.repair_rate_distribution is not None and m.repair_rate_per_time_unit is not None]
     if not out:
         raise SpecError("no rate is uncertain: give a mode 'error_factor' or 'distribution' "
                         "(or 'repair_error_factor' / 'repair_distribution')", file=spec.source)
@@ -346,6 +347,7 @@ def _run_samples(chain, rates, times, w, ea_w, rate_samples) -> tuple[np.ndarray
     if ea_w is None:
         return point, np.full(len(rate_samples), np.nan)
     m = np.arange(len(durations))
+    assert b.averages is not None  # asked for with the durations
     return point, b.averages[:, m, k + m].sum(axis=1)
 
 
