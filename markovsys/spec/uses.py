@@ -23,12 +23,10 @@ Examples
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Collection, Iterator, Sequence
+from typing import Collection, Iterator, Sequence
 
 from ..suggest import did_you_mean
-
-if TYPE_CHECKING:
-    from .load import Spec
+from .load import Spec
 
 __all__ = ["rule_metrics", "metric_uses", "check_named_metrics"]
 
