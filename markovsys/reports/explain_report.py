@@ -121,7 +121,7 @@ def explanation_text(x: ExplanationLike) -> str:
 
 
 def to_dict(x: ExplanationLike) -> dict:
-    """The structure ``markovsys explain --format json`` prints (see the README)."""
+    """The structure ``markovsys explain --format json`` prints (see docs/cli.md)."""
     return {"spec": x.spec_name, "source": x.source, "state": x.state.to_dict(),
             "class": x.verdict.to_dict()}
 

@@ -54,7 +54,7 @@ _SPEC = """\
 #   markovsys run <<NAME>>.yaml        solve, evaluate every state, classify, report
 # Every key is described in spec-v1.json beside this file (the JSON Schema: an editor
 # with the YAML language server shows it on hover and completes keys) and in the
-# README of markovsys, "Spec format (version 1)".
+# documentation of markovsys, page "Spec format (version 1)" (docs/spec-format.md).
 markovsys: 1                     # spec format version
 name: <<NAME>>                   # names the results folder, results/<<NAME>>/
 description: >
