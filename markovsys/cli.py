@@ -1,8 +1,8 @@
 """The ``markovsys`` command line: a thin layer over the library verbs, on top of every layer.
 
 Every library error (:class:`markovsys.MarkovsysError`) becomes a one-paragraph
-message on standard error and exit code 2; nothing prints a traceback for bad
-input. All argument parsing lives here. The commands are listed in
+message on standard error and exit code 2 (exit 1 when every evaluation failed:
+:mod:`markovsys.cli_outcome`); nothing prints a traceback for bad input. All argument parsing lives here. The commands are listed in
 :data:`COMMANDS`, each with an ``add`` (arguments) and a ``run`` (action)
 function; the library modules know nothing of the command line. Heavy modules
 (the workflows, sympy, matplotlib) are imported by the command that needs them.
@@ -21,7 +21,8 @@ import warnings
 from typing import Callable, Sequence
 
 from ._version import __version__
-from .errors import MarkovsysError
+from .cli_outcome import every_evaluation_failed
+from .errors import AllEvaluationsFailed, MarkovsysError
 from .evaluation.defaults import DEFAULT_TIMEOUT_S, EXECUTORS
 from .labels import failed_terms
 from .reports.export import EXPORT_FORMATS
@@ -403,24 +404,13 @@ def _run(args) -> int:
 
     spec = _load(args.spec)
     _check_tolerance_arg(args.tolerance)
-    result = run(spec, times=args.times, tolerance=args.tolerance,
-                 **_evaluation_options(args, spec, default_out_dir))
+    options = _evaluation_options(args, spec, default_out_dir)
+    result = run(spec, times=args.times, tolerance=args.tolerance, **options)
     if not args.quiet:
         print(result.summary())
-    if _all_failed(result.evaluation):
-        return EXIT_FAILURE
+    if every_evaluation_failed("run", result.evaluation, options["out"]):
+        return EXIT_FAILURE  # issue 28.8: no class probability is the model's
     return EXIT_FAILURE if args.strict and result.evaluation.n_failed else EXIT_OK
-
-
-def _all_failed(ev) -> bool:
-    """Whether every evaluation failed (issue 28.8): then no class probability is the
-    model's, and ``run`` says so and exits 1 (its reports are written)."""
-    if not ev.jobs or ev.n_failed < len(ev.jobs):
-        return False
-    first = next(s for s in ev.states if s.status == "failed")
-    print(f"markovsys run: error: every evaluation failed ({ev.n_failed} of {len(ev.jobs)}); "
-          f"the first, {first.label}: {first.message}", file=sys.stderr)
-    return True
 
 
 def _uncertainty_add(p) -> None:
@@ -476,6 +466,8 @@ def _uncertainty(args) -> int:
     result = uncertainty(spec, samples=args.samples, seed=args.seed, **options)
     if not args.quiet:
         print(result.summary())
+    if every_evaluation_failed("uncertainty", result.evaluation, options["out"]):
+        return EXIT_FAILURE
     failed = result.evaluation is not None and result.evaluation.n_failed > 0
     return EXIT_FAILURE if args.strict and failed else EXIT_OK
 
@@ -784,7 +776,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return run(args)
     except MarkovsysError as exc:
         print(f"markovsys {args.command}: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return EXIT_FAILURE if isinstance(exc, AllEvaluationsFailed) else EXIT_BAD_INPUT
     except (MemoryError, RecursionError, OverflowError) as exc:
         print(f"markovsys {args.command}: error: the input is too large or too deep to "
               f"handle ({type(exc).__name__}: {exc}); nothing was written", file=sys.stderr)

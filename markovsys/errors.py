@@ -20,6 +20,7 @@ raise them re-export them under their old names):
     │   └── InvalidResult (ValueError)
     │       └── InvalidNote
     ├── EvaluationError
+    │   ├── AllEvaluationsFailed
     │   └── ProtocolError
     ├── SurrogateError
     └── GlobalSensitivityError
@@ -50,6 +51,7 @@ __all__ = [
     "MetricsError",
     "BehaviorError",
     "EvaluationError",
+    "AllEvaluationsFailed",
     "ModelSpecError",
     "DesignPropertiesError",
     "TableOptionError",
@@ -129,6 +131,11 @@ class BehaviorError(MarkovsysError):
 
 class EvaluationError(MarkovsysError):
     """The evaluation of behavioural models failed as a whole."""
+
+
+class AllEvaluationsFailed(EvaluationError):
+    """Every behavioural run failed: the model gave no result to report (the CLI's exit 1,
+    not the exit 2 of bad input)."""
 
 
 class ModelSpecError(BehaviorError, SpecError):

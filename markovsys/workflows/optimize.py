@@ -67,7 +67,7 @@ from typing import Mapping
 import numpy as np
 
 from ..chain.generator import Chain, build_chain
-from ..errors import EvaluationError, SpecError
+from ..errors import AllEvaluationsFailed, EvaluationError, SpecError
 from ..evaluation.contract import model_contract
 from ..evaluation.execution import Execution
 from ..evaluation.plugins import BehaviorModel
@@ -80,7 +80,7 @@ from ..spec.uses import check_named_metrics
 from .problem import design_mapping
 from .optimizers import (DesignEvaluator, DesignOutcome, HistoryEntry, Objective, direct_method,
                          surrogate_method)
-from .run import checked_tolerance, open_log
+from .run import all_failed_message, checked_tolerance, open_log
 
 __all__ = ["DesignOutcome", "HistoryEntry", "OptimizeResult", "DesignEvaluator",
            "optimize_config", "check_optimize", "optimize", "default_optimize_dir"]
@@ -244,6 +244,8 @@ def optimize(spec_or_path: Spec | str | os.PathLike, *, out: str | os.PathLike |
     SpecError
         For a missing or malformed section, an unknown variable, a design the model
         rejects, a metric the model does not return, or a budget below one design.
+    AllEvaluationsFailed
+        If every run of the baseline design (the first simulated) failed.
     EvaluationError
         If a run of the baseline design failed: its measures are not known, so no
         design can be compared with it.
@@ -263,7 +265,7 @@ def optimize(spec_or_path: Spec | str | os.PathLike, *, out: str | os.PathLike |
     try:
         with Execution.of(execution).open(log) as ex:
             ev = DesignEvaluator(spec, config, chain, model, variables, ex, tolerance)
-            baseline = _baseline(ev, spec, config, model)
+            baseline = _baseline(ev, spec, config, model, out)
             problem = Objective(ev, baseline)
             problem.record([baseline], 0, "baseline")
             run = surrogate_method if config.method == "surrogate" else direct_method
@@ -297,9 +299,17 @@ def _check_bounded(spec, config: OptimizeConfig, model) -> None:
                                     "optimise without a tolerance")
 
 
-def _baseline(ev: DesignEvaluator, spec, config, model) -> DesignOutcome:
-    """Simulate the baseline; check the metrics, the budget and that every run worked."""
-    (base,) = ev.simulate([tuple(v.baseline for v in ev.variables)], "optimize: baseline")
+def _baseline(ev: DesignEvaluator, spec, config, model, out) -> DesignOutcome:
+    """Simulate the baseline; check the metrics, the budget and that every run worked
+    (none did: :class:`AllEvaluationsFailed`, with the log in ``out``)."""
+    point = tuple(v.baseline for v in ev.variables)
+    (base,) = ev.simulate([point], "optimize: baseline")
+    if not ev.returned:  # the first design simulated: no run of the optimisation worked
+        (evaluated,) = ev.problem.evaluate([point], "optimize: baseline")  # held, not rerun
+        first = next(s for s in evaluated.states if s.status == "failed")
+        raise AllEvaluationsFailed(all_failed_message(
+            ev.problem.ledger.n_failed, ev.problem.ledger.n_jobs,
+            f"state {first.label} of the baseline design", first.message, out))
     check_named_metrics(spec, ev.returned, model.name)
     for i, m in enumerate(config.measures):
         if m.kind in ("expected", "nominal") and m.name not in base.metrics:

@@ -63,7 +63,7 @@ from ..spec.load import Spec, load_spec
 
 __all__ = ["IntervalResult", "RunResult", "UnboundedMetricWarning", "run", "default_cache_path",
            "default_out_dir", "checked_tolerance",
-           "open_log"]
+           "open_log", "all_failed_message"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -139,6 +139,27 @@ def open_log(out: str | os.PathLike | None) -> IO[str] | None:
         return open(os.path.join(out, "evaluation.log"), "a", encoding="utf-8")
     except OSError as exc:
         raise MarkovsysError(f"cannot write to {out}: {exc.strerror or exc}") from None
+
+
+def all_failed_message(n_failed: int, n_jobs: int, first: str, message: str,
+                       out: str | os.PathLike | None) -> str:
+    """The one line of ``run``, ``study``, ``optimize`` and ``uncertainty`` when every
+    behavioural run failed: how many, the first failure, and where the log is.
+
+    Parameters
+    ----------
+    n_failed, n_jobs : int
+        Failed runs and runs in all.
+    first : str
+        The first failed run (its state, and design if any).
+    message : str
+        Its failure message.
+    out : path, optional
+        The report folder, which holds ``evaluation.log``.
+    """
+    log = (f"; the log is {os.path.join(out, 'evaluation.log')}" if out is not None else "")
+    return (f"every evaluation failed ({n_failed} of {n_jobs}); the first, {first}: "
+            f"{message}{log}")
 
 
 def _checked_spec(spec_or_path, times):

@@ -135,7 +135,7 @@ from ..assessment.accuracy import expectation_accuracy
 from ..assessment.sensitivity import (AvailabilitySensitivity, availability_sensitivities,
                                      importance_ranking, rate_sensitivities)
 from ..chain.generator import Chain, build_chain
-from ..errors import DesignPropertiesError, EvaluationError, SpecError
+from ..errors import AllEvaluationsFailed, DesignPropertiesError, EvaluationError, SpecError
 from ..evaluation.execution import Execution
 from ..evaluation.plugins import BehaviorModel, DesignProperties, describe_designs
 from ..evaluation.runner import EvaluationResult, check_inputs, evaluate, spec_model
@@ -144,7 +144,7 @@ from ..spec.load import Spec, load_spec
 from ..spec.study import BASELINE, DesignVariable, SeriesPlot, StudyConfig, study_config
 from ..spec.uses import check_named_metrics
 from .problem import DesignProblem, class_probabilities, measure
-from .run import open_log
+from .run import all_failed_message, open_log
 from .studyresult import (DesignPoint, DesignSensitivity, LostState, RunCounts, SeriesRun,
                           StudyResult, design_sensitivities, design_vector, lost_states,
                           study_designs)
@@ -226,16 +226,19 @@ def _run_counts(problem: DesignProblem, designs, elapsed_s: float) -> RunCounts:
                      ledger.n_failed, elapsed_s, ledger.executor, ledger.cache_path)
 
 
-def _check_returned(spec, config, model_name, designs, evaluations) -> None:
-    """Every metric the study names is returned by the model (some run must have worked)."""
+def _check_returned(spec, config, model_name, designs, evaluations, runs: RunCounts,
+                    out) -> None:
+    """Every metric the study names is returned by the model (some run must have worked:
+    else :class:`AllEvaluationsFailed`, the CLI's exit 1, with the log in ``out``)."""
     returned = set()
     for ev in evaluations.values():
         returned |= set(ev.metric_names)
     if not returned:
         name, bad = next((d.name, s) for d in designs for s in evaluations[d.name].states
                          if s.status == "failed")
-        raise EvaluationError(f"every behavioural run of the study failed, for example state "
-                              f"{bad.label} of design {name}: {bad.message}")
+        raise AllEvaluationsFailed(all_failed_message(
+            runs.n_failed, runs.n_jobs, f"state {bad.label} of design {name}", bad.message,
+            out))
     check_named_metrics(spec, returned, model_name)
 
 
@@ -310,8 +313,8 @@ def study(spec_or_path: Spec | str | os.PathLike, *, out: str | os.PathLike | No
         For ``global_samples`` or ``global_designs`` out of range, before any run.
     BehaviorError
         If the model cannot be loaded.
-    EvaluationError
-        If every behavioural run failed (naming one failure).
+    AllEvaluationsFailed
+        If every behavioural run failed (how many, the first failure, the log).
     DesignPropertiesError
         If the model's ``describe_design`` fails or returns something else than
         design properties (naming the model and the design). It is raised last:
@@ -341,7 +344,7 @@ def study(spec_or_path: Spec | str | os.PathLike, *, out: str | os.PathLike | No
                                     averaged=config.probabilities == "average",
                                     tolerance=tolerance)
             evaluations, series, runs = _evaluate_all(problem, config, designs, model.name)
-            _check_returned(spec, config, model.name, designs, evaluations)
+            _check_returned(spec, config, model.name, designs, evaluations, runs, out)
             # the baseline also gets the reliability and importance measures of a run
             # (issue 13)
             assessments = {name: problem.assess(ev, reliability=name == BASELINE,

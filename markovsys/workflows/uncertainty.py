@@ -84,6 +84,7 @@ from ..solvers.batch import solve_batch
 from ..solvers.numeric import solve
 from ..solvers.sensitivity import interval_average_sensitivity, probability_sensitivity
 from ..spec.load import RateDistribution, Spec, load_spec
+from .run import open_log
 
 __all__ = ["UncertainRate", "QuantitySummary", "UncertaintyResult", "uncertain_rates",
            "sample_rates", "uncertainty", "Z95"]
@@ -374,8 +375,8 @@ def uncertainty(spec_or_path: Spec | str | os.PathLike, *, samples: int = 1000, 
     execution : Execution, executor name or Executor, optional
         As for :func:`markovsys.run`: the behavioural runs (once, from the cache).
     out : path, optional
-        Folder for ``uncertainty.json`` and ``uncertainty.png``; nothing is written
-        without it.
+        Folder for ``uncertainty.json``, ``uncertainty.png`` and the models' output
+        ``evaluation.log``; nothing is written without it.
 
     Returns
     -------
@@ -395,7 +396,13 @@ def uncertainty(spec_or_path: Spec | str | os.PathLike, *, samples: int = 1000, 
     spec_model(spec)
     chain = build_chain(spec)
     times = tuple(float(t) for t in spec.mission.times)
-    ev = evaluate(chain, execution=execution)
+    log = open_log(out)  # the models' output, in out/evaluation.log as run's
+    try:
+        with Execution.of(execution).open(log) as ex:
+            ev = evaluate(chain, execution=ex)
+    finally:
+        if log is not None:
+            log.close()
     check_metrics(spec, set(ev.metric_names), ev.model)
     nominal_solution = solve(chain, times)
     a = assess(chain, nominal_solution, ev)
