@@ -284,3 +284,53 @@ class TestCacheSideErrors:
         assert code == 2 and str(cached) in err and err.count("\n") == 1
         code, err = cli(capsys, "cache", "info", cached)
         assert code == 2 and str(cached) in err
+
+
+BAD_NOTE_MODEL = '''
+from markovsys import Evaluation
+
+
+class BadNote:
+    name = "bad-note"
+    version = "1"
+    reacts_to = None
+
+    def evaluate(self, failed_modes, design, options):
+        return Evaluation({"flow": 10.0}, note=42 if failed_modes else None)
+'''
+
+
+@pytest.mark.usefixtures("jobs_in_process")  # the cache is the parent's, not the workers'
+class TestFatalMessageOfTheCache:
+    """A run stopped by a broken protocol says where its finished results are: in the cache
+    when they were stored, not cached when the cache could not take them."""
+
+    def project(self, tmp_path):
+        (tmp_path / "badnote.py").write_text(BAD_NOTE_MODEL)
+        spec = tmp_path / "b.yaml"
+        spec.write_text(SPEC.replace(
+            "{model: table, options: {states: {nominal: {flow: 10}}, default: {flow: 0}}}",
+            "{model: 'badnote:BadNote'}"))
+        return spec
+
+    def stopped(self, tmp_path, capsys, monkeypatch):
+        monkeypatch.syspath_prepend(str(tmp_path))
+        cache = tmp_path / "c.sqlite"
+        code, err = run_cli(capsys, self.project(tmp_path), cache)
+        assert code == 2 and "returned an invalid note" in err
+        return cache, err
+
+    def test_a_writable_cache_holds_the_results_before_it(self, tmp_path, capsys, monkeypatch):
+        cache, err = self.stopped(tmp_path, capsys, monkeypatch)
+        assert f"the results that came before it are in the cache {cache}" in err
+        with ResultCache(cache) as db:
+            assert [db.get(k).status for k in db.keys()] == ["ok"]  # nominal
+
+    def test_an_unwritable_cache_says_they_were_not_cached(self, tmp_path, capsys, monkeypatch,
+                                                           readonly):
+        cache, err = self.stopped(tmp_path, capsys, monkeypatch)
+        assert "are in the cache" not in err
+        assert (f"the results that came before it were not cached: the result cache {cache} "
+                "cannot be written (attempt to write a readonly database)") in err
+        with ResultCache(cache) as db:
+            assert len(db) == 0

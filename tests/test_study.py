@@ -19,7 +19,7 @@ import markovsys as ms
 from markovsys.evaluation.cache import ResultCache
 from rebuild import rebuilt
 from markovsys.cli import main
-from markovsys.errors import SpecError
+from markovsys.errors import AllEvaluationsFailed, SpecError
 from markovsys.workflows.study import (DesignVariable, design_sensitivities, study, study_config,
                              study_designs)
 from browser import page_problems
@@ -341,8 +341,10 @@ class TestStudyEndToEnd:
         root, spec = project
         spec.write_text(SPEC.replace("    x: {low", "    z: {low").replace(
             "designs: [baseline, x-high]", "designs: [baseline]"))
-        with pytest.raises(ms.EvaluationError, match="every behavioural run of the study "
-                                                      "failed.*KeyError: 'x'"):
+        # the CLI's exit 1 (tests/test_all_failed.py); 20 runs of the designs and the 2 of
+        # the series plot; no out: no log to name
+        with pytest.raises(AllEvaluationsFailed, match=r"every evaluation failed \(22 of 22\); "
+                           r"the first, state .* of design baseline: .*KeyError: 'x'"):
             study(spec, execution="inprocess")
 
     def test_metric_not_returned(self, project):

@@ -388,8 +388,8 @@ def _run_jobs(m, ref, todo: Sequence[Job], db, execution: Execution, timeout_s, 
 
 def _changed_message(m, code: str, changed: Sequence[str], n_jobs: int, db) -> str:
     """Why the run stops: the model's files changed while it ran."""
-    kept = (f"; every result is in the cache {db.path}, under the key of the code that "
-            "computed it" if db is not None and getattr(db, "path", None) else "")
+    kept = _kept(db, "every result", "is in the cache {path}, under the key of the code "
+                 "that computed it")
     return (f"the code of model {m.name!r} changed during the run: {len(changed)} of "
             f"{n_jobs} runs were made by worker processes that imported other code "
             f"(fingerprint {changed[0][:12]}...) than this run's ({code[:12]}...), so their "
@@ -398,13 +398,26 @@ def _changed_message(m, code: str, changed: Sequence[str], n_jobs: int, db) -> s
             "same name: check the workers' PYTHONPATH)")
 
 
+def _kept(db, what: str, stored: str) -> str:
+    """Where the finished results of a stopped run are: ``; {what} {stored}`` (``{path}``
+    the cache's), or that they were not cached when the cache refused its writes (a
+    :class:`~markovsys.errors.CacheWriteWarning` was issued); nothing without a cache."""
+    path = getattr(db, "path", None) if db is not None else None
+    if not path:
+        return ""
+    refused = getattr(db, "write_error", None)
+    if refused:
+        return (f"; {what} were not cached: the result cache {path} cannot be written "
+                f"({refused})")
+    return f"; {what} " + stored.format(path=path)
+
+
 def _fatal_message(m, job: Job, out, db) -> str:
     """Why the run stops: the model cannot run in a worker, or it broke the protocol."""
     if out.failure != "invalid":
         return f"cannot run the model {m.name!r} in a worker process: {out.message}"
     design = ", ".join(f"{k}={v!r}" for k, v in sorted(job.design.items()))
-    kept = (f"; the results that came before it are in the cache {db.path}"
-            if db is not None and getattr(db, "path", None) else "")
+    kept = _kept(db, "the results that came before it", "are in the cache {path}")
     return (f"behavioural model {m.name!r} returned an {out.message} (state {job.label}"
             + (f", design {design}" if design else "") + f"){kept}")
 
