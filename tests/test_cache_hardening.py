@@ -286,14 +286,13 @@ class TestCacheSideErrors:
         assert code == 2 and str(cached) in err
 
 
-BAD_NOTE_MODEL = '''
+BAD_NOTE_MODEL = ENV_MODEL + '''
 from markovsys import Evaluation
 
 
-class BadNote:
+class BadNote(Env):
+    """Breaks the protocol (a note that is not text) in every state but nominal."""
     name = "bad-note"
-    version = "1"
-    reacts_to = None
 
     def evaluate(self, failed_modes, design, options):
         return Evaluation({"flow": 10.0}, note=42 if failed_modes else None)
