@@ -29,8 +29,9 @@ import scipy.sparse as sp
 
 from ..spec.load import Spec
 from ..errors import ChainError
-from ..labels import TRUNCATED, aggregated_label, inoperative_key, sequence_label
+from ..labels import TRUNCATED, inoperative_key, sequence_label
 from ..suggest import did_you_mean
+from ._labels import LabelLookup, aggregated_labels
 from .parametric import RateStructure, rate_structure, spec_at_rates
 from .statespace import StateSpace, enumerate_states, requirements
 
@@ -222,21 +223,36 @@ class Chain:
 
     @cached_property
     def labels(self) -> tuple[str, ...]:
-        """Label of every state, by index."""
+        """Label of every state, by index (written once, on first use)."""
         keys = self.mode_keys
-        out = []
-        for i in range(self.n_states):
-            if i == self.space.truncated:
-                out.append(TRUNCATED)
-            elif self.space.sequences is not None:
-                out.append(sequence_label(self.space.sequences[i], keys))
-            else:
-                out.append(aggregated_label(self.space.counts[i], keys))
-        return tuple(out)
+        if self.space.sequences is None:
+            return tuple(aggregated_labels(self.space.counts, keys, self.space.truncated))
+        return tuple(TRUNCATED if i == self.space.truncated
+                     else sequence_label(self.space.sequences[i], keys)
+                     for i in range(self.n_states))
 
     @cached_property
     def _index(self) -> dict[str, int]:
         return {lab: i for i, lab in enumerate(self.labels)}
+
+    @cached_property
+    def _lookup(self) -> LabelLookup | None:
+        if self.space.sequences is not None:
+            return None
+        return LabelLookup(self.space.counts, self.mode_keys, self.space.truncated)
+
+    def find(self, label: str) -> int | None:
+        """Index of the state called ``label``, or ``None``.
+
+        In the ``aggregated`` order the label is parsed and its counts looked up
+        (:class:`~markovsys.chain._labels.LabelLookup`, built once per chain), so no
+        other state's label is written; in the ``sequence`` order a dict of every
+        label is built once.
+        """
+        lookup = self._lookup
+        if lookup is None:
+            return self._index.get(label)
+        return lookup.find(label)
 
     def index(self, label: str) -> int:
         """Index of the state called ``label``.
@@ -246,11 +262,11 @@ class Chain:
         KeyError
             With the nearest labels, if there is no such state.
         """
-        try:
-            return self._index[label]
-        except KeyError:
+        i = self.find(label)
+        if i is None:
             hint = did_you_mean(label, self.labels)
             raise KeyError(f"no state labelled {label!r}{hint}") from None
+        return i
 
     @property
     def inoperative_keys(self) -> tuple[str, ...]:

@@ -73,6 +73,7 @@ from ..errors import SolverError
 from ..suggest import did_you_mean
 from ..labels import failed_terms
 from ..spec.load import Spec
+from ._states import StateProbabilities
 from ._kernel import (DENSE_MAX_STATES, INTERVAL_METHODS, SOLVE_METHODS, check_method,
                       check_times, doublings, pick_method, stochastic)
 # the methods' own modules; their public names are re-exported here, where they always were
@@ -82,7 +83,7 @@ from .uniformization import (PARALLEL_NNZ_PER_BLOCK, STEADY_STATE_TOLERANCE,
                              UNIFORMIZATION_MAX_RATE_TIME, UNIFORMIZATION_TOLERANCE,
                              _solve_uniformization, poisson_weights)
 
-__all__ = ["Solution", "IntervalAverages", "solve", "interval_averages", "period_probabilities",
+__all__ = ["Solution", "StateProbabilities", "IntervalAverages", "solve", "interval_averages", "period_probabilities",
            "steady_state", "check_times",
            "expm_generator", "expm_and_integral", "poisson_weights", "independent_groups",
            "product_obstacle", "product_parts", "DENSE_MAX_STATES", "SOLVE_METHODS",
@@ -131,10 +132,24 @@ class Solution:
                 return i
         raise KeyError(f"time {t!r} was not solved; solved times: {list(self.times)}")
 
-    def at(self, t: float) -> dict[str, float]:
-        """``{state label: probability}`` at time ``t`` (one of ``times``)."""
-        row = self.probabilities[self._row(t)]
-        return dict(zip(self.chain.labels, map(float, row)))
+    def at(self, t: float) -> StateProbabilities:
+        """``{state label: probability}`` at time ``t`` (one of ``times``).
+
+        A read-only mapping that writes no label until one is needed
+        (:class:`~markovsys.solvers._states.StateProbabilities`): a lookup by label
+        parses it, iterating writes :attr:`Chain.labels` once per chain. It equals
+        the dict of every label (same keys in the same order, same floats);
+        ``.to_dict()`` gives that dict, ``.array`` the numbers by state index
+        (as :meth:`probabilities_at`).
+        """
+        return StateProbabilities(self.chain, self.probabilities[self._row(t)])
+
+    def probabilities_at(self, t: float) -> np.ndarray:
+        """The probabilities at time ``t`` by state index (a read-only view of a row of
+        :attr:`probabilities`; the labels are :attr:`Chain.labels`)."""
+        row = self.probabilities[self._row(t)].view()
+        row.flags.writeable = False
+        return row
 
     def probability(self, label: str) -> np.ndarray:
         """Probability of the state ``label`` at every time."""
