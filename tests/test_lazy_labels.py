@@ -52,6 +52,11 @@ class TestLazyMappingEqualsTheEagerDict:
         chain = ms.build_chain(ms.spec_from_mapping(mapping))
         sol = ms.solve(chain, [0.5, 3.0])
         labels = eager_labels(chain)
+        misses = near_misses(labels)
+        # lookups before any label is written (the parsed path), then after (the dict)
+        self.check_lookups(sol, labels, misses)
+        if chain.space.sequences is None:
+            assert "labels" not in chain.__dict__
         assert list(chain.labels) == labels
         for k, t in enumerate(sol.times):
             eager = dict(zip(labels, map(float, sol.probabilities[k])))
@@ -61,13 +66,19 @@ class TestLazyMappingEqualsTheEagerDict:
             assert list(lazy.items()) == list(eager.items())
             assert list(lazy.values()) == list(eager.values())
             assert all(type(v) is float for v in lazy.values())
-            for lab in labels:  # lookup by label, every state
-                assert lab in lazy and lazy[lab] == eager[lab]
-                assert chain.index(lab) == labels.index(lab)
             assert lazy == eager and eager == lazy and lazy.to_dict() == eager
             assert dict(lazy) == eager and repr(lazy) == repr(eager)
             np.testing.assert_array_equal(sol.probabilities_at(t), sol.probabilities[k])
-            for miss in near_misses(labels):
+        self.check_lookups(sol, labels, misses)
+
+    @staticmethod
+    def check_lookups(sol, labels, misses):
+        for k, t in enumerate(sol.times):
+            lazy = sol.at(t)
+            for i, lab in enumerate(labels):
+                assert lab in lazy and lazy[lab] == float(sol.probabilities[k, i])
+                assert sol.chain.index(lab) == i
+            for miss in misses:
                 assert miss not in lazy and lazy.get(miss, -1.0) == -1.0
                 with pytest.raises(KeyError) as err:
                     lazy[miss]

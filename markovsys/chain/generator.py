@@ -247,11 +247,14 @@ class Chain:
         In the ``aggregated`` order the label is parsed and its counts looked up
         (:class:`~markovsys.chain._labels.LabelLookup`, built once per chain), so no
         other state's label is written; in the ``sequence`` order a dict of every
-        label is built once.
+        label is built once. Once :attr:`labels` are written (iterating a mapping of
+        :meth:`Solution.at <markovsys.solvers.numeric.Solution.at>`, ``dict(...)`` of
+        it), that dict (built once per chain) answers instead: a dict lookup per key.
         """
-        lookup = self._lookup
-        if lookup is None:
+        if "labels" in self.__dict__ or self.space.sequences is not None:
             return self._index.get(label)
+        lookup = self._lookup
+        assert lookup is not None
         return lookup.find(label)
 
     def index(self, label: str) -> int:
