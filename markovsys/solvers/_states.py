@@ -3,9 +3,9 @@
 :meth:`Solution.at <markovsys.solvers.numeric.Solution.at>` returns a
 :class:`StateProbabilities`: it holds the chain and the row and writes no label
 until one is needed. Looking a state up by label parses the label
-(:meth:`Chain.find <markovsys.chain.generator.Chain.find>`); iterating, ``len``-free
-comparisons and ``repr`` use :attr:`Chain.labels <markovsys.chain.generator.Chain.labels>`
-(written once per chain). It equals the dict the eager ``at()`` built (same keys
+(:meth:`Chain.find <markovsys.chain.generator.Chain.find>`); iterating, comparing
+and ``repr`` write :attr:`Chain.labels <markovsys.chain.generator.Chain.labels>`
+(once per chain); ``len`` and :attr:`StateProbabilities.array` write none. It equals the dict the eager ``at()`` built (same keys
 in the same order, the same Python floats) and compares equal to it.
 """
 
