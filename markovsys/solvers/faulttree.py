@@ -96,13 +96,15 @@ def tree_transient(chain: TreeChain, times: Sequence[float]) -> np.ndarray:
     t = _times(times)
     q, p0 = chain.generator, chain.initial
     out = np.empty((t.size, chain.n_states))
+    dense = chain.n_states <= DENSE_MAX_STATES
+    q_used = q.toarray() if dense else q.T.tocsr()  # converted once, not per time
     for i, ti in enumerate(t):
         if ti == 0.0:
             out[i] = p0
-        elif chain.n_states <= DENSE_MAX_STATES:
-            out[i] = p0 @ expm_generator(q.toarray(), float(ti))
+        elif dense:
+            out[i] = p0 @ expm_generator(q_used, float(ti))
         else:
-            out[i] = spla.expm_multiply(q.T.tocsr() * float(ti), p0)
+            out[i] = spla.expm_multiply(q_used * float(ti), p0)
     return np.clip(out, 0.0, 1.0)
 
 
